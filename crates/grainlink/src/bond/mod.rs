@@ -1,0 +1,301 @@
+//! Bonds: the cohesive joints between grains (MODEL.md §1–3).
+//!
+//! A bond stores its reference state (the angles locating its material points
+//! on each grain and the reference centre distance); its kinematics are Eq. (1)
+//! and its loads come from a [`BondLaw`].
+
+pub mod linear;
+
+use crate::error::{Error, Result};
+use crate::math::{Angular, Vec2};
+use crate::state::Grains;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+pub use linear::LinearElasticBrittle;
+
+/// The local kinematics of a bond, Eq. (1), and its frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BondKinematics {
+    /// n = C_iC_j / |C_iC_j|.
+    pub normal: Vec2,
+    /// t = n turned by +90°.
+    pub tangent: Vec2,
+    /// d_n = |C_iC_j| − d0 (m); > 0 is opening (traction).
+    pub normal_displacement: f64,
+    /// d_t = I_iI_j · t (m).
+    pub tangential_displacement: f64,
+    /// γ = θ_i − θ_j (rad).
+    pub rotation: Angular,
+    /// The bond's contact point X = (I_i + I_j)/2 (m).
+    pub contact_point: Vec2,
+}
+
+/// The loads a bond carries (MODEL.md §3): f_n > 0 is traction.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct BondLoads {
+    /// f_n (N), > 0 in traction.
+    pub normal_force: f64,
+    /// f_t (N).
+    pub tangential_force: f64,
+    /// M_γ (N·m).
+    pub moment: f64,
+}
+
+/// Loads of one pair interaction on its two grains, ready to be summed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PairLoad {
+    /// Force on grain i (N); grain j gets the opposite.
+    pub force_i: Vec2,
+    /// Torque on grain i (N·m).
+    pub torque_i: f64,
+    /// Torque on grain j (N·m).
+    pub torque_j: f64,
+}
+
+/// Location of the material point I_i of a bond on grain i (MODEL.md §1):
+/// I_i = C_i + R_i (cos(α_ij + θ_i), sin(α_ij + θ_i)).
+#[inline]
+pub fn material_point(centre: Vec2, radius: f64, alpha: f64, angle: Angular) -> Vec2 {
+    centre + Vec2::from_angle(alpha + angle) * radius
+}
+
+/// Bond kinematics, Eq. (1): d_n = |C_iC_j| − d0, d_t = I_iI_j · t, γ = θ_i − θ_j.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn bond_kinematics(
+    ci: Vec2,
+    ri: f64,
+    thi: Angular,
+    alpha_i: f64,
+    cj: Vec2,
+    rj: f64,
+    thj: Angular,
+    alpha_j: f64,
+    reference_distance: f64,
+) -> BondKinematics {
+    let cij = cj - ci;
+    let dist = cij.norm();
+    let normal = cij * (1.0 / dist);
+    let tangent = normal.perp();
+    let ii = material_point(ci, ri, alpha_i, thi);
+    let ij = material_point(cj, rj, alpha_j, thj);
+    BondKinematics {
+        normal,
+        tangent,
+        normal_displacement: dist - reference_distance,
+        tangential_displacement: (ij - ii).dot(tangent),
+        rotation: thi - thj,
+        contact_point: (ii + ij) * 0.5,
+    }
+}
+
+/// Loads of a bond on its grains (MODEL.md §3): F_i = f_n n + f_t t at X,
+/// torque_i = (X − C_i) × F_i − M_γ, torque_j = (X − C_j) × (−F_i) + M_γ.
+/// Linear and angular momentum are kept exactly.
+#[inline]
+pub fn bond_pair_load(k: &BondKinematics, loads: &BondLoads, ci: Vec2, cj: Vec2) -> PairLoad {
+    let f = k.normal * loads.normal_force + k.tangent * loads.tangential_force;
+    PairLoad {
+        force_i: f,
+        torque_i: (k.contact_point - ci).cross(f) - loads.moment,
+        torque_j: (k.contact_point - cj).cross(-f) + loads.moment,
+    }
+}
+
+/// A bond law: the loads (f_n, f_t, M_γ) = ψ(d_n, d_t, γ) of Eq. (2).
+/// A law is a pure function of the bond's kinematics.
+pub trait BondLaw: Sync + Send {
+    /// Loads carried by an intact bond.
+    fn loads(&self, k: &BondKinematics) -> BondLoads;
+    /// Elastic energy the bond holds (J).
+    fn elastic_energy(&self, k: &BondKinematics) -> f64;
+    /// Largest translational stiffness (N/m), for the stability limit.
+    fn max_stiffness(&self) -> f64;
+    /// Rotational stiffness (N·m/rad), for the stability limit.
+    fn rotational_stiffness(&self) -> f64;
+    /// Tangential stiffness (N/m), for the stability limit.
+    fn tangential_stiffness(&self) -> f64;
+    /// Checks the parameters.
+    fn validate(&self) -> Result<()>;
+}
+
+/// The built-in bond laws, chosen by `type` in a material or scenario.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum BondLawKind {
+    /// The paper's linear, diagonal, elastic-brittle law, Eq. (4).
+    LinearElasticBrittle(LinearElasticBrittle),
+}
+
+impl Default for BondLawKind {
+    fn default() -> Self {
+        BondLawKind::LinearElasticBrittle(LinearElasticBrittle::default())
+    }
+}
+
+impl BondLawKind {
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            BondLawKind::LinearElasticBrittle(l) => l.validate(),
+        }
+    }
+    pub fn max_stiffness(&self) -> f64 {
+        match self {
+            BondLawKind::LinearElasticBrittle(l) => l.max_stiffness(),
+        }
+    }
+    pub fn rotational_stiffness(&self) -> f64 {
+        match self {
+            BondLawKind::LinearElasticBrittle(l) => l.rotational_stiffness(),
+        }
+    }
+    pub fn tangential_stiffness(&self) -> f64 {
+        match self {
+            BondLawKind::LinearElasticBrittle(l) => l.tangential_stiffness(),
+        }
+    }
+}
+
+/// What the user gives to create one bond; the reference state is read from
+/// the grains' current positions when the bonds are made.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BondSpec {
+    pub id: u64,
+    pub grain_i: u64,
+    pub grain_j: u64,
+}
+
+/// All bonds, one array per field. Bonds are stored in canonical order
+/// (slot_i < slot_j), sorted, and keep their stable ids.
+#[derive(Clone, Debug, Default)]
+pub struct Bonds {
+    pub id: Vec<u64>,
+    /// Storage slot of grain i (i < j).
+    pub i: Vec<u32>,
+    pub j: Vec<u32>,
+    /// α_ij: angle of I_i in grain i's body frame (rad).
+    pub alpha_i: Vec<f64>,
+    /// α_ji: angle of I_j in grain j's body frame (rad).
+    pub alpha_j: Vec<f64>,
+    /// d0: reference centre distance (m).
+    pub reference_distance: Vec<f64>,
+    pub intact: Vec<bool>,
+    /// Loads computed at the last step (N, N, N·m); zero when broken.
+    pub loads: Vec<BondLoads>,
+    /// Kinematics at the last step.
+    pub kinematics: Vec<BondKinematics>,
+    /// Loads on the grains at the last step.
+    pub pair_load: Vec<PairLoad>,
+}
+
+impl Bonds {
+    /// Makes bonds from the grains' current (reference) state. The angle of
+    /// each grain must be its reference angle 0.
+    pub fn from_specs(specs: &[BondSpec], grains: &Grains) -> Result<Self> {
+        let slot = |id: u64, bond: u64| -> Result<usize> {
+            grains.slot_of(id).ok_or_else(|| {
+                Error::invalid(format!("grain of bond id {bond}"), id, "the id of an existing grain")
+            })
+        };
+        let mut rows = Vec::with_capacity(specs.len());
+        let mut ids = std::collections::HashSet::new();
+        for s in specs {
+            if !ids.insert(s.id) {
+                return Err(Error::invalid("bond id", s.id, "ids unique among bonds"));
+            }
+            let (a, b) = (slot(s.grain_i, s.id)?, slot(s.grain_j, s.id)?);
+            if a == b {
+                return Err(Error::invalid(format!("grains of bond id {}", s.id), s.grain_i, "two different grains"));
+            }
+            let (i, j) = if a < b { (a, b) } else { (b, a) };
+            let cij = grains.position[j] - grains.position[i];
+            let d0 = cij.norm();
+            let sum_r = grains.radius[i] + grains.radius[j];
+            if !(d0 > 0.5 * sum_r) {
+                return Err(Error::invalid(
+                    format!("reference distance of bond id {} (grains {} and {})", s.id, grains.id[i], grains.id[j]),
+                    format!("{d0:e} m"),
+                    format!("more than half the sum of radii {:e} m: the grains overlap beyond sense", sum_r),
+                ));
+            }
+            rows.push((i as u32, j as u32, s.id, cij.angle() - grains.angle[i], (-cij).angle() - grains.angle[j], d0));
+        }
+        rows.sort_by_key(|r| (r.0, r.1, r.2));
+        for w in rows.windows(2) {
+            if w[0].0 == w[1].0 && w[0].1 == w[1].1 {
+                return Err(Error::invalid(
+                    "bonds",
+                    format!("ids {} and {} join the same grains {} and {}", w[0].2, w[1].2, grains.id[w[0].0 as usize], grains.id[w[0].1 as usize]),
+                    "at most one bond per pair of grains",
+                ));
+            }
+        }
+        let n = rows.len();
+        Ok(Bonds {
+            id: rows.iter().map(|r| r.2).collect(),
+            i: rows.iter().map(|r| r.0).collect(),
+            j: rows.iter().map(|r| r.1).collect(),
+            alpha_i: rows.iter().map(|r| r.3).collect(),
+            alpha_j: rows.iter().map(|r| r.4).collect(),
+            reference_distance: rows.iter().map(|r| r.5).collect(),
+            intact: vec![true; n],
+            loads: vec![BondLoads::default(); n],
+            kinematics: vec![BondKinematics::default(); n],
+            pair_load: vec![PairLoad::default(); n],
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.id.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.id.is_empty()
+    }
+    pub fn intact_count(&self) -> usize {
+        self.intact.iter().filter(|&&b| b).count()
+    }
+
+    /// Kinematics of bond `b` from the current grain state.
+    #[inline]
+    pub fn kinematics_of(&self, b: usize, g: &Grains) -> BondKinematics {
+        let (i, j) = (self.i[b] as usize, self.j[b] as usize);
+        bond_kinematics(
+            g.position[i],
+            g.radius[i],
+            g.angle[i],
+            self.alpha_i[b],
+            g.position[j],
+            g.radius[j],
+            g.angle[j],
+            self.alpha_j[b],
+            self.reference_distance[b],
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reference_state_has_zero_kinematics() {
+        let ci = Vec2::new(0.0, 0.0);
+        let cj = Vec2::new(0.003, 0.004);
+        let a = (cj - ci).angle();
+        let k = bond_kinematics(ci, 0.002, 0.0, a, cj, 0.003, 0.0, (ci - cj).angle(), 0.005);
+        assert!(k.normal_displacement.abs() < 1e-18);
+        assert!(k.tangential_displacement.abs() < 1e-18);
+        assert_eq!(k.rotation, 0.0);
+    }
+
+    #[test]
+    fn sliding_grain_j_along_t_gives_positive_tangential_displacement() {
+        // i at origin, j at (2R, 0): t = +y; move j by +u along y (small), no rotation.
+        let r = 0.004;
+        let u = 1e-6;
+        let k = bond_kinematics(Vec2::ZERO, r, 0.0, 0.0, Vec2::new(2.0 * r, u), r, 0.0, std::f64::consts::PI, 2.0 * r);
+        // d_t = I_iI_j · t, I_j ≈ (r, u), I_i = (r, 0), t ≈ (−u/2r, 1)
+        assert!((k.tangential_displacement - u).abs() < 1e-3 * u);
+    }
+}

@@ -1,0 +1,131 @@
+//! Rigid platens: straight walls, fixed or moving at a prescribed velocity
+//! (MODEL.md §5, §7). Grains touch them with the same contact law as grains.
+
+use crate::bond::PairLoad;
+use crate::contact::{ContactKinematics, ContactLoads};
+use crate::error::{Error, Result};
+use crate::math::{spin_velocity, Vec2};
+
+/// What the user gives to create a platen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlatenSpec {
+    /// A point of the platen's surface (m).
+    pub point: Vec2,
+    /// Normal pointing from the platen into the sample (normalised on creation).
+    pub normal: Vec2,
+    /// Prescribed velocity (m/s).
+    pub velocity: Vec2,
+    /// Material index (for friction).
+    pub material: usize,
+}
+
+/// A platen and what it measures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Platen {
+    pub point: Vec2,
+    pub normal: Vec2,
+    pub velocity: Vec2,
+    pub material: u16,
+    /// Travel since the start (m).
+    pub displacement: Vec2,
+    /// Force the grains exert on the platen at the last step (N): the
+    /// reaction the press must supply is its opposite.
+    pub force: Vec2,
+}
+
+impl Platen {
+    pub fn from_spec(s: &PlatenSpec, k: usize, materials: usize) -> Result<Self> {
+        let n = s.normal.norm();
+        if !(n > 0.0 && n.is_finite()) || !s.point.is_finite() || !s.velocity.is_finite() {
+            return Err(Error::invalid(format!("platen {k}"), format!("{s:?}"), "finite point and velocity and a non-zero normal"));
+        }
+        if s.material >= materials {
+            return Err(Error::invalid(format!("material of platen {k}"), s.material, format!("an index below {materials}")));
+        }
+        Ok(Platen {
+            point: s.point,
+            normal: s.normal * (1.0 / n),
+            velocity: s.velocity,
+            material: s.material as u16,
+            displacement: Vec2::ZERO,
+            force: Vec2::ZERO,
+        })
+    }
+
+    /// Compressive force on the platen (N): the grains' push along −normal,
+    /// positive when the sample is compressed.
+    pub fn normal_force(&self) -> f64 {
+        -self.force.dot(self.normal)
+    }
+
+    /// Signed distance from the platen's surface to a point (m), positive on the sample's side.
+    #[inline]
+    pub fn distance(&self, p: Vec2) -> f64 {
+        (p - self.point).dot(self.normal)
+    }
+}
+
+/// Kinematics of a grain–platen contact, with the platen as body i and the
+/// grain as body j: n is the platen's normal, δ = R − distance.
+#[inline]
+pub fn platen_contact_kinematics(p: &Platen, c: Vec2, r: f64, v: Vec2, w: f64) -> ContactKinematics {
+    let normal = p.normal;
+    let tangent = normal.perp();
+    let overlap = r - p.distance(c);
+    let x = c - normal * (r - 0.5 * overlap);
+    let vp = v + spin_velocity(w, x - c);
+    ContactKinematics { normal, tangent, overlap, tangential_velocity: (vp - p.velocity).dot(tangent), contact_point: x }
+}
+
+/// Force on the grain of a grain–platen contact and its torque: the grain
+/// is body j, F_j = f_n n − f_t t at X.
+#[inline]
+pub fn platen_grain_load(k: &ContactKinematics, l: &ContactLoads, c: Vec2) -> PairLoad {
+    let f = k.normal * l.normal_force - k.tangent * l.tangential_force;
+    PairLoad { force_i: -f, torque_i: 0.0, torque_j: (k.contact_point - c).cross(f) }
+}
+
+/// Contacts between grains and platens, sorted by (platen, grain slot),
+/// each with its memory carried over.
+#[derive(Clone, Debug, Default)]
+pub struct PlatenContacts {
+    pub pairs: Vec<(u32, u32)>,
+    pub memory: Vec<f64>,
+    pub kinematics: Vec<ContactKinematics>,
+    pub loads: Vec<ContactLoads>,
+    pub pair_load: Vec<PairLoad>,
+    found: Vec<(u32, u32)>,
+    old_pairs: Vec<(u32, u32)>,
+    old_memory: Vec<f64>,
+}
+
+impl PlatenContacts {
+    /// Finds every grain touching a platen (O(N) per platen) and carries the memories over.
+    pub fn detect(&mut self, platens: &[Platen], position: &[Vec2], radius: &[f64]) {
+        self.found.clear();
+        for (w, p) in platens.iter().enumerate() {
+            for (k, (&c, &r)) in position.iter().zip(radius).enumerate() {
+                if p.distance(c) < r {
+                    self.found.push((w as u32, k as u32));
+                }
+            }
+        }
+        std::mem::swap(&mut self.pairs, &mut self.old_pairs);
+        std::mem::swap(&mut self.memory, &mut self.old_memory);
+        self.pairs.clear();
+        self.memory.clear();
+        let mut k = 0;
+        for &p in &self.found {
+            while k < self.old_pairs.len() && self.old_pairs[k] < p {
+                k += 1;
+            }
+            let m = if k < self.old_pairs.len() && self.old_pairs[k] == p { self.old_memory[k] } else { 0.0 };
+            self.pairs.push(p);
+            self.memory.push(m);
+        }
+        let n = self.pairs.len();
+        self.kinematics.resize(n, ContactKinematics::default());
+        self.loads.resize(n, ContactLoads::default());
+        self.pair_load.resize(n, PairLoad::default());
+    }
+}

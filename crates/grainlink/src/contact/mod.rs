@@ -1,0 +1,187 @@
+//! Contacts between touching grains not held by an intact bond, and between
+//! grains and platens (MODEL.md §5): unilateral penalty normal force and
+//! Coulomb friction, in the paper's force–velocity form or as the
+//! elastic–frictional (Cundall–Strack) spring with history.
+
+pub mod cundall_strack;
+pub mod viscous_coulomb;
+
+use crate::bond::PairLoad;
+use crate::error::Result;
+use crate::math::Vec2;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+pub use cundall_strack::CundallStrack;
+pub use viscous_coulomb::ViscousCoulomb;
+
+/// Kinematics of a contact: body i (a grain, or a platen) and grain j.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactKinematics {
+    /// Unit normal from i to j.
+    pub normal: Vec2,
+    /// n turned by +90°.
+    pub tangent: Vec2,
+    /// δ = R_i + R_j − |C_iC_j| (m); > 0 when the bodies overlap.
+    pub overlap: f64,
+    /// Sliding velocity of j relative to i at the contact point, along t (m/s).
+    pub tangential_velocity: f64,
+    /// The contact point (m).
+    pub contact_point: Vec2,
+}
+
+/// Loads of a contact: f_n ≥ 0 is the repulsion magnitude; f_t is the
+/// friction force on body i along t (on j: −f_t t).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactLoads {
+    /// Repulsion f_n ≥ 0 (N).
+    pub normal_force: f64,
+    /// Friction on i along t (N).
+    pub tangential_force: f64,
+    /// Energy dissipated by friction during this step (J).
+    pub dissipated: f64,
+}
+
+/// A contact law. `memory` is the pair's own history (the tangential
+/// spring elongation, m, for the elastic–frictional form; unused otherwise).
+pub trait ContactLaw: Sync + Send {
+    fn loads(&self, k: &ContactKinematics, friction: f64, memory: &mut f64, dt: f64) -> ContactLoads;
+    /// Elastic energy stored in the contact (J).
+    fn elastic_energy(&self, overlap: f64, memory: f64) -> f64;
+    /// Normal stiffness k_n (N/m).
+    fn normal_stiffness(&self) -> f64;
+    /// Tangential stiffness (N/m), 0 when none.
+    fn tangential_stiffness(&self) -> f64;
+    /// Tangential viscosity (N·s/m), 0 when none.
+    fn tangential_viscosity(&self) -> f64;
+    fn validate(&self) -> Result<()>;
+}
+
+/// Unilateral penalty normal force (MODEL.md §5): f_n = k_n δ for δ > 0, else 0.
+/// Never tension.
+#[inline]
+pub fn penalty_normal_force(normal_stiffness: f64, overlap: f64) -> f64 {
+    if overlap > 0.0 {
+        normal_stiffness * overlap
+    } else {
+        0.0
+    }
+}
+
+/// Elastic energy of the penalty spring: ½ k_n δ² for δ > 0 (J).
+#[inline]
+pub fn penalty_energy(normal_stiffness: f64, overlap: f64) -> f64 {
+    if overlap > 0.0 {
+        0.5 * normal_stiffness * overlap * overlap
+    } else {
+        0.0
+    }
+}
+
+/// Loads of a contact on its bodies: F_i = −f_n n + f_t t at the contact
+/// point X; torques (X − C) × F on each body.
+#[inline]
+pub fn contact_pair_load(k: &ContactKinematics, l: &ContactLoads, ci: Vec2, cj: Vec2) -> PairLoad {
+    let f = k.normal * (-l.normal_force) + k.tangent * l.tangential_force;
+    PairLoad {
+        force_i: f,
+        torque_i: (k.contact_point - ci).cross(f),
+        torque_j: (k.contact_point - cj).cross(-f),
+    }
+}
+
+/// The built-in contact laws, chosen by `type`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum ContactLawKind {
+    /// The paper's: penalty contact, friction as a regularised force–velocity relation.
+    ViscousCoulomb(ViscousCoulomb),
+    /// Penalty contact, elastic–frictional tangential spring with history (Cundall & Strack 1979).
+    CundallStrack(CundallStrack),
+}
+
+impl Default for ContactLawKind {
+    fn default() -> Self {
+        ContactLawKind::ViscousCoulomb(ViscousCoulomb::default())
+    }
+}
+
+impl ContactLawKind {
+    pub fn as_dyn(&self) -> &dyn ContactLaw {
+        match self {
+            ContactLawKind::ViscousCoulomb(l) => l,
+            ContactLawKind::CundallStrack(l) => l,
+        }
+    }
+}
+
+/// Kinematics of a contact between grains i and j (or, with `ri` the
+/// distance convention of a platen, any body i): the overlap, the frame and
+/// the sliding velocity of j relative to i at the contact point.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn grain_contact_kinematics(
+    ci: Vec2,
+    ri: f64,
+    vi: Vec2,
+    wi: f64,
+    cj: Vec2,
+    rj: f64,
+    vj: Vec2,
+    wj: f64,
+) -> ContactKinematics {
+    let cij = cj - ci;
+    let d = cij.norm();
+    let normal = cij * (1.0 / d);
+    let tangent = normal.perp();
+    let overlap = ri + rj - d;
+    let x = ci + normal * (ri - 0.5 * overlap);
+    let vpi = vi + crate::math::spin_velocity(wi, x - ci);
+    let vpj = vj + crate::math::spin_velocity(wj, x - cj);
+    ContactKinematics { normal, tangent, overlap, tangential_velocity: (vpj - vpi).dot(tangent), contact_point: x }
+}
+
+/// Contacts between grains found this step, in canonical sorted order
+/// (i < j by slot), each with its memory carried over from the step before.
+#[derive(Clone, Debug, Default)]
+pub struct Contacts {
+    pub pairs: Vec<(u32, u32)>,
+    pub memory: Vec<f64>,
+    pub kinematics: Vec<ContactKinematics>,
+    pub loads: Vec<ContactLoads>,
+    pub pair_load: Vec<PairLoad>,
+    /// The previous step's list, kept to carry memory over (reused buffers).
+    old_pairs: Vec<(u32, u32)>,
+    old_memory: Vec<f64>,
+}
+
+impl Contacts {
+    pub fn len(&self) -> usize {
+        self.pairs.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.pairs.is_empty()
+    }
+    /// Replaces the list by `found` (sorted, unique), carrying each pair's
+    /// memory over when it was already in contact. Allocation-free once the
+    /// buffers have grown to the largest list seen.
+    pub fn update(&mut self, found: &[(u32, u32)]) {
+        std::mem::swap(&mut self.pairs, &mut self.old_pairs);
+        std::mem::swap(&mut self.memory, &mut self.old_memory);
+        self.pairs.clear();
+        self.memory.clear();
+        let mut k = 0;
+        for &p in found {
+            while k < self.old_pairs.len() && self.old_pairs[k] < p {
+                k += 1;
+            }
+            let m = if k < self.old_pairs.len() && self.old_pairs[k] == p { self.old_memory[k] } else { 0.0 };
+            self.pairs.push(p);
+            self.memory.push(m);
+        }
+        let n = self.pairs.len();
+        self.kinematics.resize(n, ContactKinematics::default());
+        self.loads.resize(n, ContactLoads::default());
+        self.pair_load.resize(n, PairLoad::default());
+    }
+}

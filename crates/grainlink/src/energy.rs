@@ -1,0 +1,38 @@
+//! Energy bookkeeping. Conservative energies are computed from the state on
+//! demand; the dissipated and external works are accumulated step by step.
+
+use serde::Serialize;
+
+/// Energies accumulated along the run (J).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Ledger {
+    /// Dissipated by contact friction.
+    pub friction: f64,
+    /// Removed by the damping of grain motion.
+    pub damping: f64,
+    /// Lost at rupture: what broken bonds held, less what their contact kept.
+    pub rupture: f64,
+    /// Work done on the system by moving platens and driven grains.
+    pub external_work: f64,
+}
+
+/// A snapshot of every energy (J) and the balance.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct EnergyReport {
+    /// Translation and rotation of the free degrees of freedom.
+    pub kinetic: f64,
+    /// Held by intact bonds.
+    pub elastic_bonds: f64,
+    /// Held by contact springs (grain–grain and grain–platen).
+    pub elastic_contacts: f64,
+    /// Potential energy in gravity, −Σ m g·x.
+    pub gravity: f64,
+    pub friction: f64,
+    pub damping: f64,
+    /// Energy the broken bonds held when they broke (the event totals).
+    pub held_by_broken_bonds: f64,
+    pub rupture: f64,
+    pub external_work: f64,
+    /// (kinetic + elastic + gravity + dissipated) − (initial total + external work).
+    pub balance_error: f64,
+}

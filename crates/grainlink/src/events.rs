@@ -1,0 +1,29 @@
+//! Events emitted by the engine.
+
+use crate::math::Vec2;
+use serde::Serialize;
+
+/// A bond broke (MODEL.md §4). Emitted by the rupture pass, in bond id order within a step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct BondBroken {
+    /// Simulated time at the end of the step (s).
+    pub time: f64,
+    pub step: u64,
+    pub bond_id: u64,
+    pub grain_i: u64,
+    pub grain_j: u64,
+    /// The bond's contact point X (m).
+    pub position: Vec2,
+    /// f_n (N), > 0 in traction.
+    pub normal_force: f64,
+    /// f_t (N).
+    pub tangential_force: f64,
+    /// M_γ (N·m).
+    pub moment: f64,
+    /// The criterion's terms (for the paraboloid: f_n/f_n^r, (f_t/f_t^r)², (M/M^r)²).
+    pub terms: [f64; 3],
+    /// ζ at rupture, ≥ 0.
+    pub zeta: f64,
+    /// Elastic energy the bond held when it broke (J).
+    pub energy: f64,
+}

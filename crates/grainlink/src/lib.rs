@@ -1,0 +1,31 @@
+//! grainlink: a discrete element engine for cohesive granular media.
+//!
+//! 2D discs glued by bonds that carry force and moment (Delenne, El Youssoufi
+//! & Bénet, C. R. Mécanique 330, 2002), broken by a rupture criterion, then
+//! touching and rubbing as frictional contacts. See `ARCHITECTURE.md` and
+//! `docs/theory.md` for the map from each equation to its code.
+
+pub mod bond;
+pub mod boundary;
+pub mod config;
+pub mod contact;
+pub mod detect;
+pub mod energy;
+pub mod error;
+pub mod events;
+pub mod integrate;
+pub mod math;
+pub mod rupture;
+pub mod sim;
+pub mod state;
+
+pub use bond::{BondLawKind, BondSpec, LinearElasticBrittle};
+pub use boundary::PlatenSpec;
+pub use config::Config;
+pub use contact::{ContactLawKind, CundallStrack, ViscousCoulomb};
+pub use error::{Error, Result};
+pub use events::BondBroken;
+pub use math::Vec2;
+pub use rupture::{CriterionKind, Paraboloid};
+pub use sim::Simulation;
+pub use state::GrainSpec;

@@ -1,0 +1,172 @@
+//! Grain state: an array per field, indexed by storage slot, with a stable id
+//! per grain (`id[slot]`) that outputs and bonds refer to.
+
+use crate::error::{Error, Result};
+use crate::math::{disc_inertia, disc_mass, Angular, Vec2};
+
+/// What the user gives to create one grain.
+#[derive(Clone, Debug)]
+pub struct GrainSpec {
+    /// Stable id, unique (any u64).
+    pub id: u64,
+    /// Centre (m).
+    pub position: Vec2,
+    /// Radius (m), > 0.
+    pub radius: f64,
+    /// Index into the material table.
+    pub material: usize,
+    /// Initial velocity (m/s).
+    pub velocity: Vec2,
+    /// Initial angular velocity (rad/s).
+    pub angular_velocity: Angular,
+    /// Translation driven (velocity prescribed, not integrated from forces).
+    pub fixed_translation: bool,
+    /// Rotation driven (angular velocity prescribed).
+    pub fixed_rotation: bool,
+}
+
+impl GrainSpec {
+    pub fn new(id: u64, position: Vec2, radius: f64) -> Self {
+        GrainSpec {
+            id,
+            position,
+            radius,
+            material: 0,
+            velocity: Vec2::ZERO,
+            angular_velocity: 0.0,
+            fixed_translation: false,
+            fixed_rotation: false,
+        }
+    }
+}
+
+/// All grains, one array per field (structure of arrays).
+#[derive(Clone, Debug, Default)]
+pub struct Grains {
+    pub id: Vec<u64>,
+    /// Centre (m).
+    pub position: Vec<Vec2>,
+    /// Velocity (m/s).
+    pub velocity: Vec<Vec2>,
+    /// Rotation since the reference state (rad).
+    pub angle: Vec<Angular>,
+    /// Angular velocity (rad/s).
+    pub angular_velocity: Vec<Angular>,
+    /// Force summed this step (N).
+    pub force: Vec<Vec2>,
+    /// Torque summed this step (N·m).
+    pub torque: Vec<Angular>,
+    /// Radius (m).
+    pub radius: Vec<f64>,
+    /// Mass (kg).
+    pub mass: Vec<f64>,
+    /// Moment of inertia (kg·m²).
+    pub inertia: Vec<f64>,
+    /// 1/m, 0 for a grain whose translation is driven (1/kg).
+    pub inv_mass: Vec<f64>,
+    /// 1/I, 0 for a grain whose rotation is driven (1/(kg·m²)).
+    pub inv_inertia: Vec<f64>,
+    /// Material index.
+    pub material: Vec<u16>,
+}
+
+impl Grains {
+    /// Builds the arrays, checking every value; mass and inertia from the
+    /// material density and the out-of-plane length (MODEL.md §1).
+    pub fn from_specs(specs: &[GrainSpec], densities: &[f64], length: f64) -> Result<Self> {
+        if !(length > 0.0 && length.is_finite()) {
+            return Err(Error::invalid("length", length, "a finite out-of-plane length > 0 (m)"));
+        }
+        let n = specs.len();
+        let mut g = Grains::default();
+        let mut seen = std::collections::HashSet::with_capacity(n);
+        for s in specs {
+            let who = format!("grain id {}", s.id);
+            if !seen.insert(s.id) {
+                return Err(Error::invalid("grain id", s.id, "ids unique among grains"));
+            }
+            if !(s.radius > 0.0 && s.radius.is_finite()) {
+                return Err(Error::invalid(format!("radius of {who}"), s.radius, "a finite radius > 0 (m)"));
+            }
+            if !s.position.is_finite() {
+                return Err(Error::invalid(
+                    format!("position of {who}"),
+                    format!("({}, {})", s.position.x, s.position.y),
+                    "finite coordinates (m)",
+                ));
+            }
+            if !s.velocity.is_finite() || !s.angular_velocity.is_finite() {
+                return Err(Error::invalid(format!("velocity of {who}"), format!("{:?}", s.velocity), "finite values"));
+            }
+            if s.material >= densities.len() {
+                return Err(Error::invalid(
+                    format!("material of {who}"),
+                    s.material,
+                    format!("an index below the number of materials ({})", densities.len()),
+                ));
+            }
+            let m = disc_mass(densities[s.material], s.radius, length);
+            let inertia = disc_inertia(m, s.radius);
+            g.id.push(s.id);
+            g.position.push(s.position);
+            g.velocity.push(s.velocity);
+            g.angle.push(0.0);
+            g.angular_velocity.push(s.angular_velocity);
+            g.force.push(Vec2::ZERO);
+            g.torque.push(0.0);
+            g.radius.push(s.radius);
+            g.mass.push(m);
+            g.inertia.push(inertia);
+            g.inv_mass.push(if s.fixed_translation { 0.0 } else { 1.0 / m });
+            g.inv_inertia.push(if s.fixed_rotation { 0.0 } else { 1.0 / inertia });
+            g.material.push(s.material as u16);
+        }
+        Ok(g)
+    }
+
+    pub fn len(&self) -> usize {
+        self.id.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.id.is_empty()
+    }
+
+    /// Kinetic energy, translation and rotation, of the grains that move
+    /// freely (J). Driven degrees of freedom carry no kinetic energy of the
+    /// system: their motion is imposed from outside.
+    pub fn kinetic_energy(&self) -> f64 {
+        let mut e = 0.0;
+        for k in 0..self.len() {
+            if self.inv_mass[k] > 0.0 {
+                e += 0.5 * self.mass[k] * self.velocity[k].norm2();
+            }
+            if self.inv_inertia[k] > 0.0 {
+                e += 0.5 * self.inertia[k] * self.angular_velocity[k] * self.angular_velocity[k];
+            }
+        }
+        e
+    }
+
+    /// Total linear momentum (kg·m/s) of all grains.
+    pub fn momentum(&self) -> Vec2 {
+        let mut p = Vec2::ZERO;
+        for k in 0..self.len() {
+            p += self.velocity[k] * self.mass[k];
+        }
+        p
+    }
+
+    /// Total angular momentum about the origin (kg·m²/s): Σ m x × v + I ω.
+    pub fn angular_momentum(&self) -> f64 {
+        let mut l = 0.0;
+        for k in 0..self.len() {
+            l += self.mass[k] * self.position[k].cross(self.velocity[k]) + self.inertia[k] * self.angular_velocity[k];
+        }
+        l
+    }
+
+    /// The slot of the grain with this id, if any (O(N); for set-up, not the loop).
+    pub fn slot_of(&self, id: u64) -> Option<usize> {
+        self.id.iter().position(|&x| x == id)
+    }
+}
