@@ -164,7 +164,7 @@ impl Simulation {
 
     /// Forces and torques at the current positions.
     fn compute_loads<B: BondLaw, C: ContactLaw>(&mut self, b: &B, c: &C) {
-        self.detect_contacts();
+        self.detect_contacts(c);
         self.clear_loads();
         self.bond_loads(b);
         self.contact_loads(c);
@@ -199,7 +199,10 @@ impl Simulation {
     }
 
     /// Cell-list search, then the pairs held by an intact bond are left out.
-    fn detect_contacts(&mut self) {
+    /// The tangential spring a contact still held when it opened is counted
+    /// as dissipated by friction (in continuous time it would have slipped
+    /// away as f_n → 0).
+    fn detect_contacts<C: ContactLaw>(&mut self, law: &C) {
         self.cells.find_pairs(&self.grains.position, &self.grains.radius, 0.0, &mut self.found);
         let (start, of, intact) = (&self.bond_start, &self.bonds_of, &self.bonds.intact);
         self.found.retain(|&(i, j)| {
@@ -207,8 +210,9 @@ impl Simulation {
                 .iter()
                 .any(|&(other, bond)| other == j && intact[bond as usize])
         });
-        self.contacts.update(&self.found);
-        self.platen_contacts.detect(&self.platens, &self.grains.position, &self.grains.radius);
+        let released = |m: f64| law.elastic_energy(0.0, m);
+        self.ledger.friction += self.contacts.update(&self.found, released);
+        self.ledger.friction += self.platen_contacts.detect(&self.platens, &self.grains.position, &self.grains.radius, released);
     }
 
     fn clear_loads(&mut self) {

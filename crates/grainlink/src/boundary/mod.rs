@@ -100,8 +100,9 @@ pub struct PlatenContacts {
 }
 
 impl PlatenContacts {
-    /// Finds every grain touching a platen (O(N) per platen) and carries the memories over.
-    pub fn detect(&mut self, platens: &[Platen], position: &[Vec2], radius: &[f64]) {
+    /// Finds every grain touching a platen (O(N) per platen) and carries the
+    /// memories over; returns the energy `released` by the contacts that ended (J).
+    pub fn detect(&mut self, platens: &[Platen], position: &[Vec2], radius: &[f64], released: impl Fn(f64) -> f64) -> f64 {
         self.found.clear();
         for (w, p) in platens.iter().enumerate() {
             for (k, (&c, &r)) in position.iter().zip(radius).enumerate() {
@@ -110,22 +111,18 @@ impl PlatenContacts {
                 }
             }
         }
-        std::mem::swap(&mut self.pairs, &mut self.old_pairs);
-        std::mem::swap(&mut self.memory, &mut self.old_memory);
-        self.pairs.clear();
-        self.memory.clear();
-        let mut k = 0;
-        for &p in &self.found {
-            while k < self.old_pairs.len() && self.old_pairs[k] < p {
-                k += 1;
-            }
-            let m = if k < self.old_pairs.len() && self.old_pairs[k] == p { self.old_memory[k] } else { 0.0 };
-            self.pairs.push(p);
-            self.memory.push(m);
-        }
+        let lost = crate::contact::carry_memory(
+            &self.found,
+            &mut self.pairs,
+            &mut self.memory,
+            &mut self.old_pairs,
+            &mut self.old_memory,
+            released,
+        );
         let n = self.pairs.len();
         self.kinematics.resize(n, ContactKinematics::default());
         self.loads.resize(n, ContactLoads::default());
         self.pair_load.resize(n, PairLoad::default());
+        lost
     }
 }

@@ -26,7 +26,10 @@ impl Default for CundallStrack {
 
 /// The elastic–frictional tangential force (Cundall & Strack 1979):
 /// trial f = k_t (s + v_t dt), projected on |f| ≤ μ f_n. Returns
-/// (force, new elongation, energy dissipated by sliding).
+/// (force, new elongation, energy dissipated by sliding). The dissipation is
+/// the step's slip times the mean of the old and new forces, ½ k_t (s + s')
+/// (s_trial − s'): what the trapezoidal work leaves once the spring's
+/// energy change is taken out.
 #[inline]
 pub fn elastic_frictional_force(stiffness: f64, friction: f64, normal_force: f64, elongation: f64, increment: f64) -> (f64, f64, f64) {
     let trial = elongation + increment;
@@ -37,7 +40,7 @@ pub fn elastic_frictional_force(stiffness: f64, friction: f64, normal_force: f64
     } else {
         let fc = cap.copysign(f);
         let s = fc / stiffness;
-        (fc, s, cap * (trial - s).abs())
+        (fc, s, 0.5 * stiffness * (elongation + s) * (trial - s))
     }
 }
 
@@ -88,6 +91,6 @@ mod tests {
         // 1 mm: capped at 60 N, the rest is dissipated.
         let (f, s, d) = elastic_frictional_force(4.2e6, 0.3, 200.0, 0.0, 1e-3);
         assert!((f - 60.0).abs() < 1e-9);
-        assert!((d - 60.0 * (1e-3 - s)).abs() < 1e-12);
+        assert!((d - 0.5 * 60.0 * (1e-3 - s)).abs() < 1e-12, "from rest the mean force is half the cap");
     }
 }

@@ -165,23 +165,51 @@ impl Contacts {
     /// Replaces the list by `found` (sorted, unique), carrying each pair's
     /// memory over when it was already in contact. Allocation-free once the
     /// buffers have grown to the largest list seen.
-    pub fn update(&mut self, found: &[(u32, u32)]) {
-        std::mem::swap(&mut self.pairs, &mut self.old_pairs);
-        std::mem::swap(&mut self.memory, &mut self.old_memory);
-        self.pairs.clear();
-        self.memory.clear();
-        let mut k = 0;
-        for &p in found {
-            while k < self.old_pairs.len() && self.old_pairs[k] < p {
-                k += 1;
-            }
-            let m = if k < self.old_pairs.len() && self.old_pairs[k] == p { self.old_memory[k] } else { 0.0 };
-            self.pairs.push(p);
-            self.memory.push(m);
-        }
+    /// Returns the energy `released(memory)` summed over the contacts that
+    /// ended (the tangential spring they still held, J).
+    pub fn update(&mut self, found: &[(u32, u32)], released: impl Fn(f64) -> f64) -> f64 {
+        let lost = carry_memory(found, &mut self.pairs, &mut self.memory, &mut self.old_pairs, &mut self.old_memory, released);
         let n = self.pairs.len();
         self.kinematics.resize(n, ContactKinematics::default());
         self.loads.resize(n, ContactLoads::default());
         self.pair_load.resize(n, PairLoad::default());
+        lost
     }
+}
+
+/// Replaces the list `pairs` by `found` (both sorted), carrying each pair's
+/// memory over when it was already there; returns the sum of `released` over
+/// the memories of pairs that ended. The old buffers are reused.
+pub fn carry_memory<P: Ord + Copy>(
+    found: &[P],
+    pairs: &mut Vec<P>,
+    memory: &mut Vec<f64>,
+    old_pairs: &mut Vec<P>,
+    old_memory: &mut Vec<f64>,
+    released: impl Fn(f64) -> f64,
+) -> f64 {
+    std::mem::swap(pairs, old_pairs);
+    std::mem::swap(memory, old_memory);
+    pairs.clear();
+    memory.clear();
+    let mut lost = 0.0;
+    let mut k = 0;
+    for &p in found {
+        while k < old_pairs.len() && old_pairs[k] < p {
+            lost += released(old_memory[k]);
+            k += 1;
+        }
+        let m = if k < old_pairs.len() && old_pairs[k] == p {
+            k += 1;
+            old_memory[k - 1]
+        } else {
+            0.0
+        };
+        pairs.push(p);
+        memory.push(m);
+    }
+    for &m in &old_memory[k..] {
+        lost += released(m);
+    }
+    lost
 }

@@ -1,0 +1,52 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use grainlink::{BondSpec, Config, GrainSpec, PlatenSpec, Simulation, Vec2};
+
+/// The paper's grain: an aluminium cylinder of diameter 8 mm (MODEL.md §1).
+pub const R: f64 = 0.004;
+
+/// Mass of the paper's grain: ρ π R² L (kg).
+pub fn paper_mass() -> f64 {
+    2700.0 * std::f64::consts::PI * R * R * 0.06
+}
+
+/// Two tangent discs along x, bonded; grain 1 at the origin.
+pub fn doublet(config: Config, hold_1: (bool, bool), hold_2: (bool, bool)) -> Simulation {
+    let mut a = GrainSpec::new(1, Vec2::new(0.0, 0.0), R);
+    let mut b = GrainSpec::new(2, Vec2::new(2.0 * R, 0.0), R);
+    (a.fixed_translation, a.fixed_rotation) = hold_1;
+    (b.fixed_translation, b.fixed_rotation) = hold_2;
+    Simulation::new(config, &[a, b], &[BondSpec { id: 1, grain_i: 1, grain_j: 2 }], &[], 1).unwrap()
+}
+
+/// A hexagonal patch of `rows` rows of `cols` tangent discs, every tangent pair bonded.
+pub fn hex_patch(rows: usize, cols: usize) -> (Vec<GrainSpec>, Vec<BondSpec>) {
+    let mut g = Vec::new();
+    for r in 0..rows {
+        for c in 0..cols {
+            let x = 2.0 * R * c as f64 + if r % 2 == 1 { R } else { 0.0 };
+            let y = R * 3f64.sqrt() * r as f64;
+            g.push(GrainSpec::new((r * cols + c + 1) as u64, Vec2::new(x, y + R), R));
+        }
+    }
+    let mut b = Vec::new();
+    for i in 0..g.len() {
+        for j in i + 1..g.len() {
+            if ((g[j].position - g[i].position).norm() - 2.0 * R).abs() < 1e-9 {
+                b.push(BondSpec { id: b.len() as u64 + 1, grain_i: g[i].id, grain_j: g[j].id });
+            }
+        }
+    }
+    (g, b)
+}
+
+/// Horizontal platens below and above the given grains (touching, no overlap).
+pub fn platens_around(g: &[GrainSpec], top_velocity: f64) -> Vec<PlatenSpec> {
+    let ymin = g.iter().map(|s| s.position.y - s.radius).fold(f64::INFINITY, f64::min);
+    let ymax = g.iter().map(|s| s.position.y + s.radius).fold(f64::NEG_INFINITY, f64::max);
+    vec![
+        PlatenSpec { point: Vec2::new(0.0, ymin), normal: Vec2::new(0.0, 1.0), velocity: Vec2::ZERO, material: 0 },
+        PlatenSpec { point: Vec2::new(0.0, ymax), normal: Vec2::new(0.0, -1.0), velocity: Vec2::new(0.0, -top_velocity), material: 0 },
+    ]
+}
