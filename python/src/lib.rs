@@ -1,1 +1,312 @@
+//! Thin PyO3 glue over the grainlink engine: type conversion and numpy
+//! arrays, nothing else. The physics lives in `crates/grainlink`.
 
+use grainlink::{BondSpec, Config, Error, GrainSpec, PlatenSpec, Simulation, Vec2};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+
+create_exception!(_core, InputError, PyValueError, "Bad input: the message names the field or grain, the value and what was expected.");
+create_exception!(_core, SimulationError, PyRuntimeError, "The run became unphysical (non-finite state); the message names the grain.");
+
+fn to_py(e: Error) -> PyErr {
+    match e {
+        Error::NonFinite { .. } => SimulationError::new_err(e.to_string()),
+        _ => InputError::new_err(e.to_string()),
+    }
+}
+
+fn vec2s(a: &PyReadonlyArray2<f64>, name: &str, n: usize) -> PyResult<Vec<Vec2>> {
+    let v = a.as_array();
+    if v.shape() != [n, 2] {
+        return Err(InputError::new_err(format!("invalid {name}: got shape {:?}, expected ({n}, 2)", v.shape())));
+    }
+    Ok(v.rows().into_iter().map(|r| Vec2::new(r[0], r[1])).collect())
+}
+
+fn vec2_array<'py>(py: Python<'py>, v: impl ExactSizeIterator<Item = Vec2>) -> Bound<'py, PyArray2<f64>> {
+    let n = v.len();
+    let flat: Vec<f64> = v.flat_map(|p| [p.x, p.y]).collect();
+    Array2::from_shape_vec((n, 2), flat).expect("shape").into_pyarray(py)
+}
+
+fn check_len(name: &str, got: usize, n: usize) -> PyResult<()> {
+    if got != n {
+        return Err(InputError::new_err(format!("invalid {name}: got {got} values, expected {n} (one per grain)")));
+    }
+    Ok(())
+}
+
+/// The engine: grains, bonds, platens and the laws, advanced in steps.
+#[pyclass(module = "grainlink._core")]
+struct Engine {
+    sim: Simulation,
+}
+
+#[pymethods]
+impl Engine {
+    /// Builds the engine. Arrays are per grain (N) or per platen (P); bonds
+    /// is an (M, 3) array of (bond id, grain id i, grain id j).
+    #[new]
+    #[pyo3(signature = (config_json, ids, positions, radii, materials, velocities, angular_velocities, fixed_translation, fixed_rotation, bonds, platen_points, platen_normals, platen_velocities, platen_materials, threads=1))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        config_json: &str,
+        ids: PyReadonlyArray1<u64>,
+        positions: PyReadonlyArray2<f64>,
+        radii: PyReadonlyArray1<f64>,
+        materials: PyReadonlyArray1<i64>,
+        velocities: PyReadonlyArray2<f64>,
+        angular_velocities: PyReadonlyArray1<f64>,
+        fixed_translation: PyReadonlyArray1<bool>,
+        fixed_rotation: PyReadonlyArray1<bool>,
+        bonds: PyReadonlyArray2<u64>,
+        platen_points: PyReadonlyArray2<f64>,
+        platen_normals: PyReadonlyArray2<f64>,
+        platen_velocities: PyReadonlyArray2<f64>,
+        platen_materials: PyReadonlyArray1<i64>,
+        threads: usize,
+    ) -> PyResult<Self> {
+        let config = Config::from_json(config_json).map_err(to_py)?;
+        let ids = ids.as_array();
+        let n = ids.len();
+        let pos = vec2s(&positions, "positions", n)?;
+        let vel = vec2s(&velocities, "velocities", n)?;
+        let (radii, materials, w, ft, fr) =
+            (radii.as_array(), materials.as_array(), angular_velocities.as_array(), fixed_translation.as_array(), fixed_rotation.as_array());
+        for (name, len) in [("radii", radii.len()), ("materials", materials.len()), ("angular_velocities", w.len()), ("fixed_translation", ft.len()), ("fixed_rotation", fr.len())] {
+            check_len(name, len, n)?;
+        }
+        let mut grains = Vec::with_capacity(n);
+        for k in 0..n {
+            if materials[k] < 0 {
+                return Err(InputError::new_err(format!("invalid material of grain id {}: got {}, expected an index ≥ 0", ids[k], materials[k])));
+            }
+            grains.push(GrainSpec {
+                id: ids[k],
+                position: pos[k],
+                radius: radii[k],
+                material: materials[k] as usize,
+                velocity: vel[k],
+                angular_velocity: w[k],
+                fixed_translation: ft[k],
+                fixed_rotation: fr[k],
+            });
+        }
+        let b = bonds.as_array();
+        if b.ncols() != 3 && b.nrows() > 0 {
+            return Err(InputError::new_err(format!("invalid bonds: got shape {:?}, expected (M, 3): bond id, grain id i, grain id j", b.shape())));
+        }
+        let bonds: Vec<BondSpec> = b.rows().into_iter().map(|r| BondSpec { id: r[0], grain_i: r[1], grain_j: r[2] }).collect();
+        let np = platen_materials.as_array().len();
+        let (pp, pn, pv) = (vec2s(&platen_points, "platen_points", np)?, vec2s(&platen_normals, "platen_normals", np)?, vec2s(&platen_velocities, "platen_velocities", np)?);
+        let pm = platen_materials.as_array();
+        let mut platens = Vec::with_capacity(np);
+        for k in 0..np {
+            if pm[k] < 0 {
+                return Err(InputError::new_err(format!("invalid material of platen {k}: got {}, expected an index ≥ 0", pm[k])));
+            }
+            platens.push(PlatenSpec { point: pp[k], normal: pn[k], velocity: pv[k], material: pm[k] as usize });
+        }
+        let sim = Simulation::new(config, &grains, &bonds, &platens, threads).map_err(to_py)?;
+        Ok(Engine { sim })
+    }
+
+    /// Advances `steps` steps, without holding the interpreter.
+    fn run(&mut self, py: Python<'_>, steps: u64) -> PyResult<()> {
+        let sim = &mut self.sim;
+        py.detach(|| sim.run(steps)).map_err(to_py)
+    }
+
+    /// Simulated time (s).
+    #[getter]
+    fn time(&self) -> f64 {
+        self.sim.time
+    }
+    /// Steps done.
+    #[getter]
+    fn step(&self) -> u64 {
+        self.sim.step
+    }
+    /// Time step (s).
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.sim.dt
+    }
+    /// Critical time step of the stiffest spring (s).
+    #[getter]
+    fn critical_dt(&self) -> f64 {
+        self.sim.critical_dt
+    }
+    /// The resolved config, as JSON.
+    #[getter]
+    fn config_json(&self) -> String {
+        serde_json::to_string(&self.sim.config).expect("config serialises")
+    }
+
+    fn ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
+        PyArray1::from_slice(py, &self.sim.grains.id)
+    }
+    fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        vec2_array(py, self.sim.grains.position.iter().copied())
+    }
+    fn velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        vec2_array(py, self.sim.grains.velocity.iter().copied())
+    }
+    fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        vec2_array(py, self.sim.grains.force.iter().copied())
+    }
+    fn angles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.sim.grains.angle)
+    }
+    fn angular_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.sim.grains.angular_velocity)
+    }
+    fn torques<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.sim.grains.torque)
+    }
+    fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.sim.grains.radius)
+    }
+    fn masses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.sim.grains.mass)
+    }
+
+    fn bond_ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
+        PyArray1::from_slice(py, &self.sim.bonds.id)
+    }
+    /// (M, 2) grain ids of each bond.
+    fn bond_grains<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<u64>> {
+        let (b, g) = (&self.sim.bonds, &self.sim.grains);
+        let flat: Vec<u64> = (0..b.len()).flat_map(|k| [g.id[b.i[k] as usize], g.id[b.j[k] as usize]]).collect();
+        Array2::from_shape_vec((b.len(), 2), flat).expect("shape").into_pyarray(py)
+    }
+    fn bond_intact<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        PyArray1::from_slice(py, &self.sim.bonds.intact)
+    }
+    /// (M, 3): f_n (N), f_t (N), M_γ (N·m) at the last step.
+    fn bond_loads<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let l = &self.sim.bonds.loads;
+        let flat: Vec<f64> = l.iter().flat_map(|x| [x.normal_force, x.tangential_force, x.moment]).collect();
+        Array2::from_shape_vec((l.len(), 3), flat).expect("shape").into_pyarray(py)
+    }
+    /// (M, 3): d_n (m), d_t (m), γ (rad) now.
+    fn bond_kinematics<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let b = &self.sim.bonds;
+        let flat: Vec<f64> = (0..b.len())
+            .flat_map(|k| {
+                let x = b.kinematics_of(k, &self.sim.grains);
+                [x.normal_displacement, x.tangential_displacement, x.rotation]
+            })
+            .collect();
+        Array2::from_shape_vec((b.len(), 3), flat).expect("shape").into_pyarray(py)
+    }
+    /// (C, 2) grain ids of the grain–grain contacts now.
+    fn contact_grains<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<u64>> {
+        let (c, g) = (&self.sim.contacts, &self.sim.grains);
+        let flat: Vec<u64> = c.pairs.iter().flat_map(|&(i, j)| [g.id[i as usize], g.id[j as usize]]).collect();
+        Array2::from_shape_vec((c.len(), 2), flat).expect("shape").into_pyarray(py)
+    }
+    /// (C, 2): repulsion f_n ≥ 0 (N) and friction f_t (N) of each contact.
+    fn contact_loads<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let c = &self.sim.contacts;
+        let flat: Vec<f64> = c.loads.iter().flat_map(|l| [l.normal_force, l.tangential_force]).collect();
+        Array2::from_shape_vec((c.len(), 2), flat).expect("shape").into_pyarray(py)
+    }
+    /// (P, 2) force the grains exert on each platen (N).
+    fn platen_forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        vec2_array(py, self.sim.platens.iter().map(|p| p.force))
+    }
+    /// (P, 2) travel of each platen since the start (m).
+    fn platen_displacements<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        vec2_array(py, self.sim.platens.iter().map(|p| p.displacement))
+    }
+    /// (P, 2) current point of each platen (m).
+    fn platen_points<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        vec2_array(py, self.sim.platens.iter().map(|p| p.point))
+    }
+    /// Compressive force on each platen (N), > 0 when the sample is squeezed.
+    fn platen_normal_forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v: Vec<f64> = self.sim.platens.iter().map(|p| p.normal_force()).collect();
+        PyArray1::from_vec(py, v)
+    }
+    fn set_platen_velocity(&mut self, platen: usize, vx: f64, vy: f64) -> PyResult<()> {
+        self.sim.set_platen_velocity(platen, Vec2::new(vx, vy)).map_err(to_py)
+    }
+    /// Sets a grain's velocity (m/s) and angular velocity (rad/s); for a
+    /// driven grain this is its prescribed motion.
+    fn set_grain_velocity(&mut self, id: u64, vx: f64, vy: f64, angular: f64) -> PyResult<()> {
+        let k = self.sim.grains.slot_of(id).ok_or_else(|| InputError::new_err(format!("invalid grain id: got {id}, expected the id of an existing grain")))?;
+        if !(vx.is_finite() && vy.is_finite() && angular.is_finite()) {
+            return Err(InputError::new_err(format!("invalid velocity of grain id {id}: got ({vx}, {vy}, {angular}), expected finite values")));
+        }
+        self.sim.grains.velocity[k] = Vec2::new(vx, vy);
+        self.sim.grains.angular_velocity[k] = angular;
+        Ok(())
+    }
+    /// Rupture events from index `start` on, as JSON (a list of objects).
+    #[pyo3(signature = (start=0))]
+    fn events_json(&self, start: usize) -> String {
+        let e = &self.sim.events;
+        serde_json::to_string(&e[start.min(e.len())..]).expect("events serialise")
+    }
+    fn event_count(&self) -> usize {
+        self.sim.events.len()
+    }
+    fn broken_count(&self) -> usize {
+        self.sim.bonds.len() - self.sim.bonds.intact_count()
+    }
+    /// Every energy (J) and the balance error, as JSON.
+    fn energy_json(&self) -> String {
+        serde_json::to_string(&self.sim.energy()).expect("energy serialises")
+    }
+    fn kinetic_to_elastic(&self) -> f64 {
+        self.sim.kinetic_to_elastic()
+    }
+}
+
+/// Every pair (i, j), i < j (row indices), of discs closer than `margin`
+/// (m): |C_iC_j| < R_i + R_j + margin. O(N) cell-list search.
+#[pyfunction]
+fn find_pairs<'py>(py: Python<'py>, positions: PyReadonlyArray2<f64>, radii: PyReadonlyArray1<f64>, margin: f64) -> PyResult<Bound<'py, PyArray2<u32>>> {
+    let r = radii.as_array().to_vec();
+    let p = vec2s(&positions, "positions", r.len())?;
+    let mut out = Vec::new();
+    grainlink::detect::CellList::default().find_pairs(&p, &r, margin, &mut out);
+    let flat: Vec<u32> = out.iter().flat_map(|&(i, j)| [i, j]).collect();
+    Ok(Array2::from_shape_vec((out.len(), 2), flat).expect("shape").into_pyarray(py))
+}
+
+/// The JSON schema of the engine config (every parameter, its doc and default).
+#[pyfunction]
+fn config_schema() -> String {
+    grainlink::config::config_schema()
+}
+
+/// The default config, as JSON.
+#[pyfunction]
+fn default_config() -> String {
+    serde_json::to_string(&Config::default()).expect("config serialises")
+}
+
+/// Validates a config given as JSON and returns it resolved with defaults.
+#[pyfunction]
+fn resolve_config(config_json: &str) -> PyResult<String> {
+    let c = Config::from_json(config_json).map_err(to_py)?;
+    Ok(serde_json::to_string(&c).expect("config serialises"))
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Engine>()?;
+    m.add_function(wrap_pyfunction!(config_schema, m)?)?;
+    m.add_function(wrap_pyfunction!(find_pairs, m)?)?;
+    m.add_function(wrap_pyfunction!(default_config, m)?)?;
+    m.add_function(wrap_pyfunction!(resolve_config, m)?)?;
+    m.add("InputError", m.py().get_type::<InputError>())?;
+    m.add("SimulationError", m.py().get_type::<SimulationError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

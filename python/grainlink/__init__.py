@@ -1,0 +1,25 @@
+"""grainlink: discrete element simulation of cohesive granular media.
+
+Discs glued by bonds that carry force and moment (Delenne, El Youssoufi &
+Bénet, C. R. Mécanique 330, 2002), broken by a rupture criterion, then
+touching and rubbing as frictional contacts. All quantities are SI.
+"""
+
+from grainlink._core import InputError, SimulationError, __version__
+from grainlink import laws
+from grainlink.sample import Platen, Sample
+from grainlink.simulation import BondBroken, Energy, Simulation
+from grainlink import samples
+
+__all__ = [
+    "BondBroken",
+    "Energy",
+    "InputError",
+    "Platen",
+    "Sample",
+    "Simulation",
+    "SimulationError",
+    "laws",
+    "samples",
+    "__version__",
+]

@@ -1,0 +1,109 @@
+"""The ``grainlink`` command line. Bad input exits with code 2 and a message
+naming the field, the value and what was expected; nothing is written."""
+
+from __future__ import annotations
+
+import sys
+from enum import Enum
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+import grainlink
+from grainlink._core import InputError, SimulationError
+
+app = typer.Typer(
+    name="grainlink",
+    help="Discrete element simulation of cohesive granular media (bonded discs, rupture, contact, friction). SI units.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+class ContactLawName(str, Enum):
+    viscous_coulomb = "viscous_coulomb"
+    cundall_strack = "cundall_strack"
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"grainlink {grainlink.__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version and exit."),
+) -> None:
+    """grainlink: bonded granular media by the discrete element method."""
+
+
+def _fail(e: Exception) -> None:
+    typer.echo(f"grainlink: error: {e}", err=True)
+    raise typer.Exit(code=2)
+
+
+@app.command()
+def compress(
+    out: Path = typer.Option(..., "--out", help="Folder to write curve.csv, summary.json and curve.png into."),
+    defect: Optional[int] = typer.Option(None, "--defect", help="Disc number (1-33) to remove; the paper used 12, 13, 18, 19."),
+    platen_friction: float = typer.Option(0.3, "--platen-friction", help="Friction coefficient μ between grains and platens."),
+    grain_friction: float = typer.Option(0.3, "--grain-friction", help="Friction coefficient μ between grains."),
+    speed: float = typer.Option(0.01, "--speed", help="Velocity of the upper platen (m/s)."),
+    contact_law: ContactLawName = typer.Option(ContactLawName.viscous_coulomb, "--contact-law", help="Friction law: the paper's force-velocity form, or the elastic-frictional spring."),
+    damping: float = typer.Option(0.7, "--damping", help="Local damping coefficient α of grain motion, in [0, 1)."),
+    max_displacement: float = typer.Option(2e-3, "--max-displacement", help="Stop at this platen travel (m) if ruin has not come."),
+    quiet: bool = typer.Option(False, "--quiet", help="No progress display."),
+) -> None:
+    """Compress the paper's 33-disc sample between rigid platens at constant
+    velocity until ruin (force below 20% of its peak after a rupture)."""
+    from grainlink.compression import CompressionSettings, compress as run_compression, write_compression
+
+    try:
+        sample = grainlink.samples.delenne2002(defect)
+        law = grainlink.laws.CundallStrack() if contact_law is ContactLawName.cundall_strack else grainlink.laws.ViscousCoulomb()
+        settings = CompressionSettings(
+            speed=speed,
+            platen_friction=platen_friction,
+            grain_friction=grain_friction,
+            contact_law=law,
+            local_damping=damping,
+            max_displacement=max_displacement,
+        )
+        bar = None
+        if not quiet and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            bar = tqdm(total=round(max_displacement * 1e6), unit="µm", desc="platen travel", file=sys.stderr)
+
+        def progress(d: float, f: float, b: int) -> None:
+            if bar is not None:
+                bar.n = round(d * 1e6)
+                bar.set_postfix(force=f"{f / 1e3:.2f} kN", broken=b, refresh=False)
+                bar.refresh()
+
+        result = run_compression(sample, settings, progress=progress)
+        if bar is not None:
+            bar.close()
+    except (InputError, SimulationError) as e:
+        _fail(e)
+    title = f"delenne2002, defect {defect}" if defect else "delenne2002, intact"
+    paths = write_compression(result, out, title)
+    s = result.summary
+    typer.echo(
+        f"{title}: peak {s['peak_force_N']:.1f} N at {s['displacement_at_peak_m'] * 1e3:.4f} mm, "
+        f"initial stiffness {s['stiffness_N_per_m']:.4e} N/m, {s['broken_bonds']}/{s['bonds']} bonds broken, "
+        f"{s['steps']} steps in {s['wall_time_s']:.2f} s"
+    )
+    for name, p in paths.items():
+        typer.echo(f"  {name}: {p}")
+
+
+def main() -> None:
+    app()
+
+
+if __name__ == "__main__":
+    main()

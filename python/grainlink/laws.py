@@ -1,0 +1,104 @@
+"""Bond laws, rupture criteria and contact laws as typed objects.
+
+The classes are made from the engine's own schema (the Rust structs are the
+one declaration of every parameter): each has the parameters of its law with
+their defaults, units and docs, validates names on construction, and
+serialises to the tagged dict used by the engine and scenario files,
+``{"type": "linear_elastic_brittle", "tensile_stiffness": 10.8e6, ...}``.
+
+Bond laws: ``LinearElasticBrittle``. Criteria: ``Paraboloid``. Contact laws:
+``ViscousCoulomb`` (the paper's), ``CundallStrack``.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+from typing import Any
+
+from grainlink import _core
+from grainlink._core import InputError
+
+_SCHEMA = json.loads(_core.config_schema())
+#: family name in the config -> name of its tagged enum in the schema
+FAMILIES = {"bond_law": "BondLawKind", "criterion": "CriterionKind", "contact_law": "ContactLawKind"}
+
+
+class Law:
+    """Base of every law: a ``type`` tag and named float parameters."""
+
+    type: str = ""
+    family: str = ""
+    _fields: dict[str, dict[str, Any]] = {}
+
+    def __init__(self, **params: float) -> None:
+        for name in params:
+            if name not in self._fields:
+                near = difflib.get_close_matches(name, list(self._fields), n=1)
+                hint = f"; did you mean {near[0]!r}?" if near else ""
+                raise InputError(
+                    f"invalid {self.family}.{name}: {self.type} has no parameter {name!r}{hint} "
+                    f"(expected one of {', '.join(self._fields)})"
+                )
+        for name, spec in self._fields.items():
+            value = params.get(name, spec.get("default"))
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise InputError(f"invalid {self.family}.{name}: got {value!r}, expected a number") from None
+            setattr(self, name, value)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The tagged dict the engine and scenario files use."""
+        return {"type": self.type, **{n: getattr(self, n) for n in self._fields}}
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{n}={getattr(self, n)!r}" for n in self._fields)
+        return f"{type(self).__name__}({args})"
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Law) and self.to_dict() == other.to_dict()
+
+
+def _camel(tag: str) -> str:
+    return "".join(part.capitalize() for part in tag.split("_"))
+
+
+def _make_classes() -> dict[str, type[Law]]:
+    classes: dict[str, type[Law]] = {}
+    for family, enum in FAMILIES.items():
+        for variant in _SCHEMA["$defs"][enum]["oneOf"]:
+            props = dict(variant["properties"])
+            tag = props.pop("type")["const"]
+            fields = {k: v for k, v in sorted(props.items())}
+            doc = variant.get("description", "") + "\n\nParameters (SI):\n" + "\n".join(
+                f"    {k} (default {v.get('default')}): {' '.join(v.get('description', '').split())}"
+                for k, v in fields.items()
+            )
+            cls = type(_camel(tag), (Law,), {"type": tag, "family": family, "_fields": fields, "__doc__": doc})
+            classes[cls.__name__] = cls
+    return classes
+
+
+_CLASSES = _make_classes()
+globals().update(_CLASSES)
+__all__ = ["Law", "from_dict", *_CLASSES]
+
+
+def by_family(family: str) -> list[type[Law]]:
+    """The law classes of one family (``bond_law``, ``criterion``, ``contact_law``)."""
+    return [c for c in _CLASSES.values() if c.family == family]
+
+
+def from_dict(family: str, d: dict[str, Any]) -> Law:
+    """Builds a law from its tagged dict, with a clear error for an unknown ``type``."""
+    if family not in FAMILIES:
+        raise InputError(f"invalid law family: got {family!r}, expected one of {', '.join(FAMILIES)}")
+    d = dict(d)
+    tag = d.pop("type", None)
+    known = {c.type: c for c in by_family(family)}
+    if tag not in known:
+        near = difflib.get_close_matches(str(tag), list(known), n=1)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        raise InputError(f"invalid {family}.type: got {tag!r}, expected one of {', '.join(known)}{hint}")
+    return known[tag](**d)

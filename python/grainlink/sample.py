@@ -1,0 +1,129 @@
+"""A sample: grains (centres, radii, ids, materials), bonds, and platens."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from grainlink import _core
+from grainlink._core import InputError
+
+
+@dataclass
+class Platen:
+    """A rigid straight platen.
+
+    point: a point of its surface (m); normal: unit normal pointing into the
+    sample; velocity: prescribed velocity (m/s); material: material index.
+    """
+
+    point: tuple[float, float]
+    normal: tuple[float, float]
+    velocity: tuple[float, float] = (0.0, 0.0)
+    material: int = 0
+
+
+@dataclass
+class Sample:
+    """Grains and their bonds in the reference state.
+
+    positions: (N, 2) centres (m); radii: (N,) radii (m); ids: (N,) stable
+    integer ids; materials: (N,) material indices; bonds: (M, 3) rows of
+    (bond id, grain id i, grain id j); fixed_translation / fixed_rotation:
+    (N,) booleans for driven degrees of freedom.
+    """
+
+    positions: np.ndarray
+    radii: np.ndarray
+    ids: np.ndarray
+    bonds: np.ndarray
+    materials: np.ndarray = field(default=None)  # type: ignore[assignment]
+    fixed_translation: np.ndarray = field(default=None)  # type: ignore[assignment]
+    fixed_rotation: np.ndarray = field(default=None)  # type: ignore[assignment]
+    velocities: np.ndarray = field(default=None)  # type: ignore[assignment]
+    angular_velocities: np.ndarray = field(default=None)  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        self.positions = np.ascontiguousarray(self.positions, dtype=np.float64).reshape(-1, 2)
+        n = len(self.positions)
+        self.radii = np.ascontiguousarray(self.radii, dtype=np.float64).reshape(n)
+        self.ids = np.ascontiguousarray(self.ids, dtype=np.uint64).reshape(n)
+        self.bonds = np.ascontiguousarray(self.bonds, dtype=np.uint64).reshape(-1, 3)
+        defaults = {
+            "materials": (np.zeros(n, dtype=np.int64), np.int64),
+            "fixed_translation": (np.zeros(n, dtype=bool), bool),
+            "fixed_rotation": (np.zeros(n, dtype=bool), bool),
+            "velocities": (np.zeros((n, 2)), np.float64),
+            "angular_velocities": (np.zeros(n), np.float64),
+        }
+        for name, (default, dtype) in defaults.items():
+            value = getattr(self, name)
+            arr = default if value is None else np.ascontiguousarray(value, dtype=dtype)
+            if arr.shape != default.shape:
+                raise InputError(f"invalid {name}: got shape {arr.shape}, expected {default.shape}")
+            setattr(self, name, arr)
+
+    @classmethod
+    def from_arrays(
+        cls,
+        positions,
+        radii,
+        ids=None,
+        bonds="contacts",
+        gap_tolerance: float = 1e-9,
+        **kwargs,
+    ) -> "Sample":
+        """A sample from centres (m) and radii (m).
+
+        bonds: ``"contacts"`` bonds every pair whose gap |C_iC_j| − (R_i + R_j)
+        lies within ±gap_tolerance (m); an (M, 2) array of grain id pairs or
+        (M, 3) of (bond id, i, j) gives them explicitly; None makes none.
+        ids default to 1..N.
+        """
+        positions = np.ascontiguousarray(positions, dtype=np.float64)
+        radii = np.ascontiguousarray(radii, dtype=np.float64)
+        if positions.ndim != 2 or positions.shape[1] != 2:
+            raise InputError(f"invalid positions: got shape {positions.shape}, expected (N, 2)")
+        if radii.shape != (len(positions),):
+            raise InputError(f"invalid radii: got shape {radii.shape}, expected ({len(positions)},)")
+        ids = np.arange(1, len(positions) + 1, dtype=np.uint64) if ids is None else np.asarray(ids, dtype=np.uint64)
+        if isinstance(bonds, str):
+            if bonds != "contacts":
+                raise InputError(f"invalid bonds: got {bonds!r}, expected 'contacts', an array or None")
+            pairs = bonds_at_contacts(positions, radii, gap_tolerance)
+            table = np.column_stack([np.arange(1, len(pairs) + 1, dtype=np.uint64), ids[pairs[:, 0]], ids[pairs[:, 1]]])
+        elif bonds is None:
+            table = np.zeros((0, 3), dtype=np.uint64)
+        else:
+            b = np.asarray(bonds, dtype=np.uint64)
+            if b.ndim == 2 and b.shape[1] == 2:
+                table = np.column_stack([np.arange(1, len(b) + 1, dtype=np.uint64), b])
+            elif b.ndim == 2 and b.shape[1] == 3:
+                table = b
+            else:
+                raise InputError(f"invalid bonds: got shape {b.shape}, expected (M, 2) grain id pairs or (M, 3) (id, i, j)")
+        return cls(positions=positions, radii=radii, ids=ids, bonds=table, **kwargs)
+
+    def __len__(self) -> int:
+        return len(self.positions)
+
+    def slot(self, grain_id: int) -> int:
+        """Row of the grain with this id."""
+        rows = np.flatnonzero(self.ids == grain_id)
+        if len(rows) != 1:
+            raise InputError(f"invalid grain id: got {grain_id}, expected the id of one grain of the sample")
+        return int(rows[0])
+
+
+def bonds_at_contacts(positions: np.ndarray, radii: np.ndarray, gap_tolerance: float) -> np.ndarray:
+    """Row pairs (i, j), i < j, whose gap |C_iC_j| − (R_i + R_j) is within
+    ±gap_tolerance (m). O(N) by the engine's cell list."""
+    if not gap_tolerance >= 0:
+        raise InputError(f"invalid gap_tolerance: got {gap_tolerance}, expected a distance ≥ 0 (m)")
+    pairs = _core.find_pairs(positions, radii, float(gap_tolerance)).astype(np.int64)
+    if len(pairs) == 0:
+        return pairs.reshape(0, 2)
+    d = np.linalg.norm(positions[pairs[:, 1]] - positions[pairs[:, 0]], axis=1)
+    gap = d - radii[pairs[:, 0]] - radii[pairs[:, 1]]
+    return pairs[np.abs(gap) <= gap_tolerance]

@@ -1,0 +1,85 @@
+"""Sample generators.
+
+``delenne2002`` builds the paper's 33-cylinder sample as MODEL.md §7
+decides (the figure is not in the text we have): six rows, bottom to top,
+alternating 6 and 5 tangent discs of diameter 8 mm on a triangular lattice;
+discs numbered 1 to 33 row by row from the bottom, left to right; every
+tangent pair bonded (77 bonds). Layout and numbering are parameters.
+"""
+
+from __future__ import annotations
+
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from grainlink._core import InputError
+from grainlink.sample import Platen, Sample
+
+#: The paper's sample: rows of 6 and 5 discs, bottom to top (MODEL.md §7).
+DELENNE2002_ROWS = (6, 5, 6, 5, 6, 5)
+#: The paper's cylinders: diameter 8 mm (MODEL.md §1).
+DELENNE2002_RADIUS = 0.004
+#: The defects of the paper's second series (Fig. 6(b)).
+DELENNE2002_DEFECTS = (12, 13, 18, 19)
+
+
+def triangular_rows(rows: Sequence[int], radius: float, shifted: Sequence[bool] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Centres of tangent discs on a triangular lattice, row by row.
+
+    rows: number of discs in each row, bottom to top; shifted: whether each
+    row starts half a spacing (one radius) to the right; default: rows with
+    fewer discs than the first are shifted. Returns (centres (N, 2) m,
+    numbers (N,)) with discs numbered from 1 row by row from the bottom, left
+    to right; the lowest disc touches y = 0 and the leftmost x = 0.
+    """
+    if not radius > 0:
+        raise InputError(f"invalid radius: got {radius}, expected a radius > 0 (m)")
+    rows = [int(n) for n in rows]
+    if not rows or min(rows) < 1:
+        raise InputError(f"invalid rows: got {rows}, expected a non-empty list of counts ≥ 1")
+    if shifted is None:
+        shifted = [n < rows[0] for n in rows]
+    if len(shifted) != len(rows):
+        raise InputError(f"invalid shifted: got {len(shifted)} values, expected one per row ({len(rows)})")
+    pitch = 2.0 * radius
+    rise = radius * np.sqrt(3.0)
+    centres = []
+    for r, (n, s) in enumerate(zip(rows, shifted)):
+        x0 = radius + (radius if s else 0.0)
+        for c in range(n):
+            centres.append((x0 + c * pitch, radius + r * rise))
+    return np.array(centres, dtype=np.float64), np.arange(1, len(centres) + 1, dtype=np.uint64)
+
+
+def delenne2002(
+    defect: int | Iterable[int] | None = None,
+    *,
+    rows: Sequence[int] = DELENNE2002_ROWS,
+    radius: float = DELENNE2002_RADIUS,
+    shifted: Sequence[bool] | None = None,
+    gap_tolerance: float = 1e-9,
+) -> Sample:
+    """The paper's 33-disc sample (MODEL.md §7), with the discs numbered in
+    ``defect`` removed (the paper: 12, 13, 18 or 19). Grain ids are the disc
+    numbers; every tangent pair of the remaining discs is bonded."""
+    centres, numbers = triangular_rows(rows, radius, shifted)
+    removed = [] if defect is None else ([defect] if np.isscalar(defect) else list(defect))
+    n = len(numbers)
+    for d in removed:
+        if not (isinstance(d, (int, np.integer)) and 1 <= d <= n):
+            raise InputError(f"invalid defect: got {d!r}, expected a disc number from 1 to {n}")
+    keep = ~np.isin(numbers, np.array(removed, dtype=np.uint64))
+    return Sample.from_arrays(centres[keep], np.full(int(keep.sum()), radius), ids=numbers[keep], bonds="contacts", gap_tolerance=gap_tolerance)
+
+
+def platens_around(sample: Sample, top_velocity: float = 0.0, material: int = 0) -> list[Platen]:
+    """Two horizontal platens touching the sample (no overlap): the lower one
+    fixed, the upper one moving down at ``top_velocity`` (m/s). Index 0 is the
+    lower platen, 1 the upper."""
+    low = float(np.min(sample.positions[:, 1] - sample.radii))
+    high = float(np.max(sample.positions[:, 1] + sample.radii))
+    return [
+        Platen(point=(0.0, low), normal=(0.0, 1.0), velocity=(0.0, 0.0), material=material),
+        Platen(point=(0.0, high), normal=(0.0, -1.0), velocity=(0.0, -float(top_velocity)), material=material),
+    ]

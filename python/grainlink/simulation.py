@@ -1,0 +1,299 @@
+"""The Simulation: owns the engine, exposes its state as numpy arrays."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, fields
+from typing import Callable, Sequence
+
+import numpy as np
+
+from grainlink import _core, laws
+from grainlink._core import InputError
+from grainlink.sample import Platen, Sample
+
+
+@dataclass(frozen=True)
+class BondBroken:
+    """A rupture event (MODEL.md §4). SI units."""
+
+    time: float  #: simulated time at the end of the step (s)
+    step: int
+    bond_id: int
+    grain_i: int
+    grain_j: int
+    position: tuple[float, float]  #: the bond's contact point (m)
+    normal_force: float  #: f_n (N), > 0 in traction
+    tangential_force: float  #: f_t (N)
+    moment: float  #: M_γ (N·m)
+    terms: tuple[float, float, float]  #: the criterion's terms (paraboloid: f_n/f_n^r, (f_t/f_t^r)², (M/M^r)²)
+    zeta: float  #: ζ at rupture, ≥ 0
+    energy: float  #: elastic energy the bond held (J)
+
+    @classmethod
+    def from_json(cls, d: dict) -> "BondBroken":
+        d = dict(d)
+        d["position"] = (d["position"]["x"], d["position"]["y"])
+        d["terms"] = tuple(d["terms"])
+        return cls(**d)
+
+
+@dataclass(frozen=True)
+class Energy:
+    """Every energy of the system (J) and the balance error."""
+
+    kinetic: float
+    elastic_bonds: float
+    elastic_contacts: float
+    gravity: float
+    friction: float
+    damping: float
+    held_by_broken_bonds: float
+    rupture: float
+    external_work: float
+    balance_error: float
+
+
+class Simulation:
+    """A bonded granular sample between optional platens.
+
+    Parameters (SI): ``sample``; ``bond_law``, ``criterion``, ``contact_law``:
+    objects of :mod:`grainlink.laws` (defaults: the paper's); ``materials``:
+    list of dicts ``{"name", "density" (kg/m³)}`` (default one aluminium,
+    2700); ``friction``: μ for every pair of materials (default 0.3) or a dict
+    ``{(a, b): μ}`` over a default of 0.3; ``platens``: list of
+    :class:`Platen`; ``length``: out-of-plane length L of the cylinders (m);
+    ``dt`` (s) or ``dt_fraction`` of the critical step; ``local_damping`` α
+    in [0, 1); ``gravity`` (m/s²); ``threads``.
+    """
+
+    def __init__(
+        self,
+        sample: Sample,
+        *,
+        bond_law: laws.Law | None = None,
+        criterion: laws.Law | None = None,
+        contact_law: laws.Law | None = None,
+        materials: Sequence[dict] | None = None,
+        friction: float | dict = 0.3,
+        platens: Sequence[Platen] = (),
+        length: float = 0.06,
+        dt: float | None = None,
+        dt_fraction: float = 0.1,
+        local_damping: float = 0.0,
+        gravity: tuple[float, float] = (0.0, 0.0),
+        threads: int = 1,
+    ) -> None:
+        config: dict = {
+            "length": length,
+            "dt": dt,
+            "dt_fraction": dt_fraction,
+            "local_damping": local_damping,
+            "gravity": list(gravity),
+        }
+        if materials is not None:
+            config["materials"] = [dict(m) for m in materials]
+        for family, law in (("bond_law", bond_law), ("criterion", criterion), ("contact_law", contact_law)):
+            if law is not None:
+                if not isinstance(law, laws.Law) or law.family != family:
+                    raise InputError(f"invalid {family}: got {law!r}, expected one of {[c.__name__ for c in laws.by_family(family)]}")
+                config[family] = law.to_dict()
+        if isinstance(friction, dict):
+            pairs = [{"materials": [int(a), int(b)], "coefficient": float(mu)} for (a, b), mu in friction.items() if (a, b) != "default"]
+            config["friction"] = {"default": float(friction.get("default", 0.3)), "pairs": pairs}
+        else:
+            config["friction"] = {"default": float(friction), "pairs": []}
+        self.sample = sample
+        self.platens = list(platens)
+        p = self.platens
+        self._engine = _core.Engine(
+            json.dumps(config),
+            sample.ids,
+            sample.positions,
+            sample.radii,
+            sample.materials,
+            sample.velocities,
+            sample.angular_velocities,
+            sample.fixed_translation,
+            sample.fixed_rotation,
+            sample.bonds,
+            np.array([x.point for x in p], dtype=np.float64).reshape(-1, 2),
+            np.array([x.normal for x in p], dtype=np.float64).reshape(-1, 2),
+            np.array([x.velocity for x in p], dtype=np.float64).reshape(-1, 2),
+            np.array([x.material for x in p], dtype=np.int64).reshape(-1),
+            threads,
+        )
+        self._events: list[BondBroken] = []
+
+    # -- time ---------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Simulated time (s)."""
+        return self._engine.time
+
+    @property
+    def step(self) -> int:
+        return self._engine.step
+
+    @property
+    def dt(self) -> float:
+        """Time step (s)."""
+        return self._engine.dt
+
+    @property
+    def critical_dt(self) -> float:
+        """Critical time step 2·sqrt(m_min/k_max) of the stiffest spring (s)."""
+        return self._engine.critical_dt
+
+    @property
+    def config(self) -> dict:
+        """The resolved engine config, every default filled in."""
+        return json.loads(self._engine.config_json)
+
+    def run(self, steps: int) -> None:
+        """Advances ``steps`` steps."""
+        if steps < 0:
+            raise InputError(f"invalid steps: got {steps}, expected a count ≥ 0")
+        self._engine.run(int(steps))
+
+    def run_until(self, condition: Callable[["Simulation"], bool], max_steps: int, check_every: int = 100) -> bool:
+        """Runs until ``condition(sim)`` is true (checked every ``check_every``
+        steps) or ``max_steps`` have run. Returns whether the condition was met."""
+        done = 0
+        while done < max_steps:
+            n = min(check_every, max_steps - done)
+            self.run(n)
+            done += n
+            if condition(self):
+                return True
+        return False
+
+    # -- grains ---------------------------------------------------------------
+    @property
+    def ids(self) -> np.ndarray:
+        return self._engine.ids()
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(N, 2) centres (m)."""
+        return self._engine.positions()
+
+    @property
+    def velocities(self) -> np.ndarray:
+        """(N, 2) velocities (m/s)."""
+        return self._engine.velocities()
+
+    @property
+    def angles(self) -> np.ndarray:
+        """(N,) rotations since the reference state (rad)."""
+        return self._engine.angles()
+
+    @property
+    def angular_velocities(self) -> np.ndarray:
+        """(N,) angular velocities (rad/s)."""
+        return self._engine.angular_velocities()
+
+    @property
+    def forces(self) -> np.ndarray:
+        """(N, 2) forces of the last step (N)."""
+        return self._engine.forces()
+
+    @property
+    def torques(self) -> np.ndarray:
+        """(N,) torques of the last step (N·m)."""
+        return self._engine.torques()
+
+    @property
+    def radii(self) -> np.ndarray:
+        return self._engine.radii()
+
+    @property
+    def masses(self) -> np.ndarray:
+        """(N,) masses ρ π R² L (kg)."""
+        return self._engine.masses()
+
+    def set_grain_velocity(self, grain_id: int, velocity: tuple[float, float], angular_velocity: float = 0.0) -> None:
+        """Sets a grain's velocity (m/s) and angular velocity (rad/s): the
+        prescribed motion of a driven grain, or a kick to a free one."""
+        self._engine.set_grain_velocity(int(grain_id), float(velocity[0]), float(velocity[1]), float(angular_velocity))
+
+    # -- bonds ---------------------------------------------------------------
+    @property
+    def bond_ids(self) -> np.ndarray:
+        return self._engine.bond_ids()
+
+    @property
+    def bond_grains(self) -> np.ndarray:
+        """(M, 2) grain ids of each bond."""
+        return self._engine.bond_grains()
+
+    @property
+    def bond_intact(self) -> np.ndarray:
+        return self._engine.bond_intact()
+
+    @property
+    def bond_loads(self) -> np.ndarray:
+        """(M, 3) f_n (N, > 0 traction), f_t (N), M_γ (N·m) at the last step; 0 once broken."""
+        return self._engine.bond_loads()
+
+    @property
+    def bond_kinematics(self) -> np.ndarray:
+        """(M, 3) d_n (m), d_t (m), γ (rad) of Eq. (1), now."""
+        return self._engine.bond_kinematics()
+
+    @property
+    def broken_bonds(self) -> int:
+        return self._engine.broken_count()
+
+    @property
+    def events(self) -> list[BondBroken]:
+        """Every rupture so far, in order."""
+        n = self._engine.event_count()
+        if n > len(self._events):
+            new = json.loads(self._engine.events_json(len(self._events)))
+            self._events.extend(BondBroken.from_json(e) for e in new)
+        return list(self._events)
+
+    # -- contacts and platens --------------------------------------------------
+    @property
+    def contact_grains(self) -> np.ndarray:
+        """(C, 2) grain ids of the grain–grain contacts now."""
+        return self._engine.contact_grains()
+
+    @property
+    def contact_loads(self) -> np.ndarray:
+        """(C, 2) repulsion f_n ≥ 0 (N) and friction f_t (N) of each contact."""
+        return self._engine.contact_loads()
+
+    @property
+    def platen_forces(self) -> np.ndarray:
+        """(P, 2) force the grains exert on each platen (N)."""
+        return self._engine.platen_forces()
+
+    @property
+    def platen_normal_forces(self) -> np.ndarray:
+        """(P,) compressive force on each platen (N), > 0 when squeezed."""
+        return self._engine.platen_normal_forces()
+
+    @property
+    def platen_displacements(self) -> np.ndarray:
+        """(P, 2) travel of each platen since the start (m)."""
+        return self._engine.platen_displacements()
+
+    @property
+    def platen_points(self) -> np.ndarray:
+        return self._engine.platen_points()
+
+    def set_platen_velocity(self, platen: int, velocity: tuple[float, float]) -> None:
+        """Changes a platen's prescribed velocity (m/s)."""
+        self._engine.set_platen_velocity(int(platen), float(velocity[0]), float(velocity[1]))
+
+    # -- energy -----------------------------------------------------------------
+    def energy(self) -> Energy:
+        """Every energy (J) now and the balance error."""
+        d = json.loads(self._engine.energy_json())
+        return Energy(**{f.name: d[f.name] for f in fields(Energy)})
+
+    def kinetic_to_elastic(self) -> float:
+        """Kinetic over elastic energy: small when loading is quasi-static."""
+        return self._engine.kinetic_to_elastic()
