@@ -7,7 +7,7 @@ touching and rubbing as frictional contacts. All quantities are SI.
 
 from grainlink._core import InputError, SimulationError, __version__
 from grainlink import laws
-from grainlink.sample import Platen, Sample
+from grainlink.sample import Material, Platen, Sample
 from grainlink.simulation import BondBroken, Energy, Simulation
 from grainlink import samples
 
@@ -15,6 +15,7 @@ __all__ = [
     "BondBroken",
     "Energy",
     "InputError",
+    "Material",
     "Platen",
     "Sample",
     "Simulation",

@@ -12,13 +12,13 @@ import numpy as np
 
 from grainlink import laws
 from grainlink._core import InputError
-from grainlink.sample import Sample
+from grainlink.sample import Material, Sample
 from grainlink.samples import delenne2002, platens_around
 from grainlink.simulation import BondBroken, Simulation
 
 #: Grain material (index 0) and platen material (index 1).
-ALUMINIUM = {"name": "aluminium", "density": 2700.0}
-STEEL = {"name": "steel platen", "density": 7800.0}
+ALUMINIUM = Material("aluminium", 2700.0)
+STEEL = Material("steel platen", 7800.0)
 
 
 @dataclass

@@ -11,6 +11,17 @@ from grainlink._core import InputError
 
 
 @dataclass
+class Material:
+    """A grain or platen material: a name and a density ρ (kg/m³)."""
+
+    name: str = "aluminium"
+    density: float = 2700.0
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "density": float(self.density)}
+
+
+@dataclass
 class Platen:
     """A rigid straight platen.
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from grainlink import _core, laws
 from grainlink._core import InputError
-from grainlink.sample import Platen, Sample
+from grainlink.sample import Material, Platen, Sample
 
 
 @dataclass(frozen=True)
@@ -59,8 +59,8 @@ class Simulation:
 
     Parameters (SI): ``sample``; ``bond_law``, ``criterion``, ``contact_law``:
     objects of :mod:`grainlink.laws` (defaults: the paper's); ``materials``:
-    list of dicts ``{"name", "density" (kg/m³)}`` (default one aluminium,
-    2700); ``friction``: μ for every pair of materials (default 0.3) or a dict
+    list of :class:`Material` (or dicts ``{"name", "density"}``), density in
+    kg/m³ (default one aluminium, 2700); ``friction``: μ for every pair of materials (default 0.3) or a dict
     ``{(a, b): μ}`` over a default of 0.3; ``platens``: list of
     :class:`Platen`; ``length``: out-of-plane length L of the cylinders (m);
     ``dt`` (s) or ``dt_fraction`` of the critical step; ``local_damping`` α
@@ -92,7 +92,7 @@ class Simulation:
             "gravity": list(gravity),
         }
         if materials is not None:
-            config["materials"] = [dict(m) for m in materials]
+            config["materials"] = [m.to_dict() if isinstance(m, Material) else dict(m) for m in materials]
         for family, law in (("bond_law", bond_law), ("criterion", criterion), ("contact_law", contact_law)):
             if law is not None:
                 if not isinstance(law, laws.Law) or law.family != family:

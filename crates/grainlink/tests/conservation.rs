@@ -96,3 +96,38 @@ fn free_doublet_vibrates_with_the_analytic_period_and_keeps_energy() {
     assert!((measured - period).abs() < 0.005 * period, "period {measured:e} s vs analytic {period:e} s");
     assert!(drift < 1e-4 * e0, "energy drift {drift:e} J over {steps} steps, energy {e0:e} J");
 }
+
+#[test]
+fn one_and_two_threads_give_bitwise_identical_runs() {
+    // Loads are computed one slot per pair and summed in a fixed order, so the
+    // thread count cannot change a bit. A run with rupture and contacts.
+    // 4 900 grains and ~14 500 bonds: every parallel loop is split (chunks of
+    // 1 024 pairs, 4 096 grains); random velocities (±15 m/s: more kinetic energy than the
+    // bonds can hold) break bonds and make contacts.
+    let run = |threads: usize| {
+        let (mut g, b) = hex_patch(70, 70);
+        let mut seed = 11u64;
+        for s in g.iter_mut() {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let u = (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5;
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let w = (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5;
+            s.velocity = Vec2::new(30.0 * u, 30.0 * w);
+        }
+        let plat = platens_around(&g, 0.2);
+        let config = Config { local_damping: 0.2, ..Config::default() };
+        let mut sim = Simulation::new(config, &g, &b, &plat, threads).unwrap();
+        sim.run(1_500).unwrap();
+        assert!(sim.events.len() > 100 && sim.contacts.len() > 100, "{} events, {} contacts", sim.events.len(), sim.contacts.len());
+        let bits: Vec<u64> = sim
+            .grains
+            .position
+            .iter()
+            .zip(&sim.grains.velocity)
+            .flat_map(|(p, v)| [p.x.to_bits(), p.y.to_bits(), v.x.to_bits(), v.y.to_bits()])
+            .chain(sim.grains.angle.iter().map(|a| a.to_bits()))
+            .collect();
+        (bits, sim.events.len())
+    };
+    assert_eq!(run(1), run(2));
+}

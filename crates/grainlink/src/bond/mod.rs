@@ -193,8 +193,9 @@ impl Bonds {
     /// Makes bonds from the grains' current (reference) state. The angle of
     /// each grain must be its reference angle 0.
     pub fn from_specs(specs: &[BondSpec], grains: &Grains) -> Result<Self> {
+        let slots: std::collections::HashMap<u64, usize> = grains.id.iter().enumerate().map(|(k, &id)| (id, k)).collect();
         let slot = |id: u64, bond: u64| -> Result<usize> {
-            grains.slot_of(id).ok_or_else(|| {
+            slots.get(&id).copied().ok_or_else(|| {
                 Error::invalid(format!("grain of bond id {bond}"), id, "the id of an existing grain")
             })
         };

@@ -1,0 +1,76 @@
+"""The command line: grainlink compress, --help, --version, exit codes."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from grainlink.compression import initial_stiffness
+
+
+def grainlink(*args):
+    return subprocess.run([sys.executable, "-m", "grainlink.cli", *args], capture_output=True, text=True)
+
+
+@pytest.fixture(scope="module")
+def compressed(tmp_path_factory):
+    out = tmp_path_factory.mktemp("compress")
+    r = grainlink("compress", "--out", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    return out, r
+
+
+def test_compress_writes_the_curve_the_summary_and_a_plot(compressed):
+    out, r = compressed
+    with open(out / "curve.csv") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["displacement_m", "force_N", "broken_bonds"]
+    data = np.array(rows[1:], dtype=float)
+    s = json.loads((out / "summary.json").read_text())
+    for key in ("stiffness_N_per_m", "peak_force_N", "displacement_at_peak_m", "broken_bonds"):
+        assert key in s
+    # The summary is what the curve says (recomputed here from the CSV).
+    assert s["peak_force_N"] == pytest.approx(data[:, 1].max(), rel=1e-12)
+    assert s["displacement_at_peak_m"] == pytest.approx(data[np.argmax(data[:, 1]), 0], rel=1e-12)
+    assert s["broken_bonds"] == int(data[-1, 2]) > 0
+    assert s["stiffness_N_per_m"] == pytest.approx(initial_stiffness(data[:, 0], data[:, 1]), rel=1e-9)
+    # Ruin: the test ran past the peak until the force fell below 20% of it.
+    assert data[-1, 1] < 0.2 * s["peak_force_N"]
+    assert (out / "curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(out.glob(".*.tmp"))
+
+
+def test_the_curve_starts_linear(compressed):
+    # Elastic before the first rupture: the secant slope at half the peak
+    # agrees with the fitted initial slope within 2%.
+    out, _ = compressed
+    data = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1)
+    s = json.loads((out / "summary.json").read_text())
+    half = np.argmax(data[:, 1] > 0.5 * s["peak_force_N"])
+    secant = data[half, 1] / data[half, 0]
+    assert secant == pytest.approx(s["stiffness_N_per_m"], rel=0.02)
+
+
+def test_a_bad_defect_exits_2_and_writes_nothing(tmp_path):
+    r = grainlink("compress", "--defect", "34", "--out", str(tmp_path / "x"))
+    assert r.returncode == 2
+    assert "invalid defect: got 34, expected a disc number from 1 to 33" in r.stderr
+    assert not (tmp_path / "x").exists()
+
+
+def test_a_bad_speed_exits_2(tmp_path):
+    r = grainlink("compress", "--speed", "-1", "--out", str(tmp_path / "x"))
+    assert r.returncode == 2 and "invalid speed: got -1.0" in r.stderr
+    assert not (tmp_path / "x").exists()
+
+
+def test_help_and_version():
+    r = grainlink("--help")
+    assert r.returncode == 0 and "compress" in r.stdout
+    r = grainlink("compress", "--help")
+    assert r.returncode == 0 and "--defect" in r.stdout and "--platen-friction" in r.stdout
+    r = grainlink("--version")
+    assert r.returncode == 0 and r.stdout.startswith("grainlink ")

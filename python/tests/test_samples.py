@@ -1,0 +1,72 @@
+"""The paper's sample as MODEL.md §7 decides, and bonds at contacts."""
+
+import numpy as np
+import pytest
+
+import grainlink as gl
+from grainlink.sample import bonds_at_contacts
+
+R = 0.004
+
+
+def test_the_paper_sample_has_33_discs_and_77_bonds(paper_sample):
+    # MODEL.md §7: rows of 6, 5, 6, 5, 6, 5 tangent discs, every tangent pair bonded.
+    assert len(paper_sample) == 33
+    assert len(paper_sample.bonds) == 77
+    assert list(paper_sample.ids) == list(range(1, 34))
+    d = np.linalg.norm(paper_sample.positions[:, None] - paper_sample.positions[None], axis=2)
+    tangent = np.isclose(d, 2 * R, rtol=0, atol=1e-12)
+    assert tangent.sum() // 2 == 77
+
+
+def test_discs_are_numbered_row_by_row_from_the_bottom_left(paper_sample):
+    p = {int(i): paper_sample.positions[k] for k, i in enumerate(paper_sample.ids)}
+    assert p[1][1] == pytest.approx(R) and p[1][0] == pytest.approx(R)
+    assert p[6][0] == pytest.approx(11 * R) and p[6][1] == pytest.approx(R)
+    assert p[7][0] == pytest.approx(2 * R) and p[7][1] == pytest.approx(R + R * np.sqrt(3))
+    # Defects 12, 13, 18, 19: the two leftmost discs of the two middle rows.
+    assert p[12][1] == pytest.approx(p[13][1]) == pytest.approx(R + 2 * R * np.sqrt(3))
+    assert p[12][0] < p[13][0] < p[14][0]
+    assert p[18][1] == pytest.approx(p[19][1]) == pytest.approx(R + 3 * R * np.sqrt(3))
+    assert p[18][0] == pytest.approx(2 * R)
+    assert p[33][1] == pytest.approx(max(v[1] for v in p.values()))
+
+
+@pytest.mark.parametrize("defect, lost", [(12, 3), (13, 6), (18, 5), (19, 6)])
+def test_a_defect_removes_the_disc_and_its_bonds(defect, lost):
+    # Disc 12 is on the left edge of a 6-row (3 neighbours), 18 the left end of a 5-row (5), 13 and 19 are inside (6).
+    s = gl.samples.delenne2002(defect)
+    assert len(s) == 32 and defect not in s.ids
+    assert len(s.bonds) == 77 - lost
+    assert not np.isin(defect, s.bonds[:, 1:])
+
+
+@pytest.mark.parametrize("bad", [0, 34, -1, 2.5])
+def test_a_defect_outside_1_33_is_refused(bad):
+    with pytest.raises(gl.InputError, match=r"invalid defect: got .*expected a disc number from 1 to 33"):
+        gl.samples.delenne2002(bad)
+
+
+def test_the_layout_is_a_parameter():
+    s = gl.samples.delenne2002(rows=(3, 2, 3))
+    assert len(s) == 8 and len(s.bonds) == 2 + 1 + 2 + 4 + 4
+
+
+def test_bonds_at_contacts_match_a_brute_force_search():
+    rng = np.random.default_rng(3)
+    pos = rng.uniform(0, 0.05, size=(300, 2))
+    rad = rng.uniform(0.001, 0.003, size=300)
+    # Make some pairs exactly tangent.
+    for k in range(0, 40, 2):
+        n = rng.normal(size=2)
+        n /= np.linalg.norm(n)
+        pos[k + 1] = pos[k] + n * (rad[k] + rad[k + 1])
+    tol = 1e-9
+    fast = {tuple(p) for p in bonds_at_contacts(pos, rad, tol)}
+    brute = {
+        (i, j)
+        for i in range(300)
+        for j in range(i + 1, 300)
+        if abs(np.linalg.norm(pos[j] - pos[i]) - rad[i] - rad[j]) <= tol
+    }
+    assert fast == brute and len(brute) >= 20

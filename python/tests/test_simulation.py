@@ -1,0 +1,70 @@
+"""The Simulation object: numpy views, a doublet through Python, events,
+energies and bad input."""
+
+import numpy as np
+import pytest
+
+import grainlink as gl
+
+R = 0.004
+
+
+def doublet():
+    s = gl.Sample.from_arrays([[0.0, 0.0], [2 * R, 0.0]], [R, R], fixed_translation=[True, True], fixed_rotation=[True, True])
+    return gl.Simulation(s)
+
+
+def test_state_views_have_the_documented_shapes(paper_sample):
+    sim = gl.Simulation(paper_sample, platens=gl.samples.platens_around(paper_sample, 0.01))
+    sim.run(10)
+    n, m = 33, 77
+    assert sim.positions.shape == (n, 2) and sim.velocities.shape == (n, 2) and sim.forces.shape == (n, 2)
+    assert sim.angles.shape == (n,) and sim.angular_velocities.shape == (n,) and sim.torques.shape == (n,)
+    assert sim.bond_loads.shape == (m, 3) and sim.bond_kinematics.shape == (m, 3) and sim.bond_intact.all()
+    assert sim.platen_forces.shape == (2, 2)
+    # Mass ρ π R² L (MODEL.md §1).
+    assert sim.masses == pytest.approx(np.full(n, 2700 * np.pi * R**2 * 0.06), rel=1e-14)
+
+
+def test_a_doublet_breaks_in_traction_at_1500_n_through_python():
+    sim = doublet()
+    v = 0.01
+    sim.set_grain_velocity(2, (v, 0.0))
+    sim.run_until(lambda s: s.broken_bonds > 0, max_steps=10_000_000, check_every=1000)
+    (e,) = sim.events
+    # MODEL.md §4: f_n^rupt = 1500 N, reached within one step's increment Ψ_n v dt.
+    assert 1500.0 <= e.normal_force <= 1500.0 + 10.8e6 * v * sim.dt
+    assert (e.grain_i, e.grain_j, e.bond_id) == (1, 2, 1)
+    assert e.terms[0] >= 1.0 and e.zeta >= 0
+    assert e.energy == pytest.approx(0.5 * e.normal_force**2 / 10.8e6, rel=1e-9)
+    assert not sim.bond_intact[0]
+
+
+def test_energy_balance_is_reported(paper_sample):
+    sim = gl.Simulation(paper_sample, platens=gl.samples.platens_around(paper_sample, 0.05), local_damping=0.3)
+    sim.run(20_000)
+    e = sim.energy()
+    assert e.external_work > 0
+    assert abs(e.balance_error) < 5e-3 * e.external_work
+    assert sim.kinetic_to_elastic() >= 0
+
+
+def test_a_non_positive_radius_is_refused_naming_the_grain():
+    with pytest.raises(gl.InputError, match=r"radius of grain id 2: got -0.004, expected a finite radius > 0"):
+        gl.Simulation(gl.Sample.from_arrays([[0, 0], [1, 0]], [R, -R]))
+
+
+def test_nan_coordinates_are_refused_naming_the_grain():
+    with pytest.raises(gl.InputError, match=r"position of grain id 1: got \(NaN, 0\)"):
+        gl.Simulation(gl.Sample.from_arrays([[np.nan, 0.0]], [R]))
+
+
+def test_a_time_step_above_the_limit_is_refused():
+    with pytest.raises(gl.InputError, match=r"time step dt = 1\.0+e-4 s is above the safe limit"):
+        gl.Simulation(gl.Sample.from_arrays([[0, 0]], [R]), dt=1e-4)
+
+
+def test_a_non_finite_velocity_is_refused_naming_the_grain():
+    sim = gl.Simulation(gl.Sample.from_arrays([[0.0, 0.0], [2 * R, 0.0]], [R, R]))
+    with pytest.raises(gl.InputError, match=r"velocity of grain id 1: got \(NaN, 0, 0\), expected finite values"):
+        sim.set_grain_velocity(1, (np.nan, 0.0))
