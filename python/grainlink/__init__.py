@@ -10,6 +10,7 @@ from grainlink import laws
 from grainlink.sample import Material, Platen, Sample
 from grainlink.simulation import BondBroken, Energy, Simulation
 from grainlink import samples
+from grainlink import compression
 
 __all__ = [
     "BondBroken",
@@ -22,5 +23,6 @@ __all__ = [
     "SimulationError",
     "laws",
     "samples",
+    "compression",
     "__version__",
 ]
