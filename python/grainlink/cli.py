@@ -101,6 +101,57 @@ def compress(
         typer.echo(f"  {name}: {p}")
 
 
+class Study(str, Enum):
+    delenne2002 = "delenne2002"
+
+
+@app.command()
+def reproduce(
+    study: Study = typer.Argument(..., help="The study to reproduce: delenne2002 (the paper's 33-disc samples)."),
+    out: Path = typer.Option(..., "--out", help="Folder to write the cases, summary.json, curves.png and the report into."),
+    platen_friction: float = typer.Option(0.3, "--platen-friction", help="Friction coefficient μ between grains and platens."),
+    speed: float = typer.Option(0.01, "--speed", help="Velocity of the upper platen (m/s)."),
+    contact_law: ContactLawName = typer.Option(ContactLawName.viscous_coulomb, "--contact-law", help="Friction law."),
+    no_movies: bool = typer.Option(False, "--no-movies", help="Skip the movies (faster)."),
+    no_checks: bool = typer.Option(False, "--no-checks", help="Skip the quasi-static checks (halved velocity and dt)."),
+    quiet: bool = typer.Option(False, "--quiet", help="No progress display."),
+) -> None:
+    """Reproduce the paper's validation: the intact sample and the defects
+    12, 13, 18, 19 compressed until ruin, with curves, fracture patterns,
+    movies, quasi-static checks and a report."""
+    from grainlink import reproduce as rep
+    from grainlink.compression import CompressionSettings
+
+    try:
+        law = grainlink.laws.CundallStrack() if contact_law is ContactLawName.cundall_strack else grainlink.laws.ViscousCoulomb()
+        settings = CompressionSettings(speed=speed, platen_friction=platen_friction, contact_law=law)
+        settings.check()
+        bar = None
+        if not quiet and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(rep.CASES), desc="cases", unit="case", file=sys.stderr)
+        seen: list[str] = []
+
+        def progress(case: str, d: float, f: float, b: int) -> None:
+            if bar is not None:
+                if case not in seen:
+                    if seen:
+                        bar.update(1)
+                    seen.append(case)
+                bar.set_postfix(case=case, travel=f"{d * 1e3:.3f} mm", force=f"{f / 1e3:.1f} kN", broken=b, refresh=False)
+                bar.refresh()
+
+        log = (lambda m: bar.write(m)) if bar is not None else typer.echo
+        rep.run(out, settings, movies=not no_movies, checks=not no_checks, progress=progress, log=log)
+        if bar is not None:
+            bar.update(1)
+            bar.close()
+    except (InputError, SimulationError) as e:
+        _fail(e)
+    typer.echo(f"report: {out / 'report.html'}")
+
+
 def main() -> None:
     app()
 

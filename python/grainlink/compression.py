@@ -31,7 +31,8 @@ class CompressionSettings:
     default: it vanishes at equilibrium, so it leaves the static stiffness
     unchanged); ruin_fraction: the test stops when, after a rupture, the force
     falls below this fraction of its peak; max_displacement: travel limit (m);
-    record_travel: platen travel between two curve points (m).
+    record_travel: platen travel between two curve points (m);
+    snapshot_travel: travel between two snapshots of the grains (m), None for none.
     """
 
     speed: float = 0.01
@@ -43,6 +44,7 @@ class CompressionSettings:
     ruin_fraction: float = 0.2
     max_displacement: float = 2e-3
     record_travel: float = 2e-7
+    snapshot_travel: float | None = None
     threads: int = 1
 
     def check(self) -> None:
@@ -70,6 +72,9 @@ class CompressionResult:
     events: list[BondBroken]
     summary: dict = field(default_factory=dict)
     simulation: Simulation | None = None
+    #: snapshots of the grains: dicts of time (s), displacement (m), force (N),
+    #: positions (N, 2), angles (N,), bond_intact (M,)
+    snapshots: list[dict] = field(default_factory=list)
 
 
 def initial_stiffness(displacement: np.ndarray, force: np.ndarray, low: float = 0.1, high: float = 0.5) -> float:
@@ -103,6 +108,15 @@ def compress(sample: Sample | None = None, settings: CompressionSettings | None 
     )
     every = max(1, int(round(s.record_travel / (s.speed * sim.dt))))
     disp, force, broken, ke = [0.0], [0.0], [0], [0.0]
+    snapshots: list[dict] = []
+    snap_every = None if s.snapshot_travel is None else max(1, int(round(s.snapshot_travel / s.record_travel)))
+
+    def snapshot(d: float, f: float) -> None:
+        snapshots.append({"time": sim.time, "displacement": d, "force": f, "positions": sim.positions,
+                          "angles": sim.angles, "bond_intact": sim.bond_intact})
+
+    if snap_every is not None:
+        snapshot(0.0, 0.0)
     peak = 0.0
     started = time.perf_counter()
     while True:
@@ -117,10 +131,14 @@ def compress(sample: Sample | None = None, settings: CompressionSettings | None 
         peak = max(peak, f)
         if progress is not None:
             progress(d, f, b)
-        if (b > 0 and f < s.ruin_fraction * peak) or d >= s.max_displacement:
+        done = (b > 0 and f < s.ruin_fraction * peak) or d >= s.max_displacement
+        if snap_every is not None and (len(disp) % snap_every == 0 or done):
+            snapshot(d, f)
+        if done:
             break
     wall = time.perf_counter() - started
-    result = CompressionResult(np.array(disp), np.array(force), np.array(broken), np.array(ke), sim.events, simulation=sim)
+    result = CompressionResult(np.array(disp), np.array(force), np.array(broken), np.array(ke), sim.events,
+                               simulation=sim, snapshots=snapshots)
     ip = int(np.argmax(result.force))
     first = int(np.argmax(result.broken_bonds > 0)) if result.broken_bonds[-1] > 0 else None
     result.summary = {

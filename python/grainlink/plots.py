@@ -41,3 +41,83 @@ def force_displacement_figure(displacement, force, broken_bonds=None, summary=No
     ax.set_title(title)
     fig.tight_layout()
     return fig
+
+
+#: Colour of a broken bond by the term of ζ that dominated its rupture.
+TERM_COLOURS = {"traction": "tab:red", "shear": "tab:blue", "moment": "tab:green"}
+TERM_NAMES = ("traction", "shear", "moment")
+
+
+def dominant_term(terms) -> str:
+    """Which term of the criterion was the largest at rupture: the normal
+    (traction), the tangential (shear) or the moment term."""
+    return TERM_NAMES[int(np.argmax(np.asarray(terms)))]
+
+
+def draw_sample(ax, positions, radii, bond_rows, intact, labels=None, broken=None, platens_y=None, core_hull=None, numbers=None):
+    """Draws grains as discs (coloured by fragment label), intact bonds as
+    lines between centres, broken bonds as crosses at their rupture point
+    coloured by dominant term (``broken``: list of (x, y, term)), platens as
+    thick lines. Returns the artists, for animation."""
+    from matplotlib.collections import LineCollection, PatchCollection
+    from matplotlib.patches import Circle
+
+    positions = np.asarray(positions)
+    cmap = plt.get_cmap("tab20")
+    if labels is None:
+        labels = np.zeros(len(positions), dtype=int)
+    colours = [cmap(int(l) % 20) for l in labels]
+    discs = PatchCollection([Circle(p, r) for p, r in zip(positions, radii)], facecolors=colours, edgecolors="k", linewidths=0.6, alpha=0.85)
+    ax.add_collection(discs)
+    segs = [positions[[i, j]] for (i, j), ok in zip(bond_rows, intact) if ok]
+    lines = LineCollection(segs, colors="k", linewidths=1.4)
+    ax.add_collection(lines)
+    marks = []
+    for term in TERM_NAMES:
+        pts = np.array([(x, y) for x, y, t in (broken or []) if t == term]).reshape(-1, 2)
+        (m,) = ax.plot(pts[:, 0], pts[:, 1], "x", color=TERM_COLOURS[term], ms=7, mew=2, label=f"broken: {term}")
+        marks.append(m)
+    if numbers is not None:
+        for p, n in zip(positions, numbers):
+            ax.text(p[0], p[1], str(n), ha="center", va="center", fontsize=6)
+    pad = 1.5 * float(np.max(radii))
+    lo, hi = positions.min(axis=0) - pad, positions.max(axis=0) + pad
+    if platens_y is not None:
+        for y in platens_y:
+            ax.plot([lo[0], hi[0]], [y, y], color="0.3", lw=4, solid_capstyle="butt")
+    if core_hull is not None and len(core_hull) >= 3:
+        h = np.vstack([core_hull, core_hull[:1]])
+        ax.plot(h[:, 0], h[:, 1], "--", color="tab:purple", lw=1.5, label="core hull")
+    ax.set_aspect("equal")
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1] - pad * 0.3, hi[1] + pad * 0.3)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    return discs, lines, marks
+
+
+def fracture_figure(positions, radii, bond_rows, intact, labels, broken, platens_y, core_hull, numbers, title=""):
+    """The sample at the end of a test: fragments by colour, intact bonds,
+    broken bonds by dominant term, the core's hull."""
+    fig, ax = plt.subplots(figsize=(6, 5.5))
+    draw_sample(ax, positions, radii, bond_rows, intact, labels, broken, platens_y, core_hull, numbers)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.01), ncol=4, fontsize=8, frameon=False)
+    ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def curves_figure(curves: dict, title: str = ""):
+    """Overlay of force–displacement curves: {name: (displacement m, force N)}."""
+    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    for name, (d, f) in curves.items():
+        ax.plot(np.asarray(d) * 1e3, np.asarray(f) * 1e-3, lw=1.5, label=name)
+    ax.set_xlabel("upper platen travel (mm)")
+    ax.set_ylabel("force on the upper platen (kN)")
+    ax.set_xlim(left=0)
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=9)
+    ax.set_title(title)
+    fig.tight_layout()
+    return fig
