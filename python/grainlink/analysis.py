@@ -67,8 +67,8 @@ def core_shape(centres: np.ndarray) -> dict:
     The test: the hull of the centres, collinear points left out, has exactly
     three corners (for grains on a triangular lattice, a triangle of grains
     has a hull with three corners and grains along its sides), and a
-    non-zero area. Also reported: ``triangle_fill``, the hull's area over
-    that of the largest triangle on its corners (1 for a triangle)."""
+    non-zero area. Also reported: ``triangle_fill``, the area of the largest
+    triangle on the hull's corners over the hull's area (1 for a triangle)."""
     centres = np.asarray(centres, dtype=float)
     hull = convex_hull(centres) if len(centres) >= 3 else np.arange(len(centres))
     corners = centres[hull]
@@ -84,7 +84,7 @@ def core_shape(centres: np.ndarray) -> dict:
         "hull": corners.tolist(),
         "hull_corners": int(n),
         "hull_area_m2": float(area),
-        "triangle_fill": float(area / best) if best > 0 else 0.0,
+        "triangle_fill": float(best / area) if area > 0 else 0.0,
         "is_triangular": triangular,
     }
 

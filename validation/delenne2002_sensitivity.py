@@ -1,0 +1,48 @@
+"""Sensitivity of the intact 33-disc compression to each assumption the paper
+leaves open: friction law, platen friction, damping, loading velocity, dt.
+
+    python validation/delenne2002_sensitivity.py
+
+Prints a markdown table (docs/validation/delenne2002.md holds its output)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from grainlink import laws
+from grainlink.compression import CompressionSettings, compress
+from grainlink.reproduce import analyse
+from grainlink.samples import delenne2002
+
+BASE = CompressionSettings()
+VARIANTS = [
+    ("reference (viscous_coulomb, μ_platen 0.3, α 0.7, 0.01 m/s)", {}),
+    ("platen friction 0", {"platen_friction": 0.0}),
+    ("platen friction 1.0", {"platen_friction": 1.0}),
+    ("cundall_strack, μ_platen 0.3", {"contact_law": laws.CundallStrack()}),
+    ("cundall_strack, μ_platen 0", {"contact_law": laws.CundallStrack(), "platen_friction": 0.0}),
+    ("cundall_strack, μ_platen 1.0", {"contact_law": laws.CundallStrack(), "platen_friction": 1.0}),
+    ("damping α 0.3", {"local_damping": 0.3}),
+    ("damping α 0.9", {"local_damping": 0.9}),
+    ("velocity 0.005 m/s", {"speed": 0.005}),
+    ("velocity 0.02 m/s", {"speed": 0.02}),
+    ("dt 0.05 dt_crit", {"dt_fraction": 0.05}),
+    ("ruin at 10% of the peak", {"ruin_fraction": 0.1}),
+]
+
+
+def main() -> None:
+    print("| variant | stiffness (N/µm) | peak (kN) | travel at peak (mm) | broken bonds | fragments | core grains | core triangular |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name, change in VARIANTS:
+        sample = delenne2002()
+        r = compress(sample, dataclasses.replace(BASE, **change))
+        a = analyse(sample, r)
+        s = r.summary
+        print(f"| {name} | {s['stiffness_N_per_m'] / 1e6:.2f} | {s['peak_force_N'] / 1e3:.2f} | "
+              f"{s['displacement_at_peak_m'] * 1e3:.4f} | {s['broken_bonds']} | {a['fragments']} | "
+              f"{len(a['core_grains'])} | {'yes' if a['core_is_triangular'] else 'no'} |")
+
+
+if __name__ == "__main__":
+    main()
