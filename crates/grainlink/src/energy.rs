@@ -10,6 +10,8 @@ pub struct Ledger {
     pub friction: f64,
     /// Removed by the damping of grain motion.
     pub damping: f64,
+    /// Dissipated by the damage of softening bonds.
+    pub damage: f64,
     /// Lost at rupture: what broken bonds held, less what their contact kept.
     pub rupture: f64,
     /// Work done on the system by moving platens and driven grains.
@@ -29,6 +31,8 @@ pub struct EnergyReport {
     pub gravity: f64,
     pub friction: f64,
     pub damping: f64,
+    /// Dissipated by the damage of softening bonds.
+    pub bond_damage: f64,
     /// Energy the broken bonds held when they broke (the event totals).
     pub held_by_broken_bonds: f64,
     pub rupture: f64,

@@ -19,13 +19,13 @@ pub mod rupture;
 pub mod sim;
 pub mod state;
 
-pub use bond::{BondLawKind, BondSpec, LinearElasticBrittle};
+pub use bond::{BondLawKind, BondSpec, LinearElasticBrittle, LinearSoftening};
 pub use boundary::PlatenSpec;
 pub use config::Config;
 pub use contact::{ContactLawKind, CundallStrack, ViscousCoulomb};
 pub use error::{Error, Result};
 pub use events::BondBroken;
 pub use math::Vec2;
-pub use rupture::{CriterionKind, Paraboloid};
+pub use rupture::{CriterionKind, LinearSum, MohrCoulomb, Paraboloid, SeparateThresholds};
 pub use sim::Simulation;
 pub use state::GrainSpec;

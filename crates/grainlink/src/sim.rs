@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::events::BondBroken;
 use crate::integrate::{drift, half_kick, local_damping};
 use crate::math::Vec2;
-use crate::rupture::{zeta, CriterionKind, RuptureCriterion};
+use crate::rupture::{CriterionKind, RuptureCriterion};
 use crate::state::{GrainSpec, Grains};
 use rayon::prelude::*;
 
@@ -119,6 +119,7 @@ impl Simulation {
     fn dispatch_bond(&mut self, n: u64) -> Result<()> {
         match self.config.bond_law {
             BondLawKind::LinearElasticBrittle(b) => self.dispatch_contact(&b, n),
+            BondLawKind::LinearSoftening(b) => self.dispatch_contact(&b, n),
         }
     }
     fn dispatch_contact<B: BondLaw>(&mut self, b: &B, n: u64) -> Result<()> {
@@ -130,12 +131,15 @@ impl Simulation {
     fn dispatch_criterion<B: BondLaw, C: ContactLaw>(&mut self, b: &B, c: &C, n: u64) -> Result<()> {
         match self.config.criterion {
             CriterionKind::Paraboloid(k) => self.run_with(b, c, &k, n),
+            CriterionKind::LinearSum(k) => self.run_with(b, c, &k, n),
+            CriterionKind::SeparateThresholds(k) => self.run_with(b, c, &k, n),
+            CriterionKind::MohrCoulomb(k) => self.run_with(b, c, &k, n),
         }
     }
 
     fn run_with<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K, n: u64) -> Result<()> {
         if !self.loads_ready {
-            self.compute_loads(b, c);
+            self.compute_loads(b, c, k);
             self.loads_ready = true;
         }
         for s in 0..n {
@@ -154,7 +158,7 @@ impl Simulation {
         half_kick(&mut self.grains, dt);
         drift(&mut self.grains, dt);
         self.move_platens(dt);
-        self.compute_loads(b, c); // detect, clear, bond, contact, platen loads, damping
+        self.compute_loads(b, c, k); // detect, clear, bond, contact, platen loads, damping
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // second half
         half_kick(&mut self.grains, dt);
         self.time += dt;
@@ -163,10 +167,10 @@ impl Simulation {
     }
 
     /// Forces and torques at the current positions.
-    fn compute_loads<B: BondLaw, C: ContactLaw>(&mut self, b: &B, c: &C) {
+    fn compute_loads<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K) {
         self.detect_contacts(c);
         self.clear_loads();
-        self.bond_loads(b);
+        self.bond_loads(b, k);
         self.contact_loads(c);
         self.platen_loads(c);
         self.ledger.damping += local_damping(&mut self.grains, self.config.local_damping, self.dt);
@@ -229,7 +233,7 @@ impl Simulation {
 
     /// Bond loads (Eqs. 1, 4), computed in parallel, one slot per bond, then
     /// summed on the grains in bond order.
-    fn bond_loads<B: BondLaw>(&mut self, law: &B) {
+    fn bond_loads<B: BondLaw, K: RuptureCriterion>(&mut self, law: &B, criterion: &K) {
         let g = &self.grains;
         let bonds = &mut self.bonds;
         let (bi, bj, ai, aj, d0, intact) = (&bonds.i, &bonds.j, &bonds.alpha_i, &bonds.alpha_j, &bonds.reference_distance, &bonds.intact);
@@ -239,20 +243,23 @@ impl Simulation {
             .with_min_len(CHUNK)
             .zip(bonds.loads.par_iter_mut())
             .zip(bonds.pair_load.par_iter_mut())
+            .zip(bonds.memory.par_iter_mut())
+            .zip(bonds.dissipated.par_iter_mut())
             .enumerate()
-            .for_each(|(b, ((kin, loads), pl))| {
+            .for_each(|(b, ((((kin, loads), pl), mem), diss))| {
                 if !intact[b] {
                     return;
                 }
                 let (i, j) = (bi[b] as usize, bj[b] as usize);
                 *kin = crate::bond::bond_kinematics(g.position[i], g.radius[i], g.angle[i], ai[b], g.position[j], g.radius[j], g.angle[j], aj[b], d0[b]);
-                *loads = law.loads(kin);
+                (*loads, *diss) = law.loads(kin, mem, criterion);
                 *pl = bond_pair_load(kin, loads, g.position[i], g.position[j]);
             });
         let g = &mut self.grains;
         for b in 0..bonds.len() {
             if bonds.intact[b] {
                 scatter(g, bonds.i[b] as usize, bonds.j[b] as usize, &bonds.pair_load[b]);
+                self.ledger.damage += bonds.dissipated[b];
             }
         }
     }
@@ -327,13 +334,13 @@ impl Simulation {
             }
             let loads = self.bonds.loads[n];
             let terms = k.terms(&loads);
-            let z = zeta(&terms);
-            if z < 0.0 {
+            let z = k.zeta(&terms);
+            if !b.fails(&self.bonds.memory[n], z) {
                 continue;
             }
             let (i, j) = (self.bonds.i[n] as usize, self.bonds.j[n] as usize);
             let kin = &self.bonds.kinematics[n];
-            let energy = b.elastic_energy(kin);
+            let energy = b.elastic_energy(kin, &self.bonds.memory[n]);
             let overlap = g.radius[i] + g.radius[j] - (g.position[j] - g.position[i]).norm();
             self.ledger.rupture += energy - c.elastic_energy(overlap, 0.0);
             self.bonds.intact[n] = false;
@@ -404,9 +411,7 @@ impl Simulation {
         for b in 0..self.bonds.len() {
             if self.bonds.intact[b] {
                 let k = self.bonds.kinematics_of(b, &self.grains);
-                elastic_bonds += match bl {
-                    BondLawKind::LinearElasticBrittle(l) => l.elastic_energy(&k),
-                };
+                elastic_bonds += bl.elastic_energy(&k, &self.bonds.memory[b]);
             }
         }
         let mut elastic_contacts = 0.0;
@@ -424,7 +429,7 @@ impl Simulation {
         let kinetic = self.grains.kinetic_energy();
         let l = self.ledger;
         let held: f64 = self.events.iter().map(|e| e.energy).sum();
-        let total = kinetic + elastic_bonds + elastic_contacts + gravity + l.friction + l.damping + l.rupture;
+        let total = kinetic + elastic_bonds + elastic_contacts + gravity + l.friction + l.damping + l.damage + l.rupture;
         EnergyReport {
             kinetic,
             elastic_bonds,
@@ -432,6 +437,7 @@ impl Simulation {
             gravity,
             friction: l.friction,
             damping: l.damping,
+            bond_damage: l.damage,
             held_by_broken_bonds: held,
             rupture: l.rupture,
             external_work: l.external_work,

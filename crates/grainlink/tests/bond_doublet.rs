@@ -4,7 +4,7 @@
 
 mod common;
 use common::*;
-use grainlink::rupture::{zeta, RuptureCriterion};
+use grainlink::rupture::RuptureCriterion;
 use grainlink::{Config, Paraboloid, Vec2};
 
 const HELD: (bool, bool) = (true, true);
@@ -123,7 +123,7 @@ fn combined_loading_breaks_where_zeta_crosses_zero() {
                 s.grains.velocity[1] = k.normal * vn + k.tangent * vt;
             },
             |_, l| {
-                last_zeta = zeta(&criterion.terms(l));
+                last_zeta = criterion.zeta(&criterion.terms(l));
                 assert!(last_zeta < 0.0);
             },
         )

@@ -31,3 +31,16 @@ fn the_energy_balance_closes_through_rupture_and_friction() {
         }
     }
 }
+
+#[test]
+fn the_energy_balance_closes_with_softening_bonds() {
+    use grainlink::{BondLawKind, LinearSoftening};
+    let sim = compress(Config {
+        bond_law: BondLawKind::LinearSoftening(LinearSoftening { fracture_energy: 0.2, ..Default::default() }),
+        local_damping: 0.3,
+        ..Config::default()
+    });
+    let e = sim.energy();
+    assert!(e.bond_damage > 0.0 && !sim.events.is_empty(), "{e:#?}");
+    assert!(e.balance_error.abs() < 5e-3 * e.external_work, "{e:#?}");
+}

@@ -3,7 +3,7 @@
 //! Source: Delenne, El Youssoufi & Bénet (2002), Eq. (4) and the slopes of
 //! Fig. 4; MODEL.md §3. Stiffnesses are per bond of a whole cylinder.
 
-use super::{BondKinematics, BondLaw, BondLoads};
+use super::{BondKinematics, BondLaw, BondLoads, BondMemory};
 use crate::error::{Error, Result};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -44,12 +44,10 @@ impl LinearElasticBrittle {
             self.compressive_stiffness
         }
     }
-}
 
-impl BondLaw for LinearElasticBrittle {
     /// Eq. (4): (f_n, f_t, M_γ) = diag(Ψ_n, Ψ_t, Ψ_γ) (d_n, d_t, γ).
     #[inline]
-    fn loads(&self, k: &BondKinematics) -> BondLoads {
+    pub fn elastic_loads(&self, k: &BondKinematics) -> BondLoads {
         BondLoads {
             normal_force: self.normal_stiffness(k.normal_displacement) * k.normal_displacement,
             tangential_force: self.shear_stiffness * k.tangential_displacement,
@@ -59,11 +57,29 @@ impl BondLaw for LinearElasticBrittle {
 
     /// U = ½Ψ_n d_n² + ½Ψ_t d_t² + ½Ψ_γ γ² (J), the potential of Eq. (4).
     #[inline]
-    fn elastic_energy(&self, k: &BondKinematics) -> f64 {
+    pub fn potential(&self, k: &BondKinematics) -> f64 {
         let dn = k.normal_displacement;
         0.5 * (self.normal_stiffness(dn) * dn * dn
             + self.shear_stiffness * k.tangential_displacement * k.tangential_displacement
             + self.rotational_stiffness * k.rotation * k.rotation)
+    }
+}
+
+impl BondLaw for LinearElasticBrittle {
+    #[inline]
+    fn loads<K: crate::rupture::RuptureCriterion>(&self, k: &BondKinematics, _memory: &mut BondMemory, _criterion: &K) -> (BondLoads, f64) {
+        (self.elastic_loads(k), 0.0)
+    }
+
+    #[inline]
+    fn elastic_energy(&self, k: &BondKinematics, _memory: &BondMemory) -> f64 {
+        self.potential(k)
+    }
+
+    /// Brittle: breaks as soon as the criterion is reached, ζ ≥ 0 (Eq. 5).
+    #[inline]
+    fn fails(&self, _memory: &BondMemory, zeta: f64) -> bool {
+        zeta >= 0.0
     }
 
     fn max_stiffness(&self) -> f64 {
@@ -105,11 +121,11 @@ mod tests {
     fn loads_are_stiffness_times_displacement() {
         // Expected: Eq. (4) with the paper's slopes (MODEL.md §3).
         let l = LinearElasticBrittle::default();
-        let t = l.loads(&kin(1e-5, 2e-5, 1e-3));
+        let t = l.elastic_loads(&kin(1e-5, 2e-5, 1e-3));
         assert!((t.normal_force - 10.8e6 * 1e-5).abs() < 1e-9);
         assert!((t.tangential_force - 4.2e6 * 2e-5).abs() < 1e-9);
         assert!((t.moment - 101.0 * 1e-3).abs() < 1e-12);
-        let c = l.loads(&kin(-1e-6, 0.0, 0.0));
+        let c = l.elastic_loads(&kin(-1e-6, 0.0, 0.0));
         assert!((c.normal_force + 200e6 * 1e-6).abs() < 1e-9);
     }
 
@@ -119,11 +135,11 @@ mod tests {
         let l = LinearElasticBrittle::default();
         for &(dn, dt, g) in &[(3e-6, -2e-6, 4e-3), (-2e-6, 1e-6, -1e-3)] {
             let h = 1e-10;
-            let f = l.loads(&kin(dn, dt, g));
-            let dudn = (l.elastic_energy(&kin(dn + h, dt, g)) - l.elastic_energy(&kin(dn - h, dt, g))) / (2.0 * h);
-            let dudt = (l.elastic_energy(&kin(dn, dt + h, g)) - l.elastic_energy(&kin(dn, dt - h, g))) / (2.0 * h);
+            let f = l.elastic_loads(&kin(dn, dt, g));
+            let dudn = (l.potential(&kin(dn + h, dt, g)) - l.potential(&kin(dn - h, dt, g))) / (2.0 * h);
+            let dudt = (l.potential(&kin(dn, dt + h, g)) - l.potential(&kin(dn, dt - h, g))) / (2.0 * h);
             let hg = 1e-8;
-            let dudg = (l.elastic_energy(&kin(dn, dt, g + hg)) - l.elastic_energy(&kin(dn, dt, g - hg))) / (2.0 * hg);
+            let dudg = (l.potential(&kin(dn, dt, g + hg)) - l.potential(&kin(dn, dt, g - hg))) / (2.0 * hg);
             assert!((dudn - f.normal_force).abs() < 1e-6 * f.normal_force.abs());
             assert!((dudt - f.tangential_force).abs() < 1e-6 * f.tangential_force.abs());
             assert!((dudg - f.moment).abs() < 1e-6 * f.moment.abs());

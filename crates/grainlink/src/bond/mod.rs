@@ -5,6 +5,7 @@
 //! and its loads come from a [`BondLaw`].
 
 pub mod linear;
+pub mod softening;
 
 use crate::error::{Error, Result};
 use crate::math::{Angular, Vec2};
@@ -13,6 +14,7 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 pub use linear::LinearElasticBrittle;
+pub use softening::LinearSoftening;
 
 /// The local kinematics of a bond, Eq. (1), and its frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -103,13 +105,29 @@ pub fn bond_pair_load(k: &BondKinematics, loads: &BondLoads, ci: Vec2, cj: Vec2)
     }
 }
 
-/// A bond law: the loads (f_n, f_t, M_γ) = ψ(d_n, d_t, γ) of Eq. (2).
-/// A law is a pure function of the bond's kinematics.
+/// A bond's own memory, carried from step to step (unused by the brittle law).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BondMemory {
+    /// Damage D in [0, 1]: the damaged loads are (1 − D) × the elastic ones.
+    pub damage: f64,
+    /// Largest load factor reached (the criterion's s; 1 at the onset of damage).
+    pub max_load_factor: f64,
+    /// Load factor at which damage is complete, fixed at the onset.
+    pub final_load_factor: f64,
+}
+
+/// A bond law: the loads (f_n, f_t, M_γ) = ψ(d_n, d_t, γ) of Eq. (2). A law
+/// is a function of the bond's kinematics and its own memory; a softening
+/// law reads the rupture criterion to know where damage starts.
 pub trait BondLaw: Sync + Send {
-    /// Loads carried by an intact bond.
-    fn loads(&self, k: &BondKinematics) -> BondLoads;
+    /// Loads carried by an intact bond, and the energy dissipated this step
+    /// by damage (J).
+    fn loads<K: crate::rupture::RuptureCriterion>(&self, k: &BondKinematics, memory: &mut BondMemory, criterion: &K) -> (BondLoads, f64);
     /// Elastic energy the bond holds (J).
-    fn elastic_energy(&self, k: &BondKinematics) -> f64;
+    fn elastic_energy(&self, k: &BondKinematics, memory: &BondMemory) -> f64;
+    /// Whether the bond breaks now, given its memory and the criterion's ζ
+    /// of its loads: the brittle law at ζ ≥ 0, a softening law once fully damaged.
+    fn fails(&self, memory: &BondMemory, zeta: f64) -> bool;
     /// Largest translational stiffness (N/m), for the stability limit.
     fn max_stiffness(&self) -> f64;
     /// Rotational stiffness (N·m/rad), for the stability limit.
@@ -126,6 +144,8 @@ pub trait BondLaw: Sync + Send {
 pub enum BondLawKind {
     /// The paper's linear, diagonal, elastic-brittle law, Eq. (4).
     LinearElasticBrittle(LinearElasticBrittle),
+    /// Eq. (4) up to the criterion, then linear softening to zero over a fracture energy.
+    LinearSoftening(LinearSoftening),
 }
 
 impl Default for BondLawKind {
@@ -134,26 +154,30 @@ impl Default for BondLawKind {
     }
 }
 
+macro_rules! each_bond_law {
+    ($self:expr, $l:ident => $e:expr) => {
+        match $self {
+            BondLawKind::LinearElasticBrittle($l) => $e,
+            BondLawKind::LinearSoftening($l) => $e,
+        }
+    };
+}
+
 impl BondLawKind {
     pub fn validate(&self) -> Result<()> {
-        match self {
-            BondLawKind::LinearElasticBrittle(l) => l.validate(),
-        }
+        each_bond_law!(self, l => l.validate())
     }
     pub fn max_stiffness(&self) -> f64 {
-        match self {
-            BondLawKind::LinearElasticBrittle(l) => l.max_stiffness(),
-        }
+        each_bond_law!(self, l => l.max_stiffness())
     }
     pub fn rotational_stiffness(&self) -> f64 {
-        match self {
-            BondLawKind::LinearElasticBrittle(l) => l.rotational_stiffness(),
-        }
+        each_bond_law!(self, l => l.rotational_stiffness())
     }
     pub fn tangential_stiffness(&self) -> f64 {
-        match self {
-            BondLawKind::LinearElasticBrittle(l) => l.tangential_stiffness(),
-        }
+        each_bond_law!(self, l => l.tangential_stiffness())
+    }
+    pub fn elastic_energy(&self, k: &BondKinematics, memory: &BondMemory) -> f64 {
+        each_bond_law!(self, l => l.elastic_energy(k, memory))
     }
 }
 
@@ -183,6 +207,10 @@ pub struct Bonds {
     pub intact: Vec<bool>,
     /// Loads computed at the last step (N, N, N·m); zero when broken.
     pub loads: Vec<BondLoads>,
+    /// Each bond's memory (damage, for softening laws).
+    pub memory: Vec<BondMemory>,
+    /// Energy dissipated by damage at the last step (J).
+    pub dissipated: Vec<f64>,
     /// Kinematics at the last step.
     pub kinematics: Vec<BondKinematics>,
     /// Loads on the grains at the last step.
@@ -242,6 +270,8 @@ impl Bonds {
             reference_distance: rows.iter().map(|r| r.5).collect(),
             intact: vec![true; n],
             loads: vec![BondLoads::default(); n],
+            memory: vec![BondMemory::default(); n],
+            dissipated: vec![0.0; n],
             kinematics: vec![BondKinematics::default(); n],
             pair_load: vec![PairLoad::default(); n],
         })

@@ -1,29 +1,50 @@
 //! Rupture criteria (MODEL.md §4), separate from the bond laws: after the
 //! loads of a step are known, one pass walks the intact bonds in id order,
 //! breaks those whose criterion is reached and emits a `BondBroken` event.
+//!
+//! The paper says several criterion forms were tried and the paraboloid kept;
+//! the criterion is a choice of the material. Built in: the paper's
+//! paraboloid, a linear interaction sum (as LAMMPS's BPM package), separate
+//! thresholds, and Mohr–Coulomb with a tension cut-off.
 
+pub mod linear_sum;
+pub mod mohr_coulomb;
 pub mod paraboloid;
+pub mod separate;
 
 use crate::bond::BondLoads;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+pub use linear_sum::LinearSum;
+pub use mohr_coulomb::MohrCoulomb;
 pub use paraboloid::Paraboloid;
+pub use separate::SeparateThresholds;
 
-/// A rupture criterion κ(f_n, f_t, M_γ) = 0, Eq. (3), written as
-/// ζ = Σ terms − 1: the bond holds while ζ < 0 and breaks when ζ ≥ 0.
+/// A rupture criterion κ(f_n, f_t, M_γ) = 0, Eq. (3), written as a value
+/// ζ: the bond holds while ζ < 0 and breaks when ζ ≥ 0.
 pub trait RuptureCriterion: Sync + Send {
     /// The criterion's three terms, from the normal force, the tangential
     /// force and the moment (dimensionless).
     fn terms(&self, loads: &BondLoads) -> [f64; 3];
+    /// ζ from the terms (< 0 holds, ≥ 0 breaks).
+    fn zeta(&self, terms: &[f64; 3]) -> f64;
+    /// The load factor s ≥ 0: the loads divided by s lie on the rupture
+    /// surface (s = 1 on it, s > 1 beyond). Homogeneous of degree 1 in the
+    /// loads; the softening bond law measures its damage with it.
+    fn load_factor(&self, loads: &BondLoads) -> f64;
     fn validate(&self) -> Result<()>;
 }
 
-/// ζ from the criterion's terms, Eq. (5): ζ = Σ terms − 1.
-#[inline]
-pub fn zeta(terms: &[f64; 3]) -> f64 {
-    terms[0] + terms[1] + terms[2] - 1.0
+/// Checks that named strengths are > 0 (inf allowed).
+pub(crate) fn check_strengths(values: &[(&str, f64)]) -> Result<()> {
+    for &(name, v) in values {
+        if !(v > 0.0) || v.is_nan() {
+            return Err(Error::invalid(format!("criterion.{name}"), v, "a strength > 0 (N or N·m; inf allowed)"));
+        }
+    }
+    Ok(())
 }
 
 /// The built-in criteria, chosen by `type`.
@@ -32,6 +53,12 @@ pub fn zeta(terms: &[f64; 3]) -> f64 {
 pub enum CriterionKind {
     /// The paper's paraboloid, Eq. (5).
     Paraboloid(Paraboloid),
+    /// Linear interaction sum f_n/f_n^r + |f_t|/f_t^r + |M|/M^r ≥ 1 (as LAMMPS BPM).
+    LinearSum(LinearSum),
+    /// Separate thresholds: any of f_n/f_n^r, |f_t|/f_t^r, |M|/M^r ≥ 1.
+    SeparateThresholds(SeparateThresholds),
+    /// Mohr–Coulomb in shear with a tension cut-off and a moment threshold.
+    MohrCoulomb(MohrCoulomb),
 }
 
 impl Default for CriterionKind {
@@ -41,9 +68,59 @@ impl Default for CriterionKind {
 }
 
 impl CriterionKind {
-    pub fn validate(&self) -> Result<()> {
+    pub fn as_dyn(&self) -> &dyn RuptureCriterion {
         match self {
-            CriterionKind::Paraboloid(c) => c.validate(),
+            CriterionKind::Paraboloid(c) => c,
+            CriterionKind::LinearSum(c) => c,
+            CriterionKind::SeparateThresholds(c) => c,
+            CriterionKind::MohrCoulomb(c) => c,
+        }
+    }
+    pub fn validate(&self) -> Result<()> {
+        self.as_dyn().validate()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every criterion: the pure thresholds lie on its surface (ζ = 0, s = 1),
+    /// ζ and s − 1 have the same sign, and s is homogeneous of degree 1.
+    #[test]
+    fn contract_of_every_criterion() {
+        let all = [
+            CriterionKind::Paraboloid(Paraboloid::default()),
+            CriterionKind::LinearSum(LinearSum::default()),
+            CriterionKind::SeparateThresholds(SeparateThresholds::default()),
+            CriterionKind::MohrCoulomb(MohrCoulomb::default()),
+        ];
+        let l = |n: f64, t: f64, m: f64| BondLoads { normal_force: n, tangential_force: t, moment: m };
+        for c in &all {
+            let c = c.as_dyn();
+            for pure in [l(1500.0, 0.0, 0.0), l(0.0, 900.0, 0.0), l(0.0, -900.0, 0.0), l(0.0, 0.0, 2.9), l(0.0, 0.0, -2.9)] {
+                assert!(c.zeta(&c.terms(&pure)).abs() < 1e-12, "{:?}", c.terms(&pure));
+                assert!((c.load_factor(&pure) - 1.0).abs() < 1e-12);
+            }
+            let mut seed = 3u64;
+            for _ in 0..2000 {
+                let mut r = || {
+                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+                };
+                let x = l(3000.0 * r(), 1800.0 * r(), 6.0 * r());
+                let s = c.load_factor(&x);
+                let z = c.zeta(&c.terms(&x));
+                if (s - 1.0).abs() > 1e-9 {
+                    assert_eq!(z >= 0.0, s >= 1.0, "ζ = {z}, s = {s} at {x:?}");
+                }
+                let y = l(2.5 * x.normal_force, 2.5 * x.tangential_force, 2.5 * x.moment);
+                assert!((c.load_factor(&y) - 2.5 * s).abs() < 1e-9 * s.max(1.0));
+                if s > 0.0 {
+                    let on = l(x.normal_force / s, x.tangential_force / s, x.moment / s);
+                    assert!(c.zeta(&c.terms(&on)).abs() < 1e-9, "loads / s lie on the surface");
+                }
+            }
         }
     }
 }

@@ -3,9 +3,9 @@
 //! Source: Delenne, El Youssoufi & Bénet (2002), Eq. (5); thresholds measured
 //! on doublets, ten trials each (MODEL.md §4). Compression threshold infinite.
 
-use super::RuptureCriterion;
+use super::{check_strengths, RuptureCriterion};
 use crate::bond::BondLoads;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -37,42 +37,46 @@ impl RuptureCriterion for Paraboloid {
         [l.normal_force / self.tensile_strength, t * t, m * m]
     }
 
+    /// Eq. (5): ζ = Σ terms − 1.
+    #[inline]
+    fn zeta(&self, terms: &[f64; 3]) -> f64 {
+        terms[0] + terms[1] + terms[2] - 1.0
+    }
+
+    /// s with ζ(loads/s) = 0: s² − a s − b = 0, a = f_n/f_n^r,
+    /// b = (f_t/f_t^r)² + (M/M^r)², so s = (a + sqrt(a² + 4b)) / 2.
+    #[inline]
+    fn load_factor(&self, l: &BondLoads) -> f64 {
+        let t = self.terms(l);
+        let (a, b) = (t[0], t[1] + t[2]);
+        0.5 * (a + (a * a + 4.0 * b).sqrt())
+    }
+
     fn validate(&self) -> Result<()> {
-        for (name, v) in [
+        check_strengths(&[
             ("tensile_strength", self.tensile_strength),
             ("shear_strength", self.shear_strength),
             ("moment_strength", self.moment_strength),
-        ] {
-            if !(v > 0.0) || v.is_nan() {
-                return Err(Error::invalid(format!("criterion.{name}"), v, "a strength > 0 (N or N·m; inf allowed)"));
-            }
-        }
-        Ok(())
+        ])
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rupture::zeta;
-
-    #[test]
-    fn pure_thresholds_sit_on_the_surface() {
-        // Eq. (5): each pure threshold gives ζ = 0 exactly.
-        let c = Paraboloid::default();
-        for l in [
-            BondLoads { normal_force: 1500.0, tangential_force: 0.0, moment: 0.0 },
-            BondLoads { normal_force: 0.0, tangential_force: -900.0, moment: 0.0 },
-            BondLoads { normal_force: 0.0, tangential_force: 0.0, moment: 2.9 },
-        ] {
-            assert!(zeta(&c.terms(&l)).abs() < 1e-14);
-        }
-    }
 
     #[test]
     fn compression_strengthens() {
         let c = Paraboloid::default();
         let l = BondLoads { normal_force: -1500.0, tangential_force: 900.0, moment: 0.0 };
-        assert!(zeta(&c.terms(&l)) < 0.0);
+        assert!(c.zeta(&c.terms(&l)) < 0.0);
+    }
+
+    #[test]
+    fn a_mixed_point_of_the_paper_surface() {
+        // f_n = 750 N (half the threshold) leaves (f_t/900)² = 0.5: f_t = 636.4 N breaks.
+        let c = Paraboloid::default();
+        let l = BondLoads { normal_force: 750.0, tangential_force: 900.0 * 0.5f64.sqrt(), moment: 0.0 };
+        assert!(c.zeta(&c.terms(&l)).abs() < 1e-12);
     }
 }

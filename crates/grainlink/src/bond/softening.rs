@@ -1,0 +1,191 @@
+//! A softening (ductile) bond law, the extension the paper's discussion asks
+//! for: the measured laws are ductile beyond the peak (Delenne et al. 2002,
+//! §4; MODEL.md §3). Elastic as Eq. (4) up to the rupture criterion; past
+//! it, the loads fall linearly to zero over a given fracture energy.
+//!
+//! Damage D scales the traction, shear and moment parts: loads
+//! = (1 − D) × Eq. (4); compression (d_n < 0) is not damaged (a crack closes).
+//! D follows the largest load factor κ reached (the criterion's s of the
+//! undamaged loads, 1 at the onset): the damaged load factor (1 − D) κ falls
+//! linearly from 1 at κ = 1 to 0 at κ = κ_f, so
+//! D = 1 − (κ_f/κ − 1)/(κ_f − 1). Along a proportional path the work to
+//! failure is U₀ κ_f, U₀ the elastic energy at the onset: κ_f = G_f / U₀
+//! makes it the fracture energy G_f for every mode. Damage never heals;
+//! unloading is elastic with the damaged stiffness.
+
+use super::{BondKinematics, BondLaw, BondLoads, BondMemory, LinearElasticBrittle};
+use crate::error::{Error, Result};
+use crate::rupture::RuptureCriterion;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// Eq. (4), then linear softening over the fracture energy G_f.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct LinearSoftening {
+    /// Ψ_n in traction (N/m). Paper: 10.8e6.
+    pub tensile_stiffness: f64,
+    /// Ψ_n in compression (N/m). Paper: 200e6.
+    pub compressive_stiffness: f64,
+    /// Ψ_t (N/m). Paper: 4.2e6.
+    pub shear_stiffness: f64,
+    /// Ψ_γ (N·m/rad). Paper: 101.
+    pub rotational_stiffness: f64,
+    /// G_f, energy a bond dissipates from unloaded to broken on a proportional
+    /// path (J). Must exceed the elastic energy at the onset (0.104 J in
+    /// traction, 0.096 J in shear, 0.042 J in torque for the paper's bond),
+    /// else the bond breaks at the onset as the brittle one. Default 0.5.
+    pub fracture_energy: f64,
+}
+
+impl Default for LinearSoftening {
+    fn default() -> Self {
+        let e = LinearElasticBrittle::default();
+        LinearSoftening {
+            tensile_stiffness: e.tensile_stiffness,
+            compressive_stiffness: e.compressive_stiffness,
+            shear_stiffness: e.shear_stiffness,
+            rotational_stiffness: e.rotational_stiffness,
+            fracture_energy: 0.5,
+        }
+    }
+}
+
+impl LinearSoftening {
+    fn elastic(&self) -> LinearElasticBrittle {
+        LinearElasticBrittle {
+            tensile_stiffness: self.tensile_stiffness,
+            compressive_stiffness: self.compressive_stiffness,
+            shear_stiffness: self.shear_stiffness,
+            rotational_stiffness: self.rotational_stiffness,
+        }
+    }
+
+    /// Damage of linear softening: D = 1 − (κ_f/κ − 1)/(κ_f − 1) for
+    /// 1 ≤ κ ≤ κ_f, 0 below, 1 above.
+    #[inline]
+    pub fn damage(max_load_factor: f64, final_load_factor: f64) -> f64 {
+        if max_load_factor <= 1.0 {
+            0.0
+        } else if max_load_factor >= final_load_factor {
+            1.0
+        } else {
+            1.0 - (final_load_factor / max_load_factor - 1.0) / (final_load_factor - 1.0)
+        }
+    }
+
+    /// The part of the elastic energy that damage scales: all but compression (J).
+    #[inline]
+    fn damageable_energy(&self, k: &BondKinematics) -> f64 {
+        let dn = k.normal_displacement.max(0.0);
+        0.5 * (self.tensile_stiffness * dn * dn
+            + self.shear_stiffness * k.tangential_displacement * k.tangential_displacement
+            + self.rotational_stiffness * k.rotation * k.rotation)
+    }
+}
+
+impl BondLaw for LinearSoftening {
+    fn loads<K: RuptureCriterion>(&self, k: &BondKinematics, m: &mut BondMemory, criterion: &K) -> (BondLoads, f64) {
+        let elastic = self.elastic().elastic_loads(k);
+        let s = criterion.load_factor(&elastic);
+        if s > m.max_load_factor {
+            if m.max_load_factor <= 1.0 && s > 1.0 {
+                // Onset: fix κ_f so the work to failure is G_f along this direction.
+                let onset_energy = self.elastic().potential(k) / (s * s);
+                m.final_load_factor = (self.fracture_energy / onset_energy).max(1.0);
+            }
+            m.max_load_factor = s;
+        }
+        let d = if m.max_load_factor > 1.0 { Self::damage(m.max_load_factor, m.final_load_factor) } else { 0.0 };
+        let dissipated = (d - m.damage) * self.damageable_energy(k);
+        m.damage = d;
+        let keep = 1.0 - d;
+        let loads = BondLoads {
+            normal_force: if elastic.normal_force > 0.0 { keep * elastic.normal_force } else { elastic.normal_force },
+            tangential_force: keep * elastic.tangential_force,
+            moment: keep * elastic.moment,
+        };
+        (loads, dissipated)
+    }
+
+    fn elastic_energy(&self, k: &BondKinematics, m: &BondMemory) -> f64 {
+        self.elastic().potential(k) - m.damage * self.damageable_energy(k)
+    }
+
+    /// Ductile: breaks once fully damaged.
+    fn fails(&self, m: &BondMemory, _zeta: f64) -> bool {
+        m.damage >= 1.0
+    }
+
+    fn max_stiffness(&self) -> f64 {
+        self.elastic().max_stiffness()
+    }
+    fn rotational_stiffness(&self) -> f64 {
+        self.rotational_stiffness
+    }
+    fn tangential_stiffness(&self) -> f64 {
+        self.shear_stiffness
+    }
+    fn validate(&self) -> Result<()> {
+        self.elastic().validate()?;
+        if !(self.fracture_energy > 0.0 && self.fracture_energy.is_finite()) {
+            return Err(Error::invalid("bond_law.fracture_energy", self.fracture_energy, "a finite energy > 0 (J)"));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rupture::Paraboloid;
+
+    fn traction(dn: f64) -> BondKinematics {
+        BondKinematics { normal_displacement: dn, ..Default::default() }
+    }
+
+    #[test]
+    fn traction_softens_linearly_and_dissipates_the_fracture_energy() {
+        // Expected: the force peaks at f_n^r = 1500 N, falls linearly to 0 at
+        // d_f = 2 G_f / f_n^r, and the work done is G_f (triangle area).
+        let law = LinearSoftening { fracture_energy: 0.5, ..Default::default() };
+        let c = Paraboloid::default();
+        let mut m = BondMemory::default();
+        let (d_peak, d_final) = (1500.0 / 10.8e6, 2.0 * 0.5 / 1500.0);
+        let n = 200_000;
+        let (mut work, mut dissipated, mut last_f, mut peak) = (0.0, 0.0, 0.0, 0.0f64);
+        for s in 1..=n {
+            let d = 1.2 * d_final * s as f64 / n as f64;
+            let (l, diss) = law.loads(&traction(d), &mut m, &c);
+            work += 0.5 * (l.normal_force + last_f) * (1.2 * d_final / n as f64);
+            dissipated += diss;
+            last_f = l.normal_force;
+            peak = peak.max(l.normal_force);
+            if (d - 0.5 * (d_peak + d_final)).abs() < 0.6 * d_final / n as f64 {
+                assert!((l.normal_force - 750.0).abs() < 1.0, "halfway down the softening branch: {}", l.normal_force);
+            }
+        }
+        assert!((peak - 1500.0).abs() < 0.1);
+        assert_eq!(m.damage, 1.0);
+        assert!((work - 0.5).abs() < 1e-3 * 0.5, "work {work} J");
+        assert!((dissipated - 0.5).abs() < 1e-3 * 0.5, "dissipated {dissipated} J");
+    }
+
+    #[test]
+    fn unloading_is_elastic_with_the_damaged_stiffness_and_damage_never_heals() {
+        let law = LinearSoftening::default();
+        let c = Paraboloid::default();
+        let mut m = BondMemory::default();
+        let d1 = 2.0 * 1500.0 / 10.8e6;
+        let (l1, _) = law.loads(&traction(d1), &mut m, &c);
+        let damage = m.damage;
+        assert!(damage > 0.0 && damage < 1.0);
+        let (l2, diss) = law.loads(&traction(0.5 * d1), &mut m, &c);
+        assert_eq!(m.damage, damage);
+        assert_eq!(diss, 0.0);
+        assert!((l2.normal_force - 0.5 * l1.normal_force).abs() < 1e-9 * l1.normal_force);
+        // Compression is not damaged.
+        let (l3, _) = law.loads(&traction(-1e-6), &mut m, &c);
+        assert!((l3.normal_force + 200.0).abs() < 1e-9);
+    }
+}

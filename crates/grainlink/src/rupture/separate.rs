@@ -1,0 +1,52 @@
+//! Separate thresholds: each load is compared with its own strength, with
+//! no interaction (a box in load space, open towards compression).
+
+use super::{check_strengths, RuptureCriterion};
+use crate::bond::BondLoads;
+use crate::error::Result;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// ζ = max(f_n/f_n^r, |f_t|/f_t^r, |M_γ|/M_γ^r) − 1.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct SeparateThresholds {
+    /// f_n^r, traction strength (N). Default: the paper's 1500.
+    pub tensile_strength: f64,
+    /// f_t^r, shear strength (N). Default: the paper's 900.
+    pub shear_strength: f64,
+    /// M_γ^r, moment strength (N·m). Default: the paper's 2.9.
+    pub moment_strength: f64,
+}
+
+impl Default for SeparateThresholds {
+    fn default() -> Self {
+        SeparateThresholds { tensile_strength: 1500.0, shear_strength: 900.0, moment_strength: 2.9 }
+    }
+}
+
+impl RuptureCriterion for SeparateThresholds {
+    /// [f_n/f_n^r, |f_t|/f_t^r, |M|/M^r].
+    #[inline]
+    fn terms(&self, l: &BondLoads) -> [f64; 3] {
+        [l.normal_force / self.tensile_strength, l.tangential_force.abs() / self.shear_strength, l.moment.abs() / self.moment_strength]
+    }
+    /// ζ = max(terms) − 1.
+    #[inline]
+    fn zeta(&self, t: &[f64; 3]) -> f64 {
+        t[0].max(t[1]).max(t[2]) - 1.0
+    }
+    /// s = max(terms), at least 0.
+    #[inline]
+    fn load_factor(&self, l: &BondLoads) -> f64 {
+        let t = self.terms(l);
+        t[0].max(t[1]).max(t[2]).max(0.0)
+    }
+    fn validate(&self) -> Result<()> {
+        check_strengths(&[
+            ("tensile_strength", self.tensile_strength),
+            ("shear_strength", self.shear_strength),
+            ("moment_strength", self.moment_strength),
+        ])
+    }
+}
