@@ -11,6 +11,8 @@ from grainlink.sample import Material, Platen, Sample
 from grainlink.simulation import BondBroken, Energy, Simulation
 from grainlink import samples
 from grainlink import compression
+from grainlink import materials
+from grainlink import lab
 
 __all__ = [
     "BondBroken",
@@ -24,5 +26,7 @@ __all__ = [
     "laws",
     "samples",
     "compression",
+    "lab",
+    "materials",
     "__version__",
 ]

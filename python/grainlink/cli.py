@@ -101,6 +101,106 @@ def compress(
         typer.echo(f"  {name}: {p}")
 
 
+class Mode(str, Enum):
+    traction = "traction"
+    compression = "compression"
+    shear = "shear"
+    torque = "torque"
+
+
+class CriterionName(str, Enum):
+    paraboloid = "paraboloid"
+    linear_sum = "linear_sum"
+    separate_thresholds = "separate_thresholds"
+    mohr_coulomb = "mohr_coulomb"
+
+
+def _material(path: Optional[Path]):
+    from grainlink.materials import BondMaterial
+
+    return BondMaterial.load(path) if path is not None else BondMaterial()
+
+
+@app.command()
+def doublet(
+    mode: Mode = typer.Argument(..., help="traction, compression, shear or torque."),
+    out: Path = typer.Option(..., "--out", help="Folder to write curve.csv, summary.json and curve.png into."),
+    material: Optional[Path] = typer.Option(None, "--material", help="Material file (TOML), e.g. from grainlink calibrate. Default: the paper's."),
+    max_displacement: Optional[float] = typer.Option(None, "--max-displacement", help="Stop at this displacement (m, rad for torque); compression default: 5 × the traction threshold's force."),
+) -> None:
+    """A virtual doublet test (the paper's Figs. 3-4): two bonded cylinders,
+    one held, the other driven at controlled velocity until rupture."""
+    from grainlink import lab
+    from grainlink.lab_outputs import write_doublet
+
+    try:
+        mat = _material(material)
+        result = lab.doublet(mode.value, mat, max_displacement=max_displacement)
+    except (InputError, SimulationError) as e:
+        _fail(e)
+    files = write_doublet(result, mat, out)
+    unit = ("N·m/rad", "N·m") if mode is Mode.torque else ("N/m", "N")
+    th = "no rupture" if result.threshold is None else f"threshold {result.threshold:.6g} {unit[1]}"
+    typer.echo(f"doublet {mode.value}: slope {result.slope:.6g} {unit[0]}, {th}")
+    for name, p in files.items():
+        typer.echo(f"  {name}: {p}")
+
+
+@app.command()
+def envelope(
+    out: Path = typer.Option(..., "--out", help="Folder to write points.csv, summary.json and envelope.png into."),
+    material: Optional[Path] = typer.Option(None, "--material", help="Material file (TOML). Default: the paper's."),
+    criterion: Optional[CriterionName] = typer.Option(None, "--criterion", help="Use this criterion with the material's strengths instead of the material's own."),
+    paths: int = typer.Option(36, "--paths", help="Proportional paths per section (three sections), plus as many spread in space."),
+) -> None:
+    """The rupture envelope (the paper's Fig. 5): the doublet loaded along many
+    proportional paths in (d_n, d_t, γ), its rupture loads over the analytic
+    surface of the criterion."""
+    from grainlink import lab
+    from grainlink.lab_outputs import write_envelope
+
+    try:
+        mat = _material(material)
+        if criterion is not None:
+            c = mat.criterion.to_dict()
+            shear = c.get("shear_strength", c.get("cohesion"))
+            params = {"tensile_strength": c["tensile_strength"], "moment_strength": c["moment_strength"]}
+            params["cohesion" if criterion is CriterionName.mohr_coulomb else "shear_strength"] = shear
+            mat.criterion = grainlink.laws.from_dict("criterion", {"type": criterion.value, **params})
+        if paths < 4:
+            raise InputError(f"invalid --paths: got {paths}, expected at least 4")
+        points, labels = lab.envelope(mat, per_section=paths, spatial=paths)
+    except (InputError, SimulationError) as e:
+        _fail(e)
+    r = write_envelope(points, labels, mat, out)
+    typer.echo(f"envelope ({mat.criterion.type}): {r['summary']['points']} rupture points, largest relative distance "
+               f"from the surface {r['summary']['max_relative_distance']:.2e}")
+    for name, p in r["files"].items():
+        typer.echo(f"  {name}: {p}")
+
+
+@app.command()
+def calibrate(
+    measurements: Path = typer.Argument(..., help="Folder with traction/, compression/, shear/, torque/, one CSV per trial."),
+    out: Path = typer.Option(..., "--out", help="Folder to write material.toml, calibration.json and the report into."),
+) -> None:
+    """Fit a bond material to measured doublet curves: the elastic slope and
+    the threshold of each test type, averaged over the trials."""
+    from grainlink.calibration import calibrate as fit
+    from grainlink.lab_outputs import write_calibration
+
+    try:
+        material, table, fits = fit(measurements, warn=lambda m: typer.echo(m, err=True))
+    except (InputError, SimulationError) as e:
+        _fail(e)
+    files = write_calibration(material, table, fits, out, str(measurements))
+    for test, row in table.items():
+        th = "—" if row["threshold"] is None else f"{row['threshold']:.5g} ± {row['threshold_std']:.2g}"
+        typer.echo(f"{test:12s} stiffness {row['stiffness']:.5g} ± {row['stiffness_std']:.2g}, threshold {th} ({row['trials']} trials)")
+    for name, p in files.items():
+        typer.echo(f"  {name}: {p}")
+
+
 class Study(str, Enum):
     delenne2002 = "delenne2002"
 

@@ -121,3 +121,86 @@ def curves_figure(curves: dict, title: str = ""):
     ax.set_title(title)
     fig.tight_layout()
     return fig
+
+
+def doublet_figure(result, title: str = ""):
+    """A doublet test's curve with its fitted slope and threshold."""
+    x, y = np.asarray(result.displacement), np.asarray(result.force)
+    torque = result.mode == "torque"
+    xs, ys = (x * 1e3, y) if torque else (x * 1e6, y)
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    ax.plot(xs, ys, color="tab:blue", lw=1.8, label=result.mode)
+    if np.isfinite(result.slope):
+        top = result.threshold if result.threshold is not None else y.max()
+        u = np.array([0.0, top / result.slope])
+        ax.plot(u * (1e3 if torque else 1e6), result.slope * u, "--", color="gray", lw=1,
+                label=f"slope {result.slope:.4g} {'N·m/rad' if torque else 'N/m'}")
+    if result.threshold is not None:
+        ax.axhline(result.threshold, color="tab:red", lw=0.8, ls=":",
+                   label=f"threshold {result.threshold:.4g} {'N·m' if torque else 'N'}")
+    ax.set_xlabel("relative rotation γ (mrad)" if torque else
+                  {"traction": "opening d_n (µm)", "compression": "closing −d_n (µm)", "shear": "sliding d_t (µm)"}[result.mode])
+    ax.set_ylabel("moment (N·m)" if torque else "force (N)")
+    ax.set_xlim(left=0)
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title or f"doublet in {result.mode}")
+    fig.tight_layout()
+    return fig
+
+
+def envelope_figure(points, labels, zeta_on_grid, criterion_name: str):
+    """The three sections of the rupture surface: the rupture points of the
+    section paths over the criterion's ζ = 0 line. ``zeta_on_grid(loads)``
+    returns ζ for (K, 3) loads."""
+    points = np.asarray(points)
+    labels = np.asarray(labels)
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.4))
+    spec = [("ft_fn", 0, 1, "f_n (N)", "f_t (N)", "f_t – f_n at M = 0"),
+            ("m_fn", 0, 2, "f_n (N)", "M (N·m)", "M – f_n at f_t = 0"),
+            ("ft_m", 2, 1, "M (N·m)", "f_t (N)", "f_t – M at f_n = 0")]
+    for ax, (lab, a, b, xl, yl, title) in zip(axes, spec):
+        sel = labels == lab
+        pa, pb = points[sel, a], points[sel, b]
+        span_a = max(np.abs(pa).max() if sel.any() else 1.0, 1e-12)
+        span_b = max(np.abs(pb).max() if sel.any() else 1.0, 1e-12)
+        lo_a, hi_a = (pa.min(), pa.max()) if sel.any() else (-1.0, 1.0)
+        lo_b, hi_b = (pb.min(), pb.max()) if sel.any() else (-1.0, 1.0)
+        ga, gb = np.meshgrid(np.linspace(lo_a - 0.2 * span_a, hi_a + 0.2 * span_a, 301),
+                             np.linspace(lo_b - 0.2 * span_b, hi_b + 0.2 * span_b, 301))
+        loads = np.zeros((ga.size, 3))
+        loads[:, a] = ga.ravel()
+        loads[:, b] = gb.ravel()
+        z = zeta_on_grid(loads).reshape(ga.shape)
+        ax.contour(ga, gb, z, levels=[0.0], colors="k", linewidths=1.2)
+        ax.plot(pa, pb, "o", ms=4, color="tab:red", label="rupture on a proportional path")
+        ax.plot([], [], "k-", label=f"{criterion_name}: ζ = 0")
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+        ax.axhline(0, color="0.6", lw=0.5)
+        ax.axvline(0, color="0.6", lw=0.5)
+    axes[0].legend(fontsize=8, loc="lower left")
+    fig.tight_layout()
+    return fig
+
+
+def calibration_figure(fit, units: tuple[str, str]):
+    """Each trial's curve and its fitted loading line, for one test type."""
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    cmap = plt.get_cmap("tab10")
+    for n, t in enumerate(fit.trials):
+        c = cmap(n % 10)
+        ax.plot(t.x, t.y, color=c, lw=0.8, alpha=0.8)
+        u = np.array(t.fit_range)
+        ax.plot(u, t.intercept + t.slope * u, color=c, lw=2.2, alpha=0.9)
+        if t.threshold is not None:
+            ax.plot(t.x[np.argmax(t.y)], t.threshold, "v", color=c, ms=5)
+    ax.set_xlabel(units[0])
+    ax.set_ylabel(units[1])
+    ax.grid(alpha=0.3)
+    ax.set_title(f"{fit.test}: {len(fit.trials)} trials (thin: measured; thick: fitted loading branch; ▼ threshold)", fontsize=9)
+    fig.tight_layout()
+    return fig

@@ -48,6 +48,7 @@ class Energy:
     gravity: float
     friction: float
     damping: float
+    bond_damage: float
     held_by_broken_bonds: float
     rupture: float
     external_work: float

@@ -279,6 +279,28 @@ fn find_pairs<'py>(py: Python<'py>, positions: PyReadonlyArray2<f64>, radii: PyR
     Ok(Array2::from_shape_vec((out.len(), 2), flat).expect("shape").into_pyarray(py))
 }
 
+/// The rupture criterion `criterion_json` (a tagged dict) evaluated on an
+/// (K, 3) array of loads (f_n N, f_t N, M N·m): returns (K, 5) columns
+/// term 1, term 2, term 3, ζ, load factor s.
+#[pyfunction]
+fn evaluate_criterion<'py>(py: Python<'py>, criterion_json: &str, loads: PyReadonlyArray2<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let c: grainlink::CriterionKind =
+        serde_json::from_str(criterion_json).map_err(|e| InputError::new_err(format!("invalid criterion: {e}")))?;
+    c.validate().map_err(to_py)?;
+    let c = c.as_dyn();
+    let l = loads.as_array();
+    if l.ncols() != 3 {
+        return Err(InputError::new_err(format!("invalid loads: got shape {:?}, expected (K, 3)", l.shape())));
+    }
+    let mut flat = Vec::with_capacity(l.nrows() * 5);
+    for r in l.rows() {
+        let b = grainlink::bond::BondLoads { normal_force: r[0], tangential_force: r[1], moment: r[2] };
+        let t = c.terms(&b);
+        flat.extend_from_slice(&[t[0], t[1], t[2], c.zeta(&t), c.load_factor(&b)]);
+    }
+    Ok(Array2::from_shape_vec((l.nrows(), 5), flat).expect("shape").into_pyarray(py))
+}
+
 /// The JSON schema of the engine config (every parameter, its doc and default).
 #[pyfunction]
 fn config_schema() -> String {
@@ -303,6 +325,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Engine>()?;
     m.add_function(wrap_pyfunction!(config_schema, m)?)?;
     m.add_function(wrap_pyfunction!(find_pairs, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate_criterion, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(resolve_config, m)?)?;
     m.add("InputError", m.py().get_type::<InputError>())?;

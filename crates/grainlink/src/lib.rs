@@ -15,6 +15,7 @@ pub mod error;
 pub mod events;
 pub mod integrate;
 pub mod math;
+pub mod par;
 pub mod rupture;
 pub mod sim;
 pub mod state;

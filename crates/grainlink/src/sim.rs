@@ -12,9 +12,6 @@ use crate::integrate::{drift, half_kick, local_damping};
 use crate::math::Vec2;
 use crate::rupture::{CriterionKind, RuptureCriterion};
 use crate::state::{GrainSpec, Grains};
-use rayon::prelude::*;
-
-const CHUNK: usize = 1024;
 /// How often (in steps) `run` checks that the state is finite.
 const FINITE_CHECK_EVERY: u64 = 256;
 
@@ -43,6 +40,7 @@ pub struct Simulation {
     found: Vec<(u32, u32)>,
     loads_ready: bool,
     pool: Option<rayon::ThreadPool>,
+    threads: usize,
 }
 
 impl Simulation {
@@ -68,7 +66,7 @@ impl Simulation {
         if dt > limit {
             return Err(Error::TimeStepTooLarge { dt, limit, critical: critical_dt, fraction: MAX_DT_FRACTION });
         }
-        let pool = if threads > 0 {
+        let pool = if threads > 1 {
             Some(rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::invalid("threads", threads, e.to_string()))?)
         } else {
             None
@@ -96,6 +94,7 @@ impl Simulation {
             found: Vec::new(),
             loads_ready: false,
             pool,
+            threads,
         };
         sim.check_overlaps()?;
         sim.run(0)?;
@@ -109,8 +108,8 @@ impl Simulation {
     pub fn run(&mut self, n: u64) -> Result<()> {
         let pool = self.pool.take();
         let r = match &pool {
-            Some(p) => p.install(|| self.dispatch_bond(n)),
-            None => self.dispatch_bond(n),
+            Some(p) if self.parallel() => p.install(|| self.dispatch_bond(n)),
+            _ => self.dispatch_bond(n),
         };
         self.pool = pool;
         r
@@ -137,6 +136,12 @@ impl Simulation {
         }
     }
 
+    /// Whether the loops go parallel: more than one thread and enough grains
+    /// to share out (below that, rayon's hand-off costs more than it gives).
+    fn parallel(&self) -> bool {
+        self.threads != 1 && self.grains.len() >= crate::par::CHUNK
+    }
+
     fn run_with<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K, n: u64) -> Result<()> {
         if !self.loads_ready {
             self.compute_loads(b, c, k);
@@ -155,12 +160,13 @@ impl Simulation {
     fn step_with<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K) {
         let dt = self.dt;
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // work of drivers, first half
-        half_kick(&mut self.grains, dt);
-        drift(&mut self.grains, dt);
+        let par = self.parallel();
+        half_kick(&mut self.grains, dt, par);
+        drift(&mut self.grains, dt, par);
         self.move_platens(dt);
         self.compute_loads(b, c, k); // detect, clear, bond, contact, platen loads, damping
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // second half
-        half_kick(&mut self.grains, dt);
+        half_kick(&mut self.grains, dt, par);
         self.time += dt;
         self.step += 1;
         self.rupture_pass(b, c, k); // breaks bonds with ζ ≥ 0, emits events
@@ -234,19 +240,14 @@ impl Simulation {
     /// Bond loads (Eqs. 1, 4), computed in parallel, one slot per bond, then
     /// summed on the grains in bond order.
     fn bond_loads<B: BondLaw, K: RuptureCriterion>(&mut self, law: &B, criterion: &K) {
+        let par = self.parallel();
         let g = &self.grains;
         let bonds = &mut self.bonds;
         let (bi, bj, ai, aj, d0, intact) = (&bonds.i, &bonds.j, &bonds.alpha_i, &bonds.alpha_j, &bonds.reference_distance, &bonds.intact);
-        bonds
-            .kinematics
-            .par_iter_mut()
-            .with_min_len(CHUNK)
-            .zip(bonds.loads.par_iter_mut())
-            .zip(bonds.pair_load.par_iter_mut())
-            .zip(bonds.memory.par_iter_mut())
-            .zip(bonds.dissipated.par_iter_mut())
-            .enumerate()
-            .for_each(|(b, ((((kin, loads), pl), mem), diss))| {
+        crate::zip_for_each!(
+            par,
+            [bonds.kinematics, bonds.loads, bonds.pair_load, bonds.memory, bonds.dissipated],
+            |(b, ((((kin, loads), pl), mem), diss))| {
                 if !intact[b] {
                     return;
                 }
@@ -254,7 +255,8 @@ impl Simulation {
                 *kin = crate::bond::bond_kinematics(g.position[i], g.radius[i], g.angle[i], ai[b], g.position[j], g.radius[j], g.angle[j], aj[b], d0[b]);
                 (*loads, *diss) = law.loads(kin, mem, criterion);
                 *pl = bond_pair_load(kin, loads, g.position[i], g.position[j]);
-            });
+            }
+        );
         let g = &mut self.grains;
         for b in 0..bonds.len() {
             if bonds.intact[b] {
@@ -266,33 +268,27 @@ impl Simulation {
 
     /// Grain–grain contact loads (MODEL.md §5), parallel then summed in pair order.
     fn contact_loads<C: ContactLaw>(&mut self, law: &C) {
+        let par = self.parallel();
         let g = &self.grains;
         let (fr, nm, dt) = (&self.friction, self.n_materials, self.dt);
         let ct = &mut self.contacts;
         let pairs = &ct.pairs;
-        ct.kinematics
-            .par_iter_mut()
-            .with_min_len(CHUNK)
-            .zip(ct.loads.par_iter_mut())
-            .zip(ct.pair_load.par_iter_mut())
-            .zip(ct.memory.par_iter_mut())
-            .enumerate()
-            .for_each(|(c, (((kin, loads), pl), mem))| {
-                let (i, j) = (pairs[c].0 as usize, pairs[c].1 as usize);
-                *kin = grain_contact_kinematics(
-                    g.position[i],
-                    g.radius[i],
-                    g.velocity[i],
-                    g.angular_velocity[i],
-                    g.position[j],
-                    g.radius[j],
-                    g.velocity[j],
-                    g.angular_velocity[j],
-                );
-                let mu = fr[g.material[i] as usize * nm + g.material[j] as usize];
-                *loads = law.loads(kin, mu, mem, dt);
-                *pl = contact_pair_load(kin, loads, g.position[i], g.position[j]);
-            });
+        crate::zip_for_each!(par, [ct.kinematics, ct.loads, ct.pair_load, ct.memory], |(c, (((kin, loads), pl), mem))| {
+            let (i, j) = (pairs[c].0 as usize, pairs[c].1 as usize);
+            *kin = grain_contact_kinematics(
+                g.position[i],
+                g.radius[i],
+                g.velocity[i],
+                g.angular_velocity[i],
+                g.position[j],
+                g.radius[j],
+                g.velocity[j],
+                g.angular_velocity[j],
+            );
+            let mu = fr[g.material[i] as usize * nm + g.material[j] as usize];
+            *loads = law.loads(kin, mu, mem, dt);
+            *pl = contact_pair_load(kin, loads, g.position[i], g.position[j]);
+        });
         let g = &mut self.grains;
         for c in 0..ct.len() {
             let (i, j) = ct.pairs[c];

@@ -5,31 +5,20 @@
 
 use crate::math::Vec2;
 use crate::state::Grains;
-use rayon::prelude::*;
-
-const CHUNK: usize = 4096;
 
 /// Half kick of velocity Verlet: v += (dt/2) F/m, ω += (dt/2) T/I.
-pub fn half_kick(g: &mut Grains, dt: f64) {
+pub fn half_kick(g: &mut Grains, dt: f64, parallel: bool) {
     let h = 0.5 * dt;
-    g.velocity
-        .par_iter_mut()
-        .with_min_len(CHUNK)
-        .zip(g.force.par_iter())
-        .zip(g.inv_mass.par_iter())
-        .for_each(|((v, &f), &im)| *v += f * (h * im));
-    g.angular_velocity
-        .par_iter_mut()
-        .with_min_len(CHUNK)
-        .zip(g.torque.par_iter())
-        .zip(g.inv_inertia.par_iter())
-        .for_each(|((w, &t), &ii)| *w += t * h * ii);
+    let (f, im, t, ii) = (&g.force, &g.inv_mass, &g.torque, &g.inv_inertia);
+    crate::zip_for_each!(parallel, [g.velocity], |(k, v): (usize, &mut Vec2)| *v += f[k] * (h * im[k]));
+    crate::zip_for_each!(parallel, [g.angular_velocity], |(k, w): (usize, &mut f64)| *w += t[k] * h * ii[k]);
 }
 
 /// Drift of velocity Verlet: x += dt v, θ += dt ω.
-pub fn drift(g: &mut Grains, dt: f64) {
-    g.position.par_iter_mut().with_min_len(CHUNK).zip(g.velocity.par_iter()).for_each(|(x, &v)| *x += v * dt);
-    g.angle.par_iter_mut().with_min_len(CHUNK).zip(g.angular_velocity.par_iter()).for_each(|(a, &w)| *a += w * dt);
+pub fn drift(g: &mut Grains, dt: f64, parallel: bool) {
+    let (v, w) = (&g.velocity, &g.angular_velocity);
+    crate::zip_for_each!(parallel, [g.position], |(k, x): (usize, &mut Vec2)| *x += v[k] * dt);
+    crate::zip_for_each!(parallel, [g.angle], |(k, a): (usize, &mut f64)| *a += w[k] * dt);
 }
 
 /// Local non-viscous damping (Cundall 1987, as in PFC and YADE): each free
