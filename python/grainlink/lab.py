@@ -118,12 +118,14 @@ def doublet(mode: str, material: BondMaterial | None = None, max_displacement: f
         limit = max_displacement if max_displacement is not None else 5 * scale
     else:
         limit = max_displacement if max_displacement is not None else 200 * scale
+    targets = {"traction": (1.0, 0.0, 0.0), "compression": (-1.0, 0.0, 0.0), "shear": (0.0, 1.0, 0.0), "torque": (0.0, 0.0, 1.0)}
     xs, ys = [0.0], [0.0]
-    k = 0
-    while True:
+    k, after_rupture = 0, 0
+    # Runs to the rupture, then one step more: the load drops (or, softening, to full damage).
+    while after_rupture < 2:
         k += 1
         u = k * du
-        target = {"traction": (u, 0.0, 0.0), "compression": (-u, 0.0, 0.0), "shear": (0.0, u, 0.0), "torque": (0.0, 0.0, u)}[mode]
+        target = tuple(u * c for c in targets[mode])
         _place(sim, material.radius, target)
         # Loading direction at the target: n for traction, −n for compression, t for shear.
         phi = np.arcsin(target[1] / (2 * material.radius * np.cos(0.5 * target[2])))
@@ -132,8 +134,9 @@ def doublet(mode: str, material: BondMaterial | None = None, max_displacement: f
         sim.run(1)
         xs.append(u)
         ys.append(_reading(sim, mode, direction))
-        if sim.broken_bonds > 0 or u >= limit:
+        if u >= limit:
             break
+        after_rupture += sim.broken_bonds > 0
     x, y = np.array(xs), np.array(ys)
     broken = sim.broken_bonds > 0
     e = sim.energy()

@@ -32,7 +32,7 @@ def write_doublet(result: DoubletResult, material: BondMaterial, out: str | Path
             "material": material.to_dict(),
         }),
     }
-    fig = plots.doublet_figure(result)
+    fig = plots.doublet_figure(result, f"doublet in {result.mode} ({material.bond_law.type})")
     files["plot"] = save_figure(fig, out / "curve.png")
     plots.plt.close(fig)
     return files
