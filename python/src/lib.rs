@@ -108,7 +108,7 @@ impl Engine {
             if pm[k] < 0 {
                 return Err(InputError::new_err(format!("invalid material of platen {k}: got {}, expected an index ≥ 0", pm[k])));
             }
-            platens.push(PlatenSpec { point: pp[k], normal: pn[k], velocity: pv[k], material: pm[k] as usize });
+            platens.push(PlatenSpec { point: pp[k], normal: pn[k], velocity: pv[k], material: pm[k] as usize, control: Default::default() });
         }
         let sim = Simulation::new(config, &grains, &bonds, &platens, threads).map_err(to_py)?;
         Ok(Engine { sim })

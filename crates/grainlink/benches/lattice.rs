@@ -43,8 +43,8 @@ fn main() {
     }
     let top = r + r * 3f64.sqrt() * (side - 1) as f64 + r;
     let platens = [
-        PlatenSpec { point: Vec2::new(0.0, 0.0), normal: Vec2::new(0.0, 1.0), velocity: Vec2::ZERO, material: 0 },
-        PlatenSpec { point: Vec2::new(0.0, top), normal: Vec2::new(0.0, -1.0), velocity: Vec2::new(0.0, -0.05), material: 0 },
+        PlatenSpec { point: Vec2::new(0.0, 0.0), normal: Vec2::new(0.0, 1.0), velocity: Vec2::ZERO, material: 0, control: Default::default() },
+        PlatenSpec { point: Vec2::new(0.0, top), normal: Vec2::new(0.0, -1.0), velocity: Vec2::new(0.0, -0.05), material: 0, control: Default::default() },
     ];
     let config = Config { local_damping: 0.7, ..Config::default() };
     let t0 = Instant::now();

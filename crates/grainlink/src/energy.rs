@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 /// Energies accumulated along the run (J).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, serde::Deserialize)]
 pub struct Ledger {
     /// Dissipated by contact friction.
     pub friction: f64,

@@ -1,10 +1,10 @@
 //! Events emitted by the engine.
 
 use crate::math::Vec2;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A bond broke (MODEL.md §4). Emitted by the rupture pass, in bond id order within a step.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BondBroken {
     /// Simulated time at the end of the step (s).
     pub time: f64,

@@ -21,7 +21,7 @@ pub mod sim;
 pub mod state;
 
 pub use bond::{BondLawKind, BondSpec, LinearElasticBrittle, LinearSoftening};
-pub use boundary::PlatenSpec;
+pub use boundary::{PlatenControl, PlatenSpec};
 pub use config::Config;
 pub use contact::{ContactLawKind, CundallStrack, ViscousCoulomb};
 pub use error::{Error, Result};

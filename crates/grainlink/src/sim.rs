@@ -203,6 +203,9 @@ impl Simulation {
 
     fn move_platens(&mut self, dt: f64) {
         for p in &mut self.platens {
+            if let Some(v) = p.servo_velocity() {
+                p.velocity = v;
+            }
             p.point += p.velocity * dt;
             p.displacement += p.velocity * dt;
         }
@@ -463,6 +466,92 @@ impl Simulation {
         }
         p.velocity = v;
         Ok(())
+    }
+}
+
+/// Everything a run needs to go on exactly where it stopped (the restart file).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct SavedState {
+    format: String,
+    config: Config,
+    grains: Grains,
+    bonds: Bonds,
+    contacts: Contacts,
+    platens: Vec<Platen>,
+    platen_contacts: PlatenContacts,
+    events: Vec<BondBroken>,
+    time: f64,
+    step: u64,
+    dt: f64,
+    critical_dt: f64,
+    ledger: Ledger,
+    initial_energy: f64,
+    loads_ready: bool,
+}
+
+const STATE_FORMAT: &str = "grainlink-state-1";
+
+impl Simulation {
+    /// The whole state as JSON (floats written to round-trip exactly): a run
+    /// restored from it goes on bitwise as if it had not stopped.
+    pub fn save_state(&self) -> String {
+        let s = SavedState {
+            format: STATE_FORMAT.into(),
+            config: self.config.clone(),
+            grains: self.grains.clone(),
+            bonds: self.bonds.clone(),
+            contacts: self.contacts.clone(),
+            platens: self.platens.clone(),
+            platen_contacts: self.platen_contacts.clone(),
+            events: self.events.clone(),
+            time: self.time,
+            step: self.step,
+            dt: self.dt,
+            critical_dt: self.critical_dt,
+            ledger: self.ledger,
+            initial_energy: self.initial_energy,
+            loads_ready: self.loads_ready,
+        };
+        serde_json::to_string(&s).expect("state serialises")
+    }
+
+    /// Restores a simulation saved by `save_state`.
+    pub fn from_state(json: &str, threads: usize) -> Result<Self> {
+        let s: SavedState = serde_json::from_str(json).map_err(|e| Error::invalid("restart file", e.to_string(), "a state written by grainlink"))?;
+        if s.format != STATE_FORMAT {
+            return Err(Error::invalid("restart file format", s.format, STATE_FORMAT));
+        }
+        s.config.validate()?;
+        let pool = if threads > 1 {
+            Some(rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::invalid("threads", threads, e.to_string()))?)
+        } else {
+            None
+        };
+        let (bond_start, bonds_of) = bond_adjacency(&s.bonds, s.grains.len());
+        Ok(Simulation {
+            friction: s.config.friction_matrix(),
+            n_materials: s.config.materials.len(),
+            config: s.config,
+            grains: s.grains,
+            bonds: s.bonds,
+            contacts: s.contacts,
+            platens: s.platens,
+            platen_contacts: s.platen_contacts,
+            events: s.events,
+            time: s.time,
+            step: s.step,
+            dt: s.dt,
+            critical_dt: s.critical_dt,
+            ledger: s.ledger,
+            initial_energy: s.initial_energy,
+            bond_start,
+            bonds_of,
+            cells: CellList::default(),
+            found: Vec::new(),
+            loads_ready: s.loads_ready,
+            pool,
+            threads,
+        })
     }
 }
 

@@ -8,7 +8,7 @@ use grainlink::{Config, ContactLawKind, CundallStrack, GrainSpec, PlatenSpec, Si
 const G: f64 = 9.81;
 
 fn floor() -> PlatenSpec {
-    PlatenSpec { point: Vec2::ZERO, normal: Vec2::new(0.0, 1.0), velocity: Vec2::ZERO, material: 0 }
+    PlatenSpec { point: Vec2::ZERO, normal: Vec2::new(0.0, 1.0), velocity: Vec2::ZERO, material: 0, control: Default::default() }
 }
 
 /// A grain resting on the floor at its static overlap m g / k_n.

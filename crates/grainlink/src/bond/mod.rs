@@ -17,7 +17,7 @@ pub use linear::LinearElasticBrittle;
 pub use softening::LinearSoftening;
 
 /// The local kinematics of a bond, Eq. (1), and its frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct BondKinematics {
     /// n = C_iC_j / |C_iC_j|.
     pub normal: Vec2,
@@ -34,7 +34,7 @@ pub struct BondKinematics {
 }
 
 /// The loads a bond carries (MODEL.md §3): f_n > 0 is traction.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct BondLoads {
     /// f_n (N), > 0 in traction.
     pub normal_force: f64,
@@ -45,7 +45,7 @@ pub struct BondLoads {
 }
 
 /// Loads of one pair interaction on its two grains, ready to be summed.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PairLoad {
     /// Force on grain i (N); grain j gets the opposite.
     pub force_i: Vec2,
@@ -106,7 +106,7 @@ pub fn bond_pair_load(k: &BondKinematics, loads: &BondLoads, ci: Vec2, cj: Vec2)
 }
 
 /// A bond's own memory, carried from step to step (unused by the brittle law).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct BondMemory {
     /// Damage D in [0, 1]: the damaged loads are (1 − D) × the elastic ones.
     pub damage: f64,
@@ -192,7 +192,7 @@ pub struct BondSpec {
 
 /// All bonds, one array per field. Bonds are stored in canonical order
 /// (slot_i < slot_j), sorted, and keep their stable ids.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Bonds {
     pub id: Vec<u64>,
     /// Storage slot of grain i (i < j).

@@ -5,6 +5,33 @@ use crate::bond::PairLoad;
 use crate::contact::{ContactKinematics, ContactLoads};
 use crate::error::{Error, Result};
 use crate::math::{spin_velocity, Vec2};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+/// How a platen is driven.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PlatenControl {
+    /// At its prescribed velocity.
+    Velocity,
+    /// A servo (as PFC's): each step the platen moves along its normal (into
+    /// the sample while the force is below target) at
+    /// v = gain × (target − measured compressive force), at most max_speed.
+    Force {
+        /// Target compressive force (N).
+        target: f64,
+        /// Servo gain (m/s per N).
+        gain: f64,
+        /// Largest speed (m/s).
+        max_speed: f64,
+    },
+}
+
+impl Default for PlatenControl {
+    fn default() -> Self {
+        PlatenControl::Velocity
+    }
+}
 
 /// What the user gives to create a platen.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -17,15 +44,18 @@ pub struct PlatenSpec {
     pub velocity: Vec2,
     /// Material index (for friction).
     pub material: usize,
+    /// Velocity or force control.
+    pub control: PlatenControl,
 }
 
 /// A platen and what it measures.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Platen {
     pub point: Vec2,
     pub normal: Vec2,
     pub velocity: Vec2,
     pub material: u16,
+    pub control: PlatenControl,
     /// Travel since the start (m).
     pub displacement: Vec2,
     /// Force the grains exert on the platen at the last step (N): the
@@ -39,6 +69,13 @@ impl Platen {
         if !(n > 0.0 && n.is_finite()) || !s.point.is_finite() || !s.velocity.is_finite() {
             return Err(Error::invalid(format!("platen {k}"), format!("{s:?}"), "finite point and velocity and a non-zero normal"));
         }
+        if let PlatenControl::Force { target, gain, max_speed } = s.control {
+            for (name, v) in [("target", target), ("gain", gain), ("max_speed", max_speed)] {
+                if !v.is_finite() || (name != "target" && v <= 0.0) {
+                    return Err(Error::invalid(format!("platen {k} force control {name}"), v, "finite (gain and max_speed > 0)"));
+                }
+            }
+        }
         if s.material >= materials {
             return Err(Error::invalid(format!("material of platen {k}"), s.material, format!("an index below {materials}")));
         }
@@ -47,6 +84,7 @@ impl Platen {
             normal: s.normal * (1.0 / n),
             velocity: s.velocity,
             material: s.material as u16,
+            control: s.control,
             displacement: Vec2::ZERO,
             force: Vec2::ZERO,
         })
@@ -56,6 +94,19 @@ impl Platen {
     /// positive when the sample is compressed.
     pub fn normal_force(&self) -> f64 {
         -self.force.dot(self.normal)
+    }
+
+    /// The servo of a force-controlled platen (PFC's): v = gain × (target −
+    /// measured compressive force) along the normal (into the sample), clamped
+    /// to ±max_speed (m/s).
+    pub fn servo_velocity(&self) -> Option<Vec2> {
+        match self.control {
+            PlatenControl::Velocity => None,
+            PlatenControl::Force { target, gain, max_speed } => {
+                let v = (gain * (target - self.normal_force())).clamp(-max_speed, max_speed);
+                Some(self.normal * v)
+            }
+        }
     }
 
     /// Signed distance from the platen's surface to a point (m), positive on the sample's side.
@@ -87,15 +138,18 @@ pub fn platen_grain_load(k: &ContactKinematics, l: &ContactLoads, c: Vec2) -> Pa
 
 /// Contacts between grains and platens, sorted by (platen, grain slot),
 /// each with its memory carried over.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct PlatenContacts {
     pub pairs: Vec<(u32, u32)>,
     pub memory: Vec<f64>,
     pub kinematics: Vec<ContactKinematics>,
     pub loads: Vec<ContactLoads>,
     pub pair_load: Vec<PairLoad>,
+    #[serde(skip)]
     found: Vec<(u32, u32)>,
+    #[serde(skip)]
     old_pairs: Vec<(u32, u32)>,
+    #[serde(skip)]
     old_memory: Vec<f64>,
 }
 

@@ -16,7 +16,7 @@ pub use cundall_strack::CundallStrack;
 pub use viscous_coulomb::ViscousCoulomb;
 
 /// Kinematics of a contact: body i (a grain, or a platen) and grain j.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ContactKinematics {
     /// Unit normal from i to j.
     pub normal: Vec2,
@@ -32,7 +32,7 @@ pub struct ContactKinematics {
 
 /// Loads of a contact: f_n ≥ 0 is the repulsion magnitude; f_t is the
 /// friction force on body i along t (on j: −f_t t).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ContactLoads {
     /// Repulsion f_n ≥ 0 (N).
     pub normal_force: f64,
@@ -143,7 +143,7 @@ pub fn grain_contact_kinematics(
 
 /// Contacts between grains found this step, in canonical sorted order
 /// (i < j by slot), each with its memory carried over from the step before.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Contacts {
     pub pairs: Vec<(u32, u32)>,
     pub memory: Vec<f64>,
@@ -151,7 +151,9 @@ pub struct Contacts {
     pub loads: Vec<ContactLoads>,
     pub pair_load: Vec<PairLoad>,
     /// The previous step's list, kept to carry memory over (reused buffers).
+    #[serde(skip)]
     old_pairs: Vec<(u32, u32)>,
+    #[serde(skip)]
     old_memory: Vec<f64>,
 }
 

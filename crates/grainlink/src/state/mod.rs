@@ -41,7 +41,7 @@ impl GrainSpec {
 }
 
 /// All grains, one array per field (structure of arrays).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Grains {
     pub id: Vec<u64>,
     /// Centre (m).
