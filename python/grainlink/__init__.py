@@ -13,6 +13,8 @@ from grainlink import samples
 from grainlink import compression
 from grainlink import materials
 from grainlink import lab
+from grainlink.scenario import Scenario
+from grainlink.results import Results
 
 __all__ = [
     "BondBroken",
@@ -20,6 +22,8 @@ __all__ = [
     "InputError",
     "Material",
     "Platen",
+    "Results",
+    "Scenario",
     "Sample",
     "Simulation",
     "SimulationError",

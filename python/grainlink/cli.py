@@ -201,6 +201,57 @@ def calibrate(
         typer.echo(f"  {name}: {p}")
 
 
+def _drop_none(x):
+    if isinstance(x, dict):
+        return {k: _drop_none(v) for k, v in x.items() if v is not None}
+    if isinstance(x, list):
+        return [_drop_none(v) for v in x]
+    return x
+
+
+@app.command()
+def check(scenario: Path = typer.Argument(..., help="Scenario file (TOML).")) -> None:
+    """Validate a scenario (keys, types, ranges, files, geometry) without
+    running it, and print it resolved with every default (unset keys left out)."""
+    import tomli_w
+
+    from grainlink.scenario import Scenario
+
+    try:
+        sc = Scenario.load(scenario)
+    except InputError as e:
+        _fail(e)
+    typer.echo(f"# {scenario}: valid; {len(sc.sample)} grains, {len(sc.sample.bonds)} bonds, {len(sc.platen_list)} platens")
+    typer.echo(tomli_w.dumps(_drop_none(sc.resolved())))
+
+
+@app.command()
+def run(
+    scenario: Path = typer.Argument(..., help="Scenario file (TOML)."),
+    out: Path = typer.Option(..., "--out", help="Folder to write series.csv, events.csv, VTK snapshots, state.json and manifest.json into."),
+    restart: Optional[Path] = typer.Option(None, "--restart", help="Go on from a state.json written by an earlier run."),
+    threads: Optional[int] = typer.Option(None, "--threads", help="Threads (default: the scenario's time.threads)."),
+    quiet: bool = typer.Option(False, "--quiet", help="No progress display."),
+) -> None:
+    """Run a scenario file. Ctrl-C stops cleanly: the files written describe
+    what was finished, and state.json lets the run go on."""
+    from grainlink.scenario import Scenario
+
+    try:
+        sc = Scenario.load(scenario)
+        if threads is not None and threads < 1:
+            raise InputError(f"invalid --threads: got {threads}, expected at least 1")
+        results = sc.run(out, restart=restart, progress=not quiet, threads=threads)
+    except (InputError, SimulationError) as e:
+        _fail(e)
+    except KeyboardInterrupt:
+        typer.echo(f"grainlink: interrupted; files written to {out} (go on with --restart {out / 'state.json'})", err=True)
+        raise typer.Exit(code=130)
+    m = results.manifest
+    typer.echo(f"{scenario}: {m['steps']} steps, t = {m['simulated_time_s']:.6g} s, stopped by {m['stopped_by']}, "
+               f"{m['wall_time_s']:.2f} s wall; outputs in {out}")
+
+
 class Study(str, Enum):
     delenne2002 = "delenne2002"
 

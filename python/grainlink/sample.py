@@ -26,13 +26,16 @@ class Platen:
     """A rigid straight platen.
 
     point: a point of its surface (m); normal: unit normal pointing into the
-    sample; velocity: prescribed velocity (m/s); material: material index.
+    sample; velocity: prescribed velocity (m/s); material: material index;
+    control: ``{"type": "velocity"}`` or ``{"type": "force", "target": N,
+    "gain": m/s per N, "max_speed": m/s}`` (a servo on the compressive force).
     """
 
     point: tuple[float, float]
     normal: tuple[float, float]
     velocity: tuple[float, float] = (0.0, 0.0)
     material: int = 0
+    control: dict = field(default_factory=lambda: {"type": "velocity"})
 
 
 @dataclass

@@ -84,7 +84,14 @@ class Simulation:
         local_damping: float = 0.0,
         gravity: tuple[float, float] = (0.0, 0.0),
         threads: int = 1,
+        _engine=None,
     ) -> None:
+        self.sample = sample
+        self.platens = list(platens)
+        self._events: list[BondBroken] = []
+        if _engine is not None:
+            self._engine = _engine
+            return
         config: dict = {
             "length": length,
             "dt": dt,
@@ -100,12 +107,10 @@ class Simulation:
                     raise InputError(f"invalid {family}: got {law!r}, expected one of {[c.__name__ for c in laws.by_family(family)]}")
                 config[family] = law.to_dict()
         if isinstance(friction, dict):
-            pairs = [{"materials": [int(a), int(b)], "coefficient": float(mu)} for (a, b), mu in friction.items() if (a, b) != "default"]
+            pairs = [{"materials": [int(k[0]), int(k[1])], "coefficient": float(mu)} for k, mu in friction.items() if k != "default"]
             config["friction"] = {"default": float(friction.get("default", 0.3)), "pairs": pairs}
         else:
             config["friction"] = {"default": float(friction), "pairs": []}
-        self.sample = sample
-        self.platens = list(platens)
         p = self.platens
         self._engine = _core.Engine(
             json.dumps(config),
@@ -123,8 +128,18 @@ class Simulation:
             np.array([x.velocity for x in p], dtype=np.float64).reshape(-1, 2),
             np.array([x.material for x in p], dtype=np.int64).reshape(-1),
             threads,
+            json.dumps([x.control for x in p]) if any(x.control != {"type": "velocity"} for x in p) else "[]",
         )
-        self._events: list[BondBroken] = []
+
+    @classmethod
+    def from_state(cls, state_json: str, threads: int = 1, sample: Sample | None = None) -> "Simulation":
+        """A simulation restored from :meth:`save_state`: it goes on bitwise as
+        the saved one would have."""
+        return cls(sample, _engine=_core.Engine.from_state(state_json, threads))
+
+    def save_state(self) -> str:
+        """The whole engine state as JSON (for restarts)."""
+        return self._engine.save_state()
 
     # -- time ---------------------------------------------------------------
     @property
@@ -243,6 +258,16 @@ class Simulation:
         return self._engine.bond_kinematics()
 
     @property
+    def bond_zeta(self) -> np.ndarray:
+        """(M,) ζ of each bond's last loads (NaN once broken)."""
+        return self._engine.bond_zeta()
+
+    @property
+    def bond_damage(self) -> np.ndarray:
+        """(M,) damage D in [0, 1] (softening law; 0 for the brittle one)."""
+        return self._engine.bond_damage()
+
+    @property
     def broken_bonds(self) -> int:
         return self._engine.broken_count()
 
@@ -280,6 +305,11 @@ class Simulation:
     def platen_displacements(self) -> np.ndarray:
         """(P, 2) travel of each platen since the start (m)."""
         return self._engine.platen_displacements()
+
+    @property
+    def platen_velocities(self) -> np.ndarray:
+        """(P, 2) velocity of each platen (m/s)."""
+        return self._engine.platen_velocities()
 
     @property
     def platen_points(self) -> np.ndarray:

@@ -50,7 +50,7 @@ impl Engine {
     /// Builds the engine. Arrays are per grain (N) or per platen (P); bonds
     /// is an (M, 3) array of (bond id, grain id i, grain id j).
     #[new]
-    #[pyo3(signature = (config_json, ids, positions, radii, materials, velocities, angular_velocities, fixed_translation, fixed_rotation, bonds, platen_points, platen_normals, platen_velocities, platen_materials, threads=1))]
+    #[pyo3(signature = (config_json, ids, positions, radii, materials, velocities, angular_velocities, fixed_translation, fixed_rotation, bonds, platen_points, platen_normals, platen_velocities, platen_materials, threads=1, platen_controls_json="[]"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         config_json: &str,
@@ -68,6 +68,7 @@ impl Engine {
         platen_velocities: PyReadonlyArray2<f64>,
         platen_materials: PyReadonlyArray1<i64>,
         threads: usize,
+        platen_controls_json: &str,
     ) -> PyResult<Self> {
         let config = Config::from_json(config_json).map_err(to_py)?;
         let ids = ids.as_array();
@@ -103,15 +104,32 @@ impl Engine {
         let np = platen_materials.as_array().len();
         let (pp, pn, pv) = (vec2s(&platen_points, "platen_points", np)?, vec2s(&platen_normals, "platen_normals", np)?, vec2s(&platen_velocities, "platen_velocities", np)?);
         let pm = platen_materials.as_array();
+        let controls: Vec<grainlink::PlatenControl> = serde_json::from_str(platen_controls_json)
+            .map_err(|e| InputError::new_err(format!("invalid platen control: {e}")))?;
+        if !controls.is_empty() && controls.len() != np {
+            return Err(InputError::new_err(format!("invalid platen controls: got {}, expected one per platen ({np})", controls.len())));
+        }
         let mut platens = Vec::with_capacity(np);
         for k in 0..np {
             if pm[k] < 0 {
                 return Err(InputError::new_err(format!("invalid material of platen {k}: got {}, expected an index ≥ 0", pm[k])));
             }
-            platens.push(PlatenSpec { point: pp[k], normal: pn[k], velocity: pv[k], material: pm[k] as usize, control: Default::default() });
+            platens.push(PlatenSpec { point: pp[k], normal: pn[k], velocity: pv[k], material: pm[k] as usize, control: controls.get(k).copied().unwrap_or_default() });
         }
         let sim = Simulation::new(config, &grains, &bonds, &platens, threads).map_err(to_py)?;
         Ok(Engine { sim })
+    }
+
+    /// Restores an engine from a state written by `save_state`.
+    #[staticmethod]
+    #[pyo3(signature = (state_json, threads=1))]
+    fn from_state(state_json: &str, threads: usize) -> PyResult<Self> {
+        Ok(Engine { sim: Simulation::from_state(state_json, threads).map_err(to_py)? })
+    }
+
+    /// The whole state as JSON, for restarts (bitwise).
+    fn save_state(&self) -> String {
+        self.sim.save_state()
     }
 
     /// Advances `steps` steps, without holding the interpreter.
@@ -246,6 +264,24 @@ impl Engine {
         self.sim.grains.angular_velocity[k] = angular;
         Ok(())
     }
+    /// (M,) ζ of each bond's last loads under the config's criterion (NaN once broken).
+    fn bond_zeta<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let c = self.sim.config.criterion;
+        let c = c.as_dyn();
+        let b = &self.sim.bonds;
+        let v: Vec<f64> = (0..b.len()).map(|k| if b.intact[k] { c.zeta(&c.terms(&b.loads[k])) } else { f64::NAN }).collect();
+        PyArray1::from_vec(py, v)
+    }
+    /// (M,) damage D of each bond (0 for the brittle law).
+    fn bond_damage<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v: Vec<f64> = self.sim.bonds.memory.iter().map(|m| m.damage).collect();
+        PyArray1::from_vec(py, v)
+    }
+    /// (P, 2) velocity of each platen (m/s).
+    fn platen_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        vec2_array(py, self.sim.platens.iter().map(|p| p.velocity))
+    }
+
     /// Rupture events from index `start` on, as JSON (a list of objects).
     #[pyo3(signature = (start=0))]
     fn events_json(&self, start: usize) -> String {

@@ -8,7 +8,7 @@ use crate::detect::CellList;
 use crate::energy::{EnergyReport, Ledger};
 use crate::error::{Error, Result};
 use crate::events::BondBroken;
-use crate::integrate::{drift, half_kick, local_damping};
+use crate::integrate::{damping_work, drift, half_kick, local_damping};
 use crate::math::Vec2;
 use crate::rupture::{CriterionKind, RuptureCriterion};
 use crate::state::{GrainSpec, Grains};
@@ -41,6 +41,21 @@ pub struct Simulation {
     loads_ready: bool,
     pool: Option<rayon::ThreadPool>,
     threads: usize,
+    damping: DampingBuffers,
+}
+
+/// The damping loads of the last two load evaluations and the velocities at
+/// the start of the step, for the energy damping removes (empty when off).
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+struct DampingBuffers {
+    force: Vec<Vec2>,
+    torque: Vec<f64>,
+    new_force: Vec<Vec2>,
+    new_torque: Vec<f64>,
+    #[serde(skip)]
+    velocity: Vec<Vec2>,
+    #[serde(skip)]
+    angular_velocity: Vec<f64>,
 }
 
 impl Simulation {
@@ -95,6 +110,7 @@ impl Simulation {
             loads_ready: false,
             pool,
             threads,
+            damping: DampingBuffers::default(),
         };
         sim.check_overlaps()?;
         sim.run(0)?;
@@ -159,6 +175,11 @@ impl Simulation {
     /// One step of velocity Verlet (MODEL.md §6), in the library's order.
     fn step_with<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K) {
         let dt = self.dt;
+        let damped = self.config.local_damping > 0.0;
+        if damped {
+            self.damping.velocity.clone_from(&self.grains.velocity);
+            self.damping.angular_velocity.clone_from(&self.grains.angular_velocity);
+        }
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // work of drivers, first half
         let par = self.parallel();
         half_kick(&mut self.grains, dt, par);
@@ -167,6 +188,13 @@ impl Simulation {
         self.compute_loads(b, c, k); // detect, clear, bond, contact, platen loads, damping
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // second half
         half_kick(&mut self.grains, dt, par);
+        if damped {
+            let d = &mut self.damping;
+            let g = &self.grains;
+            self.ledger.damping += damping_work(dt, &d.force, &d.torque, &d.new_force, &d.new_torque, &d.velocity, &d.angular_velocity, &g.velocity, &g.angular_velocity);
+            std::mem::swap(&mut d.force, &mut d.new_force);
+            std::mem::swap(&mut d.torque, &mut d.new_torque);
+        }
         self.time += dt;
         self.step += 1;
         self.rupture_pass(b, c, k); // breaks bonds with ζ ≥ 0, emits events
@@ -179,7 +207,18 @@ impl Simulation {
         self.bond_loads(b, k);
         self.contact_loads(c);
         self.platen_loads(c);
-        self.ledger.damping += local_damping(&mut self.grains, self.config.local_damping, self.dt);
+        if self.config.local_damping > 0.0 {
+            let (n, d) = (self.grains.len(), &mut self.damping);
+            if d.force.len() != n {
+                (d.force, d.torque, d.new_force, d.new_torque) = (vec![Vec2::ZERO; n], vec![0.0; n], vec![Vec2::ZERO; n], vec![0.0; n]);
+            }
+            if !self.loads_ready {
+                // The first evaluation: its damping loads are those of step 0.
+                local_damping(&mut self.grains, self.config.local_damping, &mut d.force, &mut d.torque);
+            } else {
+                local_damping(&mut self.grains, self.config.local_damping, &mut d.new_force, &mut d.new_torque);
+            }
+        }
     }
 
     /// Power of platens and driven grains on the system (W): −Σ F·v over driven
@@ -487,6 +526,7 @@ struct SavedState {
     ledger: Ledger,
     initial_energy: f64,
     loads_ready: bool,
+    damping: DampingBuffers,
 }
 
 const STATE_FORMAT: &str = "grainlink-state-1";
@@ -511,6 +551,7 @@ impl Simulation {
             ledger: self.ledger,
             initial_energy: self.initial_energy,
             loads_ready: self.loads_ready,
+            damping: self.damping.clone(),
         };
         serde_json::to_string(&s).expect("state serialises")
     }
@@ -551,6 +592,7 @@ impl Simulation {
             loads_ready: s.loads_ready,
             pool,
             threads,
+            damping: s.damping,
         })
     }
 }

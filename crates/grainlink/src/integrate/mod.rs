@@ -24,27 +24,37 @@ pub fn drift(g: &mut Grains, dt: f64, parallel: bool) {
 /// Local non-viscous damping (Cundall 1987, as in PFC and YADE): each free
 /// component of the force is reduced by α |F| in the direction of its
 /// velocity, F ← F − α |F| sign(v). It vanishes at equilibrium, so it does
-/// not change static stiffness. Returns the energy it removed this step (J).
-pub fn local_damping(g: &mut Grains, alpha: f64, dt: f64) -> f64 {
-    if alpha == 0.0 {
-        return 0.0;
-    }
-    let mut removed = 0.0;
+/// not change static stiffness. The damping loads are written to
+/// `force_out` and `torque_out` (for the energy they remove).
+pub fn local_damping(g: &mut Grains, alpha: f64, force_out: &mut [Vec2], torque_out: &mut [f64]) {
     for k in 0..g.len() {
+        let mut d = Vec2::ZERO;
         if g.inv_mass[k] > 0.0 {
             let (f, v) = (g.force[k], g.velocity[k]);
-            let d = Vec2::new(damping_force(alpha, f.x, v.x), damping_force(alpha, f.y, v.y));
+            d = Vec2::new(damping_force(alpha, f.x, v.x), damping_force(alpha, f.y, v.y));
             g.force[k] = f - d;
-            removed += d.dot(v) * dt;
         }
+        let mut dt = 0.0;
         if g.inv_inertia[k] > 0.0 {
             let (t, w) = (g.torque[k], g.angular_velocity[k]);
-            let d = damping_force(alpha, t, w);
-            g.torque[k] = t - d;
-            removed += d * w * dt;
+            dt = damping_force(alpha, t, w);
+            g.torque[k] = t - dt;
         }
+        force_out[k] = d;
+        torque_out[k] = dt;
     }
-    removed
+}
+
+/// Energy the damping removed over one velocity Verlet step (J): the work of
+/// the damping loads as the kicks apply it, (dt/4) Σ (d_n + d_{n+1})·(v_n + v_{n+1})
+/// (exact for the kinetic energy of the scheme: m Δv = (dt/2)(F_n + F_{n+1})).
+#[allow(clippy::too_many_arguments)]
+pub fn damping_work(dt: f64, d_old: &[Vec2], t_old: &[f64], d_new: &[Vec2], t_new: &[f64], v_old: &[Vec2], w_old: &[f64], v_new: &[Vec2], w_new: &[f64]) -> f64 {
+    let mut e = 0.0;
+    for k in 0..d_old.len() {
+        e += (d_old[k] + d_new[k]).dot(v_old[k] + v_new[k]) + (t_old[k] + t_new[k]) * (w_old[k] + w_new[k]);
+    }
+    0.25 * dt * e
 }
 
 /// The local damping force of one component: α |F| sign(v) (0 when v = 0).
