@@ -252,6 +252,34 @@ def run(
                f"{m['wall_time_s']:.2f} s wall; outputs in {out}")
 
 
+@app.command()
+def bench(
+    discs: int = typer.Option(10_000, "--discs", help="About how many discs (a square bonded hexagonal lattice)."),
+    steps: int = typer.Option(2000, "--steps", help="Timed steps."),
+    threads: int = typer.Option(1, "--threads", help="Threads."),
+    json_out: bool = typer.Option(False, "--json", help="Print one JSON object only."),
+) -> None:
+    """Throughput: compress a bonded lattice between platens, contact
+    detection live, and report particle-steps per second, peak memory and a
+    digest of the final state (equal digests: bitwise equal runs)."""
+    import json
+    import resource
+
+    from grainlink import _core
+
+    for name, v, low in (("--discs", discs, 4), ("--steps", steps, 1), ("--threads", threads, 1)):
+        if v < low:
+            _fail(InputError(f"invalid {name}: got {v}, expected at least {low}"))
+    report = json.loads(_core.bench_lattice(discs, steps, threads))
+    report["peak_rss_bytes"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    if json_out:
+        typer.echo(json.dumps(report))
+    else:
+        typer.echo(f"{report['discs']} discs, {report['bonds']} bonds, {report['steps']} steps on {threads} thread(s): "
+                   f"{report['wall_s']:.3f} s, {report['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s, "
+                   f"peak RSS {report['peak_rss_bytes'] / 2**20:.0f} MiB, digest {report['state_digest']}")
+
+
 class Study(str, Enum):
     delenne2002 = "delenne2002"
 

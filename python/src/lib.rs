@@ -337,6 +337,13 @@ fn evaluate_criterion<'py>(py: Python<'py>, criterion_json: &str, loads: PyReado
     Ok(Array2::from_shape_vec((l.nrows(), 5), flat).expect("shape").into_pyarray(py))
 }
 
+/// Runs the lattice throughput benchmark (see `grainlink bench`); returns its report as JSON.
+#[pyfunction]
+fn bench_lattice(py: Python<'_>, discs: usize, steps: u64, threads: usize) -> PyResult<String> {
+    let r = py.detach(|| grainlink::bench::lattice_benchmark(discs, steps, threads)).map_err(to_py)?;
+    Ok(serde_json::to_string(&r).expect("report serialises"))
+}
+
 /// The JSON schema of the engine config (every parameter, its doc and default).
 #[pyfunction]
 fn config_schema() -> String {
@@ -362,6 +369,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(config_schema, m)?)?;
     m.add_function(wrap_pyfunction!(find_pairs, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate_criterion, m)?)?;
+    m.add_function(wrap_pyfunction!(bench_lattice, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(resolve_config, m)?)?;
     m.add("InputError", m.py().get_type::<InputError>())?;

@@ -74,3 +74,18 @@ def test_help_and_version():
     assert r.returncode == 0 and "--defect" in r.stdout and "--platen-friction" in r.stdout
     r = grainlink("--version")
     assert r.returncode == 0 and r.stdout.startswith("grainlink ")
+
+
+def test_bench_prints_one_json_object_and_its_digest_does_not_depend_on_threads():
+    import json as _json
+
+    runs = []
+    for threads in (1, 2):
+        r = grainlink("bench", "--discs", "1200", "--steps", "300", "--threads", str(threads), "--json")
+        assert r.returncode == 0, r.stderr
+        runs.append(_json.loads(r.stdout))
+    for key in ("discs", "bonds", "steps", "threads", "wall_s", "particle_steps_per_s", "peak_rss_bytes", "state_digest"):
+        assert key in runs[0]
+    assert runs[0]["discs"] == 1225 and runs[0]["steps"] == 300
+    # 1 225 discs: every loop is split on 2 threads (chunks of 1 024), and the bits are the same.
+    assert runs[0]["state_digest"] == runs[1]["state_digest"]

@@ -76,6 +76,11 @@ pub struct Config {
     pub local_damping: f64,
     /// Gravity (m/s²).
     pub gravity: [f64; 2],
+    /// Verlet skin of the neighbour search, as a fraction of the smallest
+    /// radius: candidate pairs are those within R_i + R_j + skin, rebuilt
+    /// when a grain has moved by half the skin (or a bond broke). Results do
+    /// not depend on it; only the speed does (dimensionless, > 0).
+    pub skin_fraction: f64,
 }
 
 /// The largest accepted fraction of the critical time step.
@@ -94,6 +99,7 @@ impl Default for Config {
             dt_fraction: 0.1,
             local_damping: 0.0,
             gravity: [0.0, 0.0],
+            skin_fraction: 0.3,
         }
     }
 }
@@ -145,6 +151,9 @@ impl Config {
         }
         if !(0.0..1.0).contains(&self.local_damping) {
             return Err(Error::invalid("local_damping", self.local_damping, "a coefficient in [0, 1)"));
+        }
+        if !(self.skin_fraction > 0.0 && self.skin_fraction.is_finite()) {
+            return Err(Error::invalid("skin_fraction", self.skin_fraction, "a finite fraction > 0 of the smallest radius"));
         }
         if !(self.gravity[0].is_finite() && self.gravity[1].is_finite()) {
             return Err(Error::invalid("gravity", format!("{:?}", self.gravity), "finite components (m/s²)"));

@@ -5,6 +5,7 @@
 //! touching and rubbing as frictional contacts. See `ARCHITECTURE.md` and
 //! `docs/theory.md` for the map from each equation to its code.
 
+pub mod bench;
 pub mod bond;
 pub mod boundary;
 pub mod config;
@@ -13,6 +14,7 @@ pub mod detect;
 pub mod energy;
 pub mod error;
 pub mod events;
+pub mod generate;
 pub mod integrate;
 pub mod math;
 pub mod par;

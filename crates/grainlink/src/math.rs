@@ -45,7 +45,7 @@ impl Vec2 {
     }
     #[inline]
     pub fn norm(self) -> f64 {
-        self.x.hypot(self.y)
+        (self.x * self.x + self.y * self.y).sqrt()
     }
     #[inline]
     pub fn norm2(self) -> f64 {
@@ -65,6 +65,27 @@ impl Vec2 {
     #[inline]
     pub fn angle(self) -> f64 {
         self.y.atan2(self.x)
+    }
+}
+
+/// An orientation as its cosine and sine, to turn body-frame vectors without
+/// evaluating trigonometric functions per bond.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Rotation {
+    pub cos: f64,
+    pub sin: f64,
+}
+
+impl Rotation {
+    #[inline]
+    pub fn from_angle(a: Angular) -> Self {
+        let (sin, cos) = a.sin_cos();
+        Rotation { cos, sin }
+    }
+    /// The body-frame vector `v` turned by this rotation.
+    #[inline]
+    pub fn apply(self, v: Vec2) -> Vec2 {
+        Vec2 { x: self.cos * v.x - self.sin * v.y, y: self.sin * v.x + self.cos * v.y }
     }
 }
 

@@ -38,10 +38,32 @@ pub struct Simulation {
     n_materials: usize,
     cells: CellList,
     found: Vec<(u32, u32)>,
+    neighbours: Neighbours,
+    /// Slots of the grains with a driven degree of freedom.
+    driven: Vec<u32>,
     loads_ready: bool,
     pool: Option<rayon::ThreadPool>,
     threads: usize,
     damping: DampingBuffers,
+}
+
+/// The Verlet list: pairs within R_i + R_j + skin, not held by an intact
+/// bond, and the positions when it was built.
+#[derive(Clone, Debug, Default)]
+struct Neighbours {
+    candidates: Vec<(u32, u32)>,
+    reference: Vec<Vec2>,
+    skin: f64,
+    valid: bool,
+    rebuilds: u64,
+}
+
+impl Neighbours {
+    /// Whether some grain has moved by more than half the skin since the build.
+    fn stale(&self, position: &[Vec2]) -> bool {
+        let limit = 0.25 * self.skin * self.skin;
+        !self.valid || position.iter().zip(&self.reference).any(|(p, r)| (*p - *r).norm2() > limit)
+    }
 }
 
 /// The damping loads of the last two load evaluations and the velocities at
@@ -56,6 +78,8 @@ struct DampingBuffers {
     velocity: Vec<Vec2>,
     #[serde(skip)]
     angular_velocity: Vec<f64>,
+    #[serde(skip)]
+    partial: Vec<f64>,
 }
 
 impl Simulation {
@@ -107,6 +131,8 @@ impl Simulation {
             bonds_of,
             cells: CellList::default(),
             found: Vec::new(),
+            neighbours: Neighbours::default(),
+            driven: Vec::new(),
             loads_ready: false,
             pool,
             threads,
@@ -159,6 +185,10 @@ impl Simulation {
     }
 
     fn run_with<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K, n: u64) -> Result<()> {
+        // Driven degrees of freedom may have been set between runs.
+        let g = &self.grains;
+        self.driven.clear();
+        self.driven.extend((0..g.len() as u32).filter(|&k| g.inv_mass[k as usize] == 0.0 || g.inv_inertia[k as usize] == 0.0));
         if !self.loads_ready {
             self.compute_loads(b, c, k);
             self.loads_ready = true;
@@ -191,7 +221,7 @@ impl Simulation {
         if damped {
             let d = &mut self.damping;
             let g = &self.grains;
-            self.ledger.damping += damping_work(dt, &d.force, &d.torque, &d.new_force, &d.new_torque, &d.velocity, &d.angular_velocity, &g.velocity, &g.angular_velocity);
+            self.ledger.damping += damping_work(dt, &d.force, &d.torque, &d.new_force, &d.new_torque, &d.velocity, &d.angular_velocity, &g.velocity, &g.angular_velocity, &mut d.partial, par);
             std::mem::swap(&mut d.force, &mut d.new_force);
             std::mem::swap(&mut d.torque, &mut d.new_torque);
         }
@@ -203,8 +233,8 @@ impl Simulation {
     /// Forces and torques at the current positions.
     fn compute_loads<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K) {
         self.detect_contacts(c);
-        self.clear_loads();
-        self.bond_loads(b, k);
+        self.clear_platen_loads();
+        self.bond_loads(b, k); // with gravity: the grains' loads start here
         self.contact_loads(c);
         self.platen_loads(c);
         if self.config.local_damping > 0.0 {
@@ -212,11 +242,12 @@ impl Simulation {
             if d.force.len() != n {
                 (d.force, d.torque, d.new_force, d.new_torque) = (vec![Vec2::ZERO; n], vec![0.0; n], vec![Vec2::ZERO; n], vec![0.0; n]);
             }
+            let par = self.threads != 1 && n >= crate::par::CHUNK;
             if !self.loads_ready {
                 // The first evaluation: its damping loads are those of step 0.
-                local_damping(&mut self.grains, self.config.local_damping, &mut d.force, &mut d.torque);
+                local_damping(&mut self.grains, self.config.local_damping, &mut d.force, &mut d.torque, par);
             } else {
-                local_damping(&mut self.grains, self.config.local_damping, &mut d.new_force, &mut d.new_torque);
+                local_damping(&mut self.grains, self.config.local_damping, &mut d.new_force, &mut d.new_torque, par);
             }
         }
     }
@@ -229,7 +260,8 @@ impl Simulation {
             p -= w.force.dot(w.velocity);
         }
         let g = &self.grains;
-        for k in 0..g.len() {
+        for &k in &self.driven {
+            let k = k as usize;
             if g.inv_mass[k] == 0.0 {
                 p -= g.force[k].dot(g.velocity[k]);
             }
@@ -255,54 +287,90 @@ impl Simulation {
     /// as dissipated by friction (in continuous time it would have slipped
     /// away as f_n → 0).
     fn detect_contacts<C: ContactLaw>(&mut self, law: &C) {
-        self.cells.find_pairs(&self.grains.position, &self.grains.radius, 0.0, &mut self.found);
-        let (start, of, intact) = (&self.bond_start, &self.bonds_of, &self.bonds.intact);
-        self.found.retain(|&(i, j)| {
-            !of[start[i as usize] as usize..start[i as usize + 1] as usize]
-                .iter()
-                .any(|&(other, bond)| other == j && intact[bond as usize])
-        });
+        let g = &self.grains;
+        let nb = &mut self.neighbours;
+        if nb.stale(&g.position) {
+            let r_min = g.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+            nb.skin = self.config.skin_fraction * r_min;
+            self.cells.find_pairs(&g.position, &g.radius, nb.skin, &mut nb.candidates);
+            let (start, of, intact) = (&self.bond_start, &self.bonds_of, &self.bonds.intact);
+            nb.candidates.retain(|&(i, j)| {
+                !of[start[i as usize] as usize..start[i as usize + 1] as usize]
+                    .iter()
+                    .any(|&(other, bond)| other == j && intact[bond as usize])
+            });
+            nb.reference.clone_from(&g.position);
+            nb.valid = true;
+            nb.rebuilds += 1;
+        }
+        self.found.clear();
+        for &(i, j) in &nb.candidates {
+            let (a, b) = (i as usize, j as usize);
+            let reach = g.radius[a] + g.radius[b];
+            if (g.position[b] - g.position[a]).norm2() < reach * reach {
+                self.found.push((i, j));
+            }
+        }
         let released = |m: f64| law.elastic_energy(0.0, m);
         self.ledger.friction += self.contacts.update(&self.found, released);
         self.ledger.friction += self.platen_contacts.detect(&self.platens, &self.grains.position, &self.grains.radius, released);
     }
 
-    fn clear_loads(&mut self) {
-        let gvec = Vec2::new(self.config.gravity[0], self.config.gravity[1]);
-        let g = &mut self.grains;
-        for k in 0..g.len() {
-            g.force[k] = gvec * g.mass[k];
-            g.torque[k] = 0.0;
-        }
+    fn clear_platen_loads(&mut self) {
         for p in &mut self.platens {
             p.force = Vec2::ZERO;
         }
     }
 
-    /// Bond loads (Eqs. 1, 4), computed in parallel, one slot per bond, then
-    /// summed on the grains in bond order.
+    /// Bond loads (Eqs. 1, 4), computed in parallel, one slot per bond; then
+    /// each grain, in parallel, sets its load to its weight plus the sum of its
+    /// bonds' loads in its own fixed (CSR) order: the same bits on any number
+    /// of threads. Bonds whose law fails are flagged for the rupture pass.
     fn bond_loads<B: BondLaw, K: RuptureCriterion>(&mut self, law: &B, criterion: &K) {
         let par = self.parallel();
         let g = &self.grains;
         let bonds = &mut self.bonds;
-        let (bi, bj, ai, aj, d0, intact) = (&bonds.i, &bonds.j, &bonds.alpha_i, &bonds.alpha_j, &bonds.reference_distance, &bonds.intact);
+        let (bi, bj, ai, aj, d0, intact) = (&bonds.i, &bonds.j, &bonds.axis_i, &bonds.axis_j, &bonds.reference_distance, &bonds.intact);
         crate::zip_for_each!(
             par,
-            [bonds.kinematics, bonds.loads, bonds.pair_load, bonds.memory, bonds.dissipated],
-            |(b, ((((kin, loads), pl), mem), diss))| {
+            [bonds.loads, bonds.pair_load, bonds.memory, bonds.dissipated, bonds.fails],
+            |(b, ((((loads, pl), mem), diss), fails))| {
                 if !intact[b] {
                     return;
                 }
                 let (i, j) = (bi[b] as usize, bj[b] as usize);
-                *kin = crate::bond::bond_kinematics(g.position[i], g.radius[i], g.angle[i], ai[b], g.position[j], g.radius[j], g.angle[j], aj[b], d0[b]);
-                (*loads, *diss) = law.loads(kin, mem, criterion);
-                *pl = bond_pair_load(kin, loads, g.position[i], g.position[j]);
+                let end = |k: usize, axis| crate::bond::BondEnd { centre: g.position[k], radius: g.radius[k], angle: g.angle[k], rotation: g.rotation[k], axis };
+                let kin = crate::bond::bond_kinematics(&end(i, ai[b]), &end(j, aj[b]), d0[b]);
+                (*loads, *diss) = law.loads(&kin, mem, criterion);
+                *pl = bond_pair_load(&kin, loads, g.position[i], g.position[j]);
+                *fails = law.fails(mem, criterion.zeta(&criterion.terms(loads)));
             }
         );
+        let gvec = Vec2::new(self.config.gravity[0], self.config.gravity[1]);
+        let (start, of) = (&self.bond_start, &self.bonds_of);
+        let (pl, intact, bi) = (&bonds.pair_load, &bonds.intact, &bonds.i);
         let g = &mut self.grains;
+        let mass = &g.mass;
+        crate::zip_for_each!(par, [g.force, g.torque], |(k, (f, t)): (usize, (&mut Vec2, &mut f64))| {
+            let (mut fk, mut tk) = (gvec * mass[k], 0.0);
+            for &(_, b) in &of[start[k] as usize..start[k + 1] as usize] {
+                let b = b as usize;
+                if intact[b] {
+                    let p = &pl[b];
+                    if bi[b] as usize == k {
+                        fk += p.force_i;
+                        tk += p.torque_i;
+                    } else {
+                        fk -= p.force_i;
+                        tk += p.torque_j;
+                    }
+                }
+            }
+            *f = fk;
+            *t = tk;
+        });
         for b in 0..bonds.len() {
             if bonds.intact[b] {
-                scatter(g, bonds.i[b] as usize, bonds.j[b] as usize, &bonds.pair_load[b]);
                 self.ledger.damage += bonds.dissipated[b];
             }
         }
@@ -367,22 +435,20 @@ impl Simulation {
         let first = self.events.len();
         let g = &self.grains;
         for n in 0..self.bonds.len() {
-            if !self.bonds.intact[n] {
+            if !self.bonds.intact[n] || !self.bonds.fails[n] {
                 continue;
             }
             let loads = self.bonds.loads[n];
             let terms = k.terms(&loads);
             let z = k.zeta(&terms);
-            if !b.fails(&self.bonds.memory[n], z) {
-                continue;
-            }
             let (i, j) = (self.bonds.i[n] as usize, self.bonds.j[n] as usize);
-            let kin = &self.bonds.kinematics[n];
+            let kin = &self.bonds.kinematics_of(n, g);
             let energy = b.elastic_energy(kin, &self.bonds.memory[n]);
             let overlap = g.radius[i] + g.radius[j] - (g.position[j] - g.position[i]).norm();
             self.ledger.rupture += energy - c.elastic_energy(overlap, 0.0);
             self.bonds.intact[n] = false;
             self.bonds.loads[n] = Default::default();
+            self.neighbours.valid = false; // the pair may now touch as a contact
             self.events.push(BondBroken {
                 time: self.time,
                 step: self.step,
@@ -496,6 +562,11 @@ impl Simulation {
         }
     }
 
+    /// How many times the neighbour list was rebuilt (a measure of the skin's use).
+    pub fn neighbour_rebuilds(&self) -> u64 {
+        self.neighbours.rebuilds
+    }
+
     /// Changes a platen's prescribed velocity (m/s).
     pub fn set_platen_velocity(&mut self, platen: usize, v: Vec2) -> Result<()> {
         let n = self.platens.len();
@@ -589,6 +660,8 @@ impl Simulation {
             bonds_of,
             cells: CellList::default(),
             found: Vec::new(),
+            neighbours: Neighbours::default(),
+            driven: Vec::new(),
             loads_ready: s.loads_ready,
             pool,
             threads,

@@ -25,7 +25,7 @@ fn load_until_rupture(
         if let Some(e) = sim.events.first() {
             return Some(*e);
         }
-        check(&sim.bonds.kinematics[0], &sim.bonds.loads[0]);
+        check(&sim.bonds.kinematics_of(0, &sim.grains), &sim.bonds.loads[0]);
     }
     None
 }

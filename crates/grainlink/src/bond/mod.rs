@@ -8,7 +8,7 @@ pub mod linear;
 pub mod softening;
 
 use crate::error::{Error, Result};
-use crate::math::{Angular, Vec2};
+use crate::math::{Angular, Rotation, Vec2};
 use crate::state::Grains;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -56,32 +56,34 @@ pub struct PairLoad {
 }
 
 /// Location of the material point I_i of a bond on grain i (MODEL.md §1):
-/// I_i = C_i + R_i (cos(α_ij + θ_i), sin(α_ij + θ_i)).
+/// I_i = C_i + R_i (cos(α_ij + θ_i), sin(α_ij + θ_i)), written as the
+/// body-frame axis (cos α_ij, sin α_ij) turned by the grain's rotation θ_i.
 #[inline]
-pub fn material_point(centre: Vec2, radius: f64, alpha: f64, angle: Angular) -> Vec2 {
-    centre + Vec2::from_angle(alpha + angle) * radius
+pub fn material_point(centre: Vec2, radius: f64, axis: Vec2, rotation: Rotation) -> Vec2 {
+    centre + rotation.apply(axis) * radius
+}
+
+/// One grain's side of a bond: its centre, radius, rotation and the bond's
+/// body-frame axis on it.
+#[derive(Clone, Copy, Debug)]
+pub struct BondEnd {
+    pub centre: Vec2,
+    pub radius: f64,
+    pub angle: Angular,
+    pub rotation: Rotation,
+    pub axis: Vec2,
 }
 
 /// Bond kinematics, Eq. (1): d_n = |C_iC_j| − d0, d_t = I_iI_j · t, γ = θ_i − θ_j.
 #[inline]
-#[allow(clippy::too_many_arguments)]
-pub fn bond_kinematics(
-    ci: Vec2,
-    ri: f64,
-    thi: Angular,
-    alpha_i: f64,
-    cj: Vec2,
-    rj: f64,
-    thj: Angular,
-    alpha_j: f64,
-    reference_distance: f64,
-) -> BondKinematics {
+pub fn bond_kinematics(i: &BondEnd, j: &BondEnd, reference_distance: f64) -> BondKinematics {
+    let (ci, cj, thi, thj) = (i.centre, j.centre, i.angle, j.angle);
     let cij = cj - ci;
     let dist = cij.norm();
     let normal = cij * (1.0 / dist);
     let tangent = normal.perp();
-    let ii = material_point(ci, ri, alpha_i, thi);
-    let ij = material_point(cj, rj, alpha_j, thj);
+    let ii = material_point(ci, i.radius, i.axis, i.rotation);
+    let ij = material_point(cj, j.radius, j.axis, j.rotation);
     BondKinematics {
         normal,
         tangent,
@@ -198,10 +200,10 @@ pub struct Bonds {
     /// Storage slot of grain i (i < j).
     pub i: Vec<u32>,
     pub j: Vec<u32>,
-    /// α_ij: angle of I_i in grain i's body frame (rad).
-    pub alpha_i: Vec<f64>,
-    /// α_ji: angle of I_j in grain j's body frame (rad).
-    pub alpha_j: Vec<f64>,
+    /// (cos α_ij, sin α_ij): the direction of I_i in grain i's body frame.
+    pub axis_i: Vec<Vec2>,
+    /// (cos α_ji, sin α_ji): the direction of I_j in grain j's body frame.
+    pub axis_j: Vec<Vec2>,
     /// d0: reference centre distance (m).
     pub reference_distance: Vec<f64>,
     pub intact: Vec<bool>,
@@ -211,8 +213,8 @@ pub struct Bonds {
     pub memory: Vec<BondMemory>,
     /// Energy dissipated by damage at the last step (J).
     pub dissipated: Vec<f64>,
-    /// Kinematics at the last step.
-    pub kinematics: Vec<BondKinematics>,
+    /// Whether the law fails under the last loads (the rupture pass breaks it).
+    pub fails: Vec<bool>,
     /// Loads on the grains at the last step.
     pub pair_load: Vec<PairLoad>,
 }
@@ -265,14 +267,14 @@ impl Bonds {
             id: rows.iter().map(|r| r.2).collect(),
             i: rows.iter().map(|r| r.0).collect(),
             j: rows.iter().map(|r| r.1).collect(),
-            alpha_i: rows.iter().map(|r| r.3).collect(),
-            alpha_j: rows.iter().map(|r| r.4).collect(),
+            axis_i: rows.iter().map(|r| Vec2::from_angle(r.3)).collect(),
+            axis_j: rows.iter().map(|r| Vec2::from_angle(r.4)).collect(),
             reference_distance: rows.iter().map(|r| r.5).collect(),
             intact: vec![true; n],
             loads: vec![BondLoads::default(); n],
             memory: vec![BondMemory::default(); n],
             dissipated: vec![0.0; n],
-            kinematics: vec![BondKinematics::default(); n],
+            fails: vec![false; n],
             pair_load: vec![PairLoad::default(); n],
         })
     }
@@ -287,21 +289,21 @@ impl Bonds {
         self.intact.iter().filter(|&&b| b).count()
     }
 
-    /// Kinematics of bond `b` from the current grain state.
+    /// The two ends of bond `b`, with the grains' cached rotations.
     #[inline]
-    pub fn kinematics_of(&self, b: usize, g: &Grains) -> BondKinematics {
+    pub fn ends(&self, b: usize, g: &Grains) -> (BondEnd, BondEnd) {
         let (i, j) = (self.i[b] as usize, self.j[b] as usize);
-        bond_kinematics(
-            g.position[i],
-            g.radius[i],
-            g.angle[i],
-            self.alpha_i[b],
-            g.position[j],
-            g.radius[j],
-            g.angle[j],
-            self.alpha_j[b],
-            self.reference_distance[b],
-        )
+        let end = |k: usize, axis: Vec2| BondEnd { centre: g.position[k], radius: g.radius[k], angle: g.angle[k], rotation: g.rotation[k], axis };
+        (end(i, self.axis_i[b]), end(j, self.axis_j[b]))
+    }
+
+    /// Kinematics of bond `b` from the current grain state (rotations
+    /// evaluated from the angles: for use outside the step).
+    pub fn kinematics_of(&self, b: usize, g: &Grains) -> BondKinematics {
+        let (mut a, mut c) = self.ends(b, g);
+        a.rotation = Rotation::from_angle(a.angle);
+        c.rotation = Rotation::from_angle(c.angle);
+        bond_kinematics(&a, &c, self.reference_distance[b])
     }
 }
 
@@ -313,8 +315,8 @@ mod tests {
     fn reference_state_has_zero_kinematics() {
         let ci = Vec2::new(0.0, 0.0);
         let cj = Vec2::new(0.003, 0.004);
-        let a = (cj - ci).angle();
-        let k = bond_kinematics(ci, 0.002, 0.0, a, cj, 0.003, 0.0, (ci - cj).angle(), 0.005);
+        let end = |c: Vec2, r: f64, a: f64| BondEnd { centre: c, radius: r, angle: 0.0, rotation: Rotation::from_angle(0.0), axis: Vec2::from_angle(a) };
+        let k = bond_kinematics(&end(ci, 0.002, (cj - ci).angle()), &end(cj, 0.003, (ci - cj).angle()), 0.005);
         assert!(k.normal_displacement.abs() < 1e-18);
         assert!(k.tangential_displacement.abs() < 1e-18);
         assert_eq!(k.rotation, 0.0);
@@ -325,7 +327,8 @@ mod tests {
         // i at origin, j at (2R, 0): t = +y; move j by +u along y (small), no rotation.
         let r = 0.004;
         let u = 1e-6;
-        let k = bond_kinematics(Vec2::ZERO, r, 0.0, 0.0, Vec2::new(2.0 * r, u), r, 0.0, std::f64::consts::PI, 2.0 * r);
+        let end = |c: Vec2, a: f64| BondEnd { centre: c, radius: r, angle: 0.0, rotation: Rotation::from_angle(0.0), axis: Vec2::from_angle(a) };
+        let k = bond_kinematics(&end(Vec2::ZERO, 0.0), &end(Vec2::new(2.0 * r, u), std::f64::consts::PI), 2.0 * r);
         // d_t = I_iI_j · t, I_j ≈ (r, u), I_i = (r, 0), t ≈ (−u/2r, 1)
         assert!((k.tangential_displacement - u).abs() < 1e-3 * u);
     }

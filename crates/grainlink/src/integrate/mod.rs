@@ -19,6 +19,8 @@ pub fn drift(g: &mut Grains, dt: f64, parallel: bool) {
     let (v, w) = (&g.velocity, &g.angular_velocity);
     crate::zip_for_each!(parallel, [g.position], |(k, x): (usize, &mut Vec2)| *x += v[k] * dt);
     crate::zip_for_each!(parallel, [g.angle], |(k, a): (usize, &mut f64)| *a += w[k] * dt);
+    let angle = &g.angle;
+    crate::zip_for_each!(parallel, [g.rotation], |(k, r): (usize, &mut crate::math::Rotation)| *r = crate::math::Rotation::from_angle(angle[k]));
 }
 
 /// Local non-viscous damping (Cundall 1987, as in PFC and YADE): each free
@@ -26,35 +28,48 @@ pub fn drift(g: &mut Grains, dt: f64, parallel: bool) {
 /// velocity, F ← F − α |F| sign(v). It vanishes at equilibrium, so it does
 /// not change static stiffness. The damping loads are written to
 /// `force_out` and `torque_out` (for the energy they remove).
-pub fn local_damping(g: &mut Grains, alpha: f64, force_out: &mut [Vec2], torque_out: &mut [f64]) {
-    for k in 0..g.len() {
+pub fn local_damping(g: &mut Grains, alpha: f64, force_out: &mut [Vec2], torque_out: &mut [f64], parallel: bool) {
+    let (im, ii, v, w) = (&g.inv_mass, &g.inv_inertia, &g.velocity, &g.angular_velocity);
+    crate::zip_for_each!(parallel, [g.force, g.torque, force_out, torque_out], |(k, (((f, t), fo), to)): (usize, (((&mut Vec2, &mut f64), &mut Vec2), &mut f64))| {
         let mut d = Vec2::ZERO;
-        if g.inv_mass[k] > 0.0 {
-            let (f, v) = (g.force[k], g.velocity[k]);
-            d = Vec2::new(damping_force(alpha, f.x, v.x), damping_force(alpha, f.y, v.y));
-            g.force[k] = f - d;
+        if im[k] > 0.0 {
+            d = Vec2::new(damping_force(alpha, f.x, v[k].x), damping_force(alpha, f.y, v[k].y));
+            *f -= d;
         }
         let mut dt = 0.0;
-        if g.inv_inertia[k] > 0.0 {
-            let (t, w) = (g.torque[k], g.angular_velocity[k]);
-            dt = damping_force(alpha, t, w);
-            g.torque[k] = t - dt;
+        if ii[k] > 0.0 {
+            dt = damping_force(alpha, *t, w[k]);
+            *t -= dt;
         }
-        force_out[k] = d;
-        torque_out[k] = dt;
-    }
+        *fo = d;
+        *to = dt;
+    });
 }
 
 /// Energy the damping removed over one velocity Verlet step (J): the work of
 /// the damping loads as the kicks apply it, (dt/4) Σ (d_n + d_{n+1})·(v_n + v_{n+1})
 /// (exact for the kinetic energy of the scheme: m Δv = (dt/2)(F_n + F_{n+1})).
+/// Summed by fixed chunks, so the bits do not depend on the threads.
 #[allow(clippy::too_many_arguments)]
-pub fn damping_work(dt: f64, d_old: &[Vec2], t_old: &[f64], d_new: &[Vec2], t_new: &[f64], v_old: &[Vec2], w_old: &[f64], v_new: &[Vec2], w_new: &[f64]) -> f64 {
-    let mut e = 0.0;
-    for k in 0..d_old.len() {
-        e += (d_old[k] + d_new[k]).dot(v_old[k] + v_new[k]) + (t_old[k] + t_new[k]) * (w_old[k] + w_new[k]);
+pub fn damping_work(dt: f64, d_old: &[Vec2], t_old: &[f64], d_new: &[Vec2], t_new: &[f64], v_old: &[Vec2], w_old: &[f64], v_new: &[Vec2], w_new: &[f64], partial: &mut Vec<f64>, parallel: bool) -> f64 {
+    let n = d_old.len();
+    let chunks = n.div_ceil(crate::par::CHUNK);
+    partial.resize(chunks, 0.0);
+    let sum = |c: usize| {
+        let (a, b) = (c * crate::par::CHUNK, ((c + 1) * crate::par::CHUNK).min(n));
+        let mut e = 0.0;
+        for k in a..b {
+            e += (d_old[k] + d_new[k]).dot(v_old[k] + v_new[k]) + (t_old[k] + t_new[k]) * (w_old[k] + w_new[k]);
+        }
+        e
+    };
+    if parallel {
+        use rayon::prelude::*;
+        partial.par_iter_mut().enumerate().for_each(|(c, p)| *p = sum(c));
+    } else {
+        partial.iter_mut().enumerate().for_each(|(c, p)| *p = sum(c));
     }
-    0.25 * dt * e
+    0.25 * dt * partial.iter().sum::<f64>()
 }
 
 /// The local damping force of one component: α |F| sign(v) (0 when v = 0).

@@ -2,7 +2,7 @@
 //! per grain (`id[slot]`) that outputs and bonds refer to.
 
 use crate::error::{Error, Result};
-use crate::math::{disc_inertia, disc_mass, Angular, Vec2};
+use crate::math::{disc_inertia, disc_mass, Angular, Rotation, Vec2};
 
 /// What the user gives to create one grain.
 #[derive(Clone, Debug)]
@@ -50,6 +50,8 @@ pub struct Grains {
     pub velocity: Vec<Vec2>,
     /// Rotation since the reference state (rad).
     pub angle: Vec<Angular>,
+    /// cos θ and sin θ of `angle`, refreshed after each drift.
+    pub rotation: Vec<Rotation>,
     /// Angular velocity (rad/s).
     pub angular_velocity: Vec<Angular>,
     /// Force summed this step (N).
@@ -111,6 +113,7 @@ impl Grains {
             g.position.push(s.position);
             g.velocity.push(s.velocity);
             g.angle.push(0.0);
+            g.rotation.push(Rotation::from_angle(0.0));
             g.angular_velocity.push(s.angular_velocity);
             g.force.push(Vec2::ZERO);
             g.torque.push(0.0);
