@@ -18,6 +18,7 @@ pub mod generate;
 pub mod integrate;
 pub mod math;
 pub mod par;
+pub mod restart;
 pub mod rupture;
 pub mod sim;
 pub mod state;

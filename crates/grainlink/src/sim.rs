@@ -29,8 +29,8 @@ pub struct Simulation {
     pub dt: f64,
     /// 2·sqrt(m_min/k_max) and the viscous limit, whichever is smaller (s).
     pub critical_dt: f64,
-    ledger: Ledger,
-    initial_energy: f64,
+    pub(crate) ledger: Ledger,
+    pub(crate) initial_energy: f64,
     /// Bonds of each grain (CSR): bonds_of[bond_start[k]..bond_start[k+1]] = (other slot, bond index).
     bond_start: Vec<u32>,
     bonds_of: Vec<(u32, u32)>,
@@ -41,10 +41,10 @@ pub struct Simulation {
     neighbours: Neighbours,
     /// Slots of the grains with a driven degree of freedom.
     driven: Vec<u32>,
-    loads_ready: bool,
+    pub(crate) loads_ready: bool,
     pool: Option<rayon::ThreadPool>,
     threads: usize,
-    damping: DampingBuffers,
+    pub(crate) damping: DampingBuffers,
 }
 
 /// The Verlet list: pairs within R_i + R_j + skin, not held by an intact
@@ -69,7 +69,7 @@ impl Neighbours {
 /// The damping loads of the last two load evaluations and the velocities at
 /// the start of the step, for the energy damping removes (empty when off).
 #[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
-struct DampingBuffers {
+pub(crate) struct DampingBuffers {
     force: Vec<Vec2>,
     torque: Vec<f64>,
     new_force: Vec<Vec2>,
@@ -105,39 +105,7 @@ impl Simulation {
         if dt > limit {
             return Err(Error::TimeStepTooLarge { dt, limit, critical: critical_dt, fraction: MAX_DT_FRACTION });
         }
-        let pool = if threads > 1 {
-            Some(rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::invalid("threads", threads, e.to_string()))?)
-        } else {
-            None
-        };
-        let (bond_start, bonds_of) = bond_adjacency(&b, g.len());
-        let mut sim = Simulation {
-            friction: config.friction_matrix(),
-            n_materials: config.materials.len(),
-            config,
-            grains: g,
-            bonds: b,
-            contacts: Contacts::default(),
-            platens: p,
-            platen_contacts: PlatenContacts::default(),
-            events: Vec::new(),
-            time: 0.0,
-            step: 0,
-            dt,
-            critical_dt,
-            ledger: Ledger::default(),
-            initial_energy: 0.0,
-            bond_start,
-            bonds_of,
-            cells: CellList::default(),
-            found: Vec::new(),
-            neighbours: Neighbours::default(),
-            driven: Vec::new(),
-            loads_ready: false,
-            pool,
-            threads,
-            damping: DampingBuffers::default(),
-        };
+        let mut sim = Simulation::assemble(config, g, b, p, dt, critical_dt, threads)?;
         sim.check_overlaps()?;
         sim.run(0)?;
         let e = sim.energy();
@@ -205,11 +173,7 @@ impl Simulation {
     /// One step of velocity Verlet (MODEL.md §6), in the library's order.
     fn step_with<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K) {
         let dt = self.dt;
-        let damped = self.config.local_damping > 0.0;
-        if damped {
-            self.damping.velocity.clone_from(&self.grains.velocity);
-            self.damping.angular_velocity.clone_from(&self.grains.angular_velocity);
-        }
+        self.remember_velocities(); // for the work of the damping over the step
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // work of drivers, first half
         let par = self.parallel();
         half_kick(&mut self.grains, dt, par);
@@ -218,16 +182,28 @@ impl Simulation {
         self.compute_loads(b, c, k); // detect, clear, bond, contact, platen loads, damping
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // second half
         half_kick(&mut self.grains, dt, par);
-        if damped {
+        self.account_damping(dt, par);
+        self.time += dt;
+        self.step += 1;
+        self.rupture_pass(b, c, k); // breaks bonds with ζ ≥ 0, emits events
+    }
+
+    fn remember_velocities(&mut self) {
+        if self.config.local_damping > 0.0 {
+            self.damping.velocity.clone_from(&self.grains.velocity);
+            self.damping.angular_velocity.clone_from(&self.grains.angular_velocity);
+        }
+    }
+
+    /// Adds the work of the damping loads over the step to the ledger.
+    fn account_damping(&mut self, dt: f64, par: bool) {
+        if self.config.local_damping > 0.0 {
             let d = &mut self.damping;
             let g = &self.grains;
             self.ledger.damping += damping_work(dt, &d.force, &d.torque, &d.new_force, &d.new_torque, &d.velocity, &d.angular_velocity, &g.velocity, &g.angular_velocity, &mut d.partial, par);
             std::mem::swap(&mut d.force, &mut d.new_force);
             std::mem::swap(&mut d.torque, &mut d.new_torque);
         }
-        self.time += dt;
-        self.step += 1;
-        self.rupture_pass(b, c, k); // breaks bonds with ζ ≥ 0, emits events
     }
 
     /// Forces and torques at the current positions.
@@ -410,7 +386,7 @@ impl Simulation {
     /// Grain–platen contact loads, by the same contact law.
     fn platen_loads<C: ContactLaw>(&mut self, law: &C) {
         let (fr, nm, dt) = (&self.friction, self.n_materials, self.dt);
-        let pc = &mut self.platen_contacts;
+        let pc = &mut self.platen_contacts.list;
         let g = &mut self.grains;
         for c in 0..pc.pairs.len() {
             let (w, k) = (pc.pairs[c].0 as usize, pc.pairs[c].1 as usize);
@@ -522,8 +498,9 @@ impl Simulation {
         for c in 0..self.contacts.len() {
             elastic_contacts += cl.elastic_energy(self.contacts.kinematics[c].overlap, self.contacts.memory[c]);
         }
-        for c in 0..self.platen_contacts.pairs.len() {
-            elastic_contacts += cl.elastic_energy(self.platen_contacts.kinematics[c].overlap, self.platen_contacts.memory[c]);
+        let pc = &self.platen_contacts.list;
+        for c in 0..pc.len() {
+            elastic_contacts += cl.elastic_energy(pc.kinematics[c].overlap, pc.memory[c]);
         }
         let gvec = Vec2::new(self.config.gravity[0], self.config.gravity[1]);
         let mut gravity = 0.0;
@@ -579,93 +556,42 @@ impl Simulation {
     }
 }
 
-/// Everything a run needs to go on exactly where it stopped (the restart file).
-#[derive(serde::Serialize, serde::Deserialize)]
-struct SavedState {
-    format: String,
-    config: Config,
-    grains: Grains,
-    bonds: Bonds,
-    contacts: Contacts,
-    platens: Vec<Platen>,
-    platen_contacts: PlatenContacts,
-    events: Vec<BondBroken>,
-    time: f64,
-    step: u64,
-    dt: f64,
-    critical_dt: f64,
-    ledger: Ledger,
-    initial_energy: f64,
-    loads_ready: bool,
-    damping: DampingBuffers,
-}
-
-const STATE_FORMAT: &str = "grainlink-state-1";
-
 impl Simulation {
-    /// The whole state as JSON (floats written to round-trip exactly): a run
-    /// restored from it goes on bitwise as if it had not stopped.
-    pub fn save_state(&self) -> String {
-        let s = SavedState {
-            format: STATE_FORMAT.into(),
-            config: self.config.clone(),
-            grains: self.grains.clone(),
-            bonds: self.bonds.clone(),
-            contacts: self.contacts.clone(),
-            platens: self.platens.clone(),
-            platen_contacts: self.platen_contacts.clone(),
-            events: self.events.clone(),
-            time: self.time,
-            step: self.step,
-            dt: self.dt,
-            critical_dt: self.critical_dt,
-            ledger: self.ledger,
-            initial_energy: self.initial_energy,
-            loads_ready: self.loads_ready,
-            damping: self.damping.clone(),
-        };
-        serde_json::to_string(&s).expect("state serialises")
-    }
-
-    /// Restores a simulation saved by `save_state`.
-    pub fn from_state(json: &str, threads: usize) -> Result<Self> {
-        let s: SavedState = serde_json::from_str(json).map_err(|e| Error::invalid("restart file", e.to_string(), "a state written by grainlink"))?;
-        if s.format != STATE_FORMAT {
-            return Err(Error::invalid("restart file format", s.format, STATE_FORMAT));
-        }
-        s.config.validate()?;
+    /// A simulation of these parts at time 0, with its derived tables.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn assemble(config: Config, grains: Grains, bonds: Bonds, platens: Vec<Platen>, dt: f64, critical_dt: f64, threads: usize) -> Result<Self> {
         let pool = if threads > 1 {
             Some(rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::invalid("threads", threads, e.to_string()))?)
         } else {
             None
         };
-        let (bond_start, bonds_of) = bond_adjacency(&s.bonds, s.grains.len());
+        let (bond_start, bonds_of) = bond_adjacency(&bonds, grains.len());
         Ok(Simulation {
-            friction: s.config.friction_matrix(),
-            n_materials: s.config.materials.len(),
-            config: s.config,
-            grains: s.grains,
-            bonds: s.bonds,
-            contacts: s.contacts,
-            platens: s.platens,
-            platen_contacts: s.platen_contacts,
-            events: s.events,
-            time: s.time,
-            step: s.step,
-            dt: s.dt,
-            critical_dt: s.critical_dt,
-            ledger: s.ledger,
-            initial_energy: s.initial_energy,
+            friction: config.friction_matrix(),
+            n_materials: config.materials.len(),
+            config,
+            grains,
+            bonds,
+            contacts: Contacts::default(),
+            platens,
+            platen_contacts: PlatenContacts::default(),
+            events: Vec::new(),
+            time: 0.0,
+            step: 0,
+            dt,
+            critical_dt,
+            ledger: Ledger::default(),
+            initial_energy: 0.0,
             bond_start,
             bonds_of,
             cells: CellList::default(),
             found: Vec::new(),
             neighbours: Neighbours::default(),
             driven: Vec::new(),
-            loads_ready: s.loads_ready,
+            loads_ready: false,
             pool,
             threads,
-            damping: s.damping,
+            damping: DampingBuffers::default(),
         })
     }
 }

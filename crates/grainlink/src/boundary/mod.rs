@@ -2,7 +2,7 @@
 //! (MODEL.md §5, §7). Grains touch them with the same contact law as grains.
 
 use crate::bond::PairLoad;
-use crate::contact::{ContactKinematics, ContactLoads};
+use crate::contact::{ContactKinematics, ContactLoads, Contacts};
 use crate::error::{Error, Result};
 use crate::math::{spin_velocity, Vec2};
 use schemars::JsonSchema;
@@ -136,21 +136,13 @@ pub fn platen_grain_load(k: &ContactKinematics, l: &ContactLoads, c: Vec2) -> Pa
     PairLoad { force_i: -f, torque_i: 0.0, torque_j: (k.contact_point - c).cross(f) }
 }
 
-/// Contacts between grains and platens, sorted by (platen, grain slot),
-/// each with its memory carried over.
+/// Contacts between grains and platens: a contact list (pairs of platen
+/// index and grain slot, sorted), each with its memory carried over.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct PlatenContacts {
-    pub pairs: Vec<(u32, u32)>,
-    pub memory: Vec<f64>,
-    pub kinematics: Vec<ContactKinematics>,
-    pub loads: Vec<ContactLoads>,
-    pub pair_load: Vec<PairLoad>,
+    pub list: Contacts,
     #[serde(skip)]
     found: Vec<(u32, u32)>,
-    #[serde(skip)]
-    old_pairs: Vec<(u32, u32)>,
-    #[serde(skip)]
-    old_memory: Vec<f64>,
 }
 
 impl PlatenContacts {
@@ -165,18 +157,6 @@ impl PlatenContacts {
                 }
             }
         }
-        let lost = crate::contact::carry_memory(
-            &self.found,
-            &mut self.pairs,
-            &mut self.memory,
-            &mut self.old_pairs,
-            &mut self.old_memory,
-            released,
-        );
-        let n = self.pairs.len();
-        self.kinematics.resize(n, ContactKinematics::default());
-        self.loads.resize(n, ContactLoads::default());
-        self.pair_load.resize(n, PairLoad::default());
-        lost
+        self.list.update(&self.found, released)
     }
 }
