@@ -8,7 +8,7 @@ use crate::detect::CellList;
 use crate::energy::{EnergyReport, Ledger};
 use crate::error::{Error, Result};
 use crate::events::BondBroken;
-use crate::integrate::{damping_work, drift, half_kick, local_damping};
+use crate::integrate::{damping_work, half_kick, kick_drift, local_damping};
 use crate::math::Vec2;
 use crate::rupture::{CriterionKind, RuptureCriterion};
 use crate::state::{GrainSpec, Grains};
@@ -176,8 +176,7 @@ impl Simulation {
         self.remember_velocities(); // for the work of the damping over the step
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // work of drivers, first half
         let par = self.parallel();
-        half_kick(&mut self.grains, dt, par);
-        drift(&mut self.grains, dt, par);
+        kick_drift(&mut self.grains, dt, par); // half kick, drift
         self.move_platens(dt);
         self.compute_loads(b, c, k); // detect, clear, bond, contact, platen loads, damping
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // second half

@@ -10,17 +10,29 @@ use crate::state::Grains;
 pub fn half_kick(g: &mut Grains, dt: f64, parallel: bool) {
     let h = 0.5 * dt;
     let (f, im, t, ii) = (&g.force, &g.inv_mass, &g.torque, &g.inv_inertia);
-    crate::zip_for_each!(parallel, [g.velocity], |(k, v): (usize, &mut Vec2)| *v += f[k] * (h * im[k]));
-    crate::zip_for_each!(parallel, [g.angular_velocity], |(k, w): (usize, &mut f64)| *w += t[k] * h * ii[k]);
+    crate::zip_for_each!(parallel, [g.velocity, g.angular_velocity], |(k, (v, w)): (usize, (&mut Vec2, &mut f64))| {
+        *v += f[k] * (h * im[k]);
+        *w += t[k] * h * ii[k];
+    });
 }
 
-/// Drift of velocity Verlet: x += dt v, θ += dt ω.
-pub fn drift(g: &mut Grains, dt: f64, parallel: bool) {
-    let (v, w) = (&g.velocity, &g.angular_velocity);
-    crate::zip_for_each!(parallel, [g.position], |(k, x): (usize, &mut Vec2)| *x += v[k] * dt);
-    crate::zip_for_each!(parallel, [g.angle], |(k, a): (usize, &mut f64)| *a += w[k] * dt);
-    let angle = &g.angle;
-    crate::zip_for_each!(parallel, [g.rotation], |(k, r): (usize, &mut crate::math::Rotation)| *r = crate::math::Rotation::from_angle(angle[k]));
+/// Half kick then drift of velocity Verlet, in one pass over the grains:
+/// v += (dt/2) F/m, ω += (dt/2) T/I; x += dt v, θ += dt ω; and the cached
+/// (cos θ, sin θ).
+pub fn kick_drift(g: &mut Grains, dt: f64, parallel: bool) {
+    let h = 0.5 * dt;
+    let (f, im, t, ii) = (&g.force, &g.inv_mass, &g.torque, &g.inv_inertia);
+    crate::zip_for_each!(
+        parallel,
+        [g.velocity, g.angular_velocity, g.position, g.angle, g.rotation],
+        |(k, ((((v, w), x), a), r)): (usize, ((((&mut Vec2, &mut f64), &mut Vec2), &mut f64), &mut crate::math::Rotation))| {
+            *v += f[k] * (h * im[k]);
+            *w += t[k] * h * ii[k];
+            *x += *v * dt;
+            *a += *w * dt;
+            *r = crate::math::Rotation::from_angle(*a);
+        }
+    );
 }
 
 /// Local non-viscous damping (Cundall 1987, as in PFC and YADE): each free
