@@ -316,7 +316,11 @@ impl Simulation {
                 let (i, j) = (bi[b] as usize, bj[b] as usize);
                 let end = |k: usize, axis| crate::bond::BondEnd { centre: g.position[k], radius: g.radius[k], angle: g.angle[k], rotation: g.rotation[k], axis };
                 let kin = crate::bond::bond_kinematics(&end(i, ai[b]), &end(j, aj[b]), d0[b]);
-                (*loads, *diss) = law.loads(&kin, mem, criterion);
+                let (l, d) = law.loads(&kin, mem, criterion);
+                *loads = l;
+                if B::DAMAGES {
+                    *diss = d;
+                }
                 *pl = bond_pair_load(&kin, loads, g.position[i], g.position[j]);
                 *fails = law.fails(mem, criterion.zeta(&criterion.terms(loads)));
             }
@@ -344,9 +348,11 @@ impl Simulation {
             *f = fk;
             *t = tk;
         });
-        for b in 0..bonds.len() {
-            if bonds.intact[b] {
-                self.ledger.damage += bonds.dissipated[b];
+        if B::DAMAGES {
+            for b in 0..bonds.len() {
+                if bonds.intact[b] {
+                    self.ledger.damage += bonds.dissipated[b];
+                }
             }
         }
     }

@@ -122,6 +122,9 @@ pub struct BondMemory {
 /// is a function of the bond's kinematics and its own memory; a softening
 /// law reads the rupture criterion to know where damage starts.
 pub trait BondLaw: Sync + Send {
+    /// Whether the law has damage (memory and dissipation to keep); the
+    /// brittle law has none and its loop skips that bookkeeping.
+    const DAMAGES: bool = false;
     /// Loads carried by an intact bond, and the energy dissipated this step
     /// by damage (J).
     fn loads<K: crate::rupture::RuptureCriterion>(&self, k: &BondKinematics, memory: &mut BondMemory, criterion: &K) -> (BondLoads, f64);

@@ -85,6 +85,8 @@ impl LinearSoftening {
 }
 
 impl BondLaw for LinearSoftening {
+    const DAMAGES: bool = true;
+
     fn loads<K: RuptureCriterion>(&self, k: &BondKinematics, m: &mut BondMemory, criterion: &K) -> (BondLoads, f64) {
         let elastic = self.elastic().elastic_loads(k);
         let s = criterion.load_factor(&elastic);
