@@ -113,6 +113,16 @@ def _long_scenario(tmp_path) -> Path:
     return p
 
 
+def _wait_for_the_run(out: Path, proc, timeout: float = 60.0) -> None:
+    """Until the run loop has started (its manifest exists), so a signal
+    lands in the run, not in the interpreter's start-up."""
+    t0 = time.time()
+    while not (out / "manifest.json").exists():
+        assert proc.poll() is None, "the run ended before it started"
+        assert time.time() - t0 < timeout, "the run did not start"
+        time.sleep(0.05)
+
+
 def _all_files_valid(folder: Path) -> None:
     for f in folder.rglob("*"):
         if f.name.startswith(".") or f.is_dir():
@@ -130,7 +140,8 @@ def test_ctrl_c_stops_cleanly_and_the_run_can_go_on(tmp_path):
     p = _long_scenario(tmp_path)
     proc = subprocess.Popen([sys.executable, "-m", "grainlink.cli", "run", str(p), "--out", str(tmp_path / "out"), "--quiet"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(3.0)
+    _wait_for_the_run(tmp_path / "out", proc)
+    time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
@@ -149,10 +160,11 @@ def test_ctrl_c_stops_cleanly_and_the_run_can_go_on(tmp_path):
 
 def test_a_run_killed_at_any_moment_leaves_valid_files(tmp_path):
     p = _long_scenario(tmp_path)
-    for delay in (1.5, 2.7):
+    for delay in (0.3, 1.1):
         out = tmp_path / f"out{delay}"
         proc = subprocess.Popen([sys.executable, "-m", "grainlink.cli", "run", str(p), "--out", str(out), "--quiet"],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        _wait_for_the_run(out, proc)
         time.sleep(delay)
         proc.kill()
         proc.wait()
