@@ -83,3 +83,24 @@ def platens_around(sample: Sample, top_velocity: float = 0.0, material: int = 0)
         Platen(point=(0.0, low), normal=(0.0, 1.0), velocity=(0.0, 0.0), material=material),
         Platen(point=(0.0, high), normal=(0.0, -1.0), velocity=(0.0, -float(top_velocity)), material=material),
     ]
+
+
+def random_packing(n: int, r_min: float = 0.002, r_max: float = 0.004, width: float | None = None, seed: int = 0,
+                   bonded: bool = True, gap_tolerance: float | None = None) -> Sample:
+    """A random polydisperse packing of ``n`` discs, radii uniform in
+    [r_min, r_max] (m), by sequential deposition (Visscher & Bolsterli 1972):
+    each disc falls at a random abscissa into a box of the given width (m;
+    default: about square) and rolls down on the pile until it rests on two
+    discs, a disc and a wall, or the floor. Deterministic from ``seed``;
+    packing fraction about 0.8 in the bulk. ``bonded``: bonds every pair
+    within ``gap_tolerance`` (m; default 1e-9 r_min: the tangent supports)."""
+    from grainlink import _core
+
+    if n < 1:
+        raise InputError(f"invalid n: got {n}, expected at least 1 disc")
+    if width is None:
+        r_mean = 0.5 * (r_min + r_max)
+        width = max(2.2 * r_max, float(np.sqrt(n * np.pi * r_mean**2 / 0.8)))
+    centres, radii = _core.deposit(int(n), float(r_min), float(r_max), float(width), int(seed))
+    tol = 1e-9 * r_min if gap_tolerance is None else gap_tolerance
+    return Sample.from_arrays(centres, radii, bonds="contacts" if bonded else None, gap_tolerance=tol)

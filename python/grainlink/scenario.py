@@ -31,16 +31,20 @@ class Strict(BaseModel):
 
 class ScenarioInfo(Strict):
     name: str = Field("", description="A name for the outputs.")
-    seed: int = Field(0, description="Seed of random generators (reserved for random packings).")
+    seed: int = Field(0, ge=0, description="Seed of the random generators (sample.generator = 'random_packing').")
 
 
 class SampleSection(Strict):
-    generator: Literal["delenne2002", "triangular_rows", "file"] = Field(
-        "delenne2002", description="How the grains are made: the paper's sample, rows of tangent discs, or a file.")
+    generator: Literal["delenne2002", "triangular_rows", "random_packing", "file"] = Field(
+        "delenne2002", description="How the grains are made: the paper's sample, rows of tangent discs, a random "
+                                   "polydisperse packing by sequential deposition, or a file.")
+    count: int = Field(1000, ge=1, description="random_packing: number of discs.")
+    radius_min: float = Field(0.002, gt=0, description="random_packing: smallest radius (m); radii uniform up to radius.")
+    width: Optional[float] = Field(None, gt=0, description="random_packing: width of the deposition box (m); default about square.")
     defect: Optional[Union[int, list[int]]] = Field(None, description="delenne2002: disc number(s) removed (1-33).")
     rows: Optional[list[Annotated[int, Field(ge=1)]]] = Field(
         None, description="delenne2002, triangular_rows: discs per row, bottom to top (default 6, 5, 6, 5, 6, 5).")
-    radius: float = Field(0.004, gt=0, description="delenne2002, triangular_rows: disc radius (m).")
+    radius: float = Field(0.004, gt=0, description="delenne2002, triangular_rows: disc radius; random_packing: largest radius (m).")
     grains: Optional[str] = Field(None, description="file: CSV of grains, columns id,x_m,y_m,radius_m[,material] "
                                                     "(path relative to the scenario file).")
     bonds: str = Field("contacts", description="'contacts' (bond every pair within gap_tolerance), 'none', or a CSV "
@@ -256,6 +260,11 @@ class Scenario:
         if s.generator == "delenne2002":
             kw = {"rows": s.rows} if s.rows else {}
             sample = samples.delenne2002(s.defect, radius=s.radius, gap_tolerance=s.gap_tolerance, **kw)
+        elif s.generator == "random_packing":
+            if s.radius_min > s.radius:
+                raise InputError(f"invalid scenario key sample.radius_min: got {s.radius_min}, expected at most sample.radius = {s.radius}")
+            sample = samples.random_packing(s.count, s.radius_min, s.radius, s.width, self.model.scenario.seed,
+                                            bonded=s.bonds != "none", gap_tolerance=s.gap_tolerance)
         elif s.generator == "triangular_rows":
             centres, ids = samples.triangular_rows(s.rows or samples.DELENNE2002_ROWS, s.radius)
             sample = Sample.from_arrays(centres, np.full(len(ids), s.radius), ids=ids, bonds="contacts", gap_tolerance=s.gap_tolerance)

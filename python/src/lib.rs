@@ -344,6 +344,20 @@ fn bench_lattice(py: Python<'_>, discs: usize, steps: u64, threads: usize) -> Py
     Ok(serde_json::to_string(&r).expect("report serialises"))
 }
 
+/// A random polydisperse packing by sequential deposition (grainlink::deposit):
+/// returns ((N, 2) centres m, (N,) radii m).
+#[pyfunction]
+fn deposit<'py>(py: Python<'py>, n: usize, r_min: f64, r_max: f64, width: f64, seed: u64) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+    if !(r_min > 0.0 && r_max >= r_min && r_max.is_finite()) {
+        return Err(InputError::new_err(format!("invalid radii: got r_min = {r_min}, r_max = {r_max}, expected 0 < r_min ≤ r_max (m)")));
+    }
+    if !(width > 2.0 * r_max && width.is_finite()) {
+        return Err(InputError::new_err(format!("invalid width: got {width}, expected more than 2 r_max = {} (m)", 2.0 * r_max)));
+    }
+    let (p, r) = py.detach(|| grainlink::deposit::deposit(n, r_min, r_max, width, seed));
+    Ok((vec2_array(py, p.into_iter()), PyArray1::from_vec(py, r)))
+}
+
 /// The JSON schema of the engine config (every parameter, its doc and default).
 #[pyfunction]
 fn config_schema() -> String {
@@ -370,6 +384,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(find_pairs, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate_criterion, m)?)?;
     m.add_function(wrap_pyfunction!(bench_lattice, m)?)?;
+    m.add_function(wrap_pyfunction!(deposit, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(resolve_config, m)?)?;
     m.add("InputError", m.py().get_type::<InputError>())?;

@@ -70,3 +70,16 @@ def test_bonds_at_contacts_match_a_brute_force_search():
         if abs(np.linalg.norm(pos[j] - pos[i]) - rad[i] - rad[j]) <= tol
     }
     assert fast == brute and len(brute) >= 20
+
+
+def test_random_packing_is_dense_bonded_deterministic_and_free_of_overlaps():
+    # Sequential deposition (grainlink::deposit): every disc rests tangent to its supports.
+    s = gl.samples.random_packing(2000, 0.002, 0.004, seed=5)
+    assert len(s) == 2000 and np.all((s.radii >= 0.002) & (s.radii <= 0.004))
+    pairs = gl._core.find_pairs(s.positions, s.radii, 0.0).astype(int)
+    d = np.linalg.norm(s.positions[pairs[:, 1]] - s.positions[pairs[:, 0]], axis=1)
+    assert np.all(d - s.radii[pairs[:, 0]] - s.radii[pairs[:, 1]] > -1e-12)
+    assert 1.8 < len(s.bonds) / len(s) < 2.2  # two supports per disc
+    again = gl.samples.random_packing(2000, 0.002, 0.004, seed=5)
+    assert np.array_equal(s.positions, again.positions)
+    assert not np.array_equal(s.positions, gl.samples.random_packing(2000, 0.002, 0.004, seed=6).positions)

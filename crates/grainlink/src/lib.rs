@@ -10,6 +10,7 @@ pub mod bond;
 pub mod boundary;
 pub mod config;
 pub mod contact;
+pub mod deposit;
 pub mod detect;
 pub mod energy;
 pub mod error;
