@@ -104,3 +104,33 @@ def random_packing(n: int, r_min: float = 0.002, r_max: float = 0.004, width: fl
     centres, radii = _core.deposit(int(n), float(r_min), float(r_max), float(width), int(seed))
     tol = 1e-9 * r_min if gap_tolerance is None else gap_tolerance
     return Sample.from_arrays(centres, radii, bonds="contacts" if bonded else None, gap_tolerance=tol)
+
+
+def hexagonal_lattice(rows: int, cols: int, radius: float = 0.004, shape=None, gap_tolerance: float = 1e-9) -> Sample:
+    """A bonded hexagonal lattice of tangent discs: ``rows`` × ``cols`` sites
+    (odd rows shifted by one radius, rows √3 r apart), every tangent pair
+    bonded. ``shape`` keeps the discs whose centres lie inside it: None (the
+    whole rectangle), ``"disc"`` (the largest circle in the rectangle), or a
+    polygon as a list of (x, y) vertices (m). Ids are 1..N in row order."""
+    if rows < 1 or cols < 1:
+        raise InputError(f"invalid lattice size: got {rows} × {cols}, expected at least 1 × 1")
+    centres, _ = triangular_rows([cols] * rows, radius, shifted=[r % 2 == 1 for r in range(rows)])
+    if shape is None:
+        keep = np.ones(len(centres), dtype=bool)
+    elif isinstance(shape, str):
+        if shape != "disc":
+            raise InputError(f"invalid shape: got {shape!r}, expected None, 'disc' or a list of polygon vertices")
+        lo, hi = centres.min(axis=0), centres.max(axis=0)
+        middle, reach = 0.5 * (lo + hi), 0.5 * float(np.min(hi - lo)) + 1e-9 * radius
+        keep = np.linalg.norm(centres - middle, axis=1) <= reach
+    else:
+        from matplotlib.path import Path as Polygon
+
+        vertices = np.asarray(shape, dtype=float)
+        if vertices.ndim != 2 or vertices.shape[1] != 2 or len(vertices) < 3:
+            raise InputError(f"invalid shape: got an array of shape {vertices.shape}, expected (K ≥ 3, 2) polygon vertices (m)")
+        keep = Polygon(vertices).contains_points(centres)
+    if not keep.any():
+        raise InputError("invalid shape: it holds no disc centre of the lattice")
+    kept = centres[keep]
+    return Sample.from_arrays(kept, np.full(len(kept), radius), bonds="contacts", gap_tolerance=gap_tolerance)

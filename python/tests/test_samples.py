@@ -83,3 +83,17 @@ def test_random_packing_is_dense_bonded_deterministic_and_free_of_overlaps():
     again = gl.samples.random_packing(2000, 0.002, 0.004, seed=5)
     assert np.array_equal(s.positions, again.positions)
     assert not np.array_equal(s.positions, gl.samples.random_packing(2000, 0.002, 0.004, seed=6).positions)
+
+
+def test_hexagonal_lattices_of_any_size_and_shape():
+    full = gl.samples.hexagonal_lattice(10, 12, R)
+    # Every tangent pair is bonded: the bonds are the pairs at 2R, counted by brute force.
+    d = np.linalg.norm(full.positions[:, None] - full.positions[None], axis=2)
+    assert len(full) == 120 and len(full.bonds) == (np.isclose(d, 2 * R, atol=1e-12).sum() // 2)
+    disc = gl.samples.hexagonal_lattice(21, 21, R, shape="disc")
+    centre = 0.5 * (disc.positions.min(axis=0) + disc.positions.max(axis=0))
+    assert 250 < len(disc) < 21 * 21 and np.linalg.norm(disc.positions - centre, axis=1).max() <= 20 * R * 1.01
+    tri = gl.samples.hexagonal_lattice(12, 12, R, shape=[(0, 0), (0.1, 0), (0.05, 0.09)])
+    assert 20 < len(tri) < 144 and len(tri.bonds) > len(tri)
+    with pytest.raises(gl.InputError, match="invalid shape"):
+        gl.samples.hexagonal_lattice(3, 3, R, shape="star")
