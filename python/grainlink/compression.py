@@ -141,6 +141,7 @@ def compress(sample: Sample | None = None, settings: CompressionSettings | None 
                                simulation=sim, snapshots=snapshots)
     ip = int(np.argmax(result.force))
     first = int(np.argmax(result.broken_bonds > 0)) if result.broken_bonds[-1] > 0 else None
+    energy = sim.energy()
     result.summary = {
         "stiffness_N_per_m": initial_stiffness(result.displacement, result.force),
         "peak_force_N": float(result.force[ip]),
@@ -165,8 +166,8 @@ def compress(sample: Sample | None = None, settings: CompressionSettings | None 
         },
         "steps": int(sim.step),
         "wall_time_s": wall,
-        "energy_balance_error_J": sim.energy().balance_error,
-        "external_work_J": sim.energy().external_work,
+        "energy_balance_error_J": energy.balance_error,
+        "external_work_J": energy.external_work,
     }
     return result
 

@@ -53,8 +53,9 @@ def doublet_simulation(material: BondMaterial) -> Simulation:
                       materials=[Material("doublet", material.density)], length=material.length)
 
 
-def _place(sim: Simulation, radius: float, target: tuple[float, float, float]) -> None:
-    """Sets the driven velocities so that the next step reaches (d_n, d_t, γ)."""
+def _place(sim: Simulation, radius: float, target: tuple[float, float, float]) -> np.ndarray:
+    """Sets the driven velocities so that the next step reaches (d_n, d_t, γ);
+    returns the bond's normal n there."""
     dn, dt_, gamma = target
     c = np.cos(0.5 * gamma)
     ratio = dt_ / (2 * radius * c)
@@ -66,6 +67,7 @@ def _place(sim: Simulation, radius: float, target: tuple[float, float, float]) -
     pos, ang = sim.positions, sim.angles
     sim.set_grain_velocity(1, (0.0, 0.0), (0.5 * gamma - ang[0]) / step)
     sim.set_grain_velocity(2, tuple((centre - pos[1]) / step), (-0.5 * gamma - ang[1]) / step)
+    return np.array([np.cos(phi), np.sin(phi)])
 
 
 def _reading(sim: Simulation, mode: str, direction: np.ndarray) -> float:
@@ -126,10 +128,8 @@ def doublet(mode: str, material: BondMaterial | None = None, max_displacement: f
         k += 1
         u = k * du
         target = tuple(u * c for c in targets[mode])
-        _place(sim, material.radius, target)
+        n = _place(sim, material.radius, target)
         # Loading direction at the target: n for traction, −n for compression, t for shear.
-        phi = np.arcsin(target[1] / (2 * material.radius * np.cos(0.5 * target[2])))
-        n = np.array([np.cos(phi), np.sin(phi)])
         direction = {"traction": n, "compression": -n, "shear": np.array([-n[1], n[0]]), "torque": n}[mode]
         sim.run(1)
         xs.append(u)

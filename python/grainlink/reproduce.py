@@ -114,7 +114,7 @@ def write_case(out: Path, name: str, sample, result: CompressionResult, a: dict,
     plots.plt.close(fig)
     broken = [(e.position[0], e.position[1], plots.dominant_term(e.terms)) for e in result.events]
     platens_y = (sim.platen_points[0, 1], sim.platen_points[1, 1])
-    core_hull = np.array(a["core_hull_m"]) if a["core_is_triangular"] or a["core_hull_corners"] >= 3 else None
+    core_hull = np.array(a["core_hull_m"]) if a["core_hull_corners"] >= 3 else None
     if core_hull is not None:
         # Drawn on the deformed sample: move the reference hull with the core's mean displacement.
         members = np.isin(sim.ids, a["core_grains"])

@@ -213,11 +213,11 @@ impl Simulation {
         self.contact_loads(c);
         self.platen_loads(c);
         if self.config.local_damping > 0.0 {
+            let par = self.parallel();
             let (n, d) = (self.grains.len(), &mut self.damping);
             if d.force.len() != n {
                 (d.force, d.torque, d.new_force, d.new_torque) = (vec![Vec2::ZERO; n], vec![0.0; n], vec![Vec2::ZERO; n], vec![0.0; n]);
             }
-            let par = self.threads != 1 && n >= crate::par::CHUNK;
             if !self.loads_ready {
                 // The first evaluation: its damping loads are those of step 0.
                 local_damping(&mut self.grains, self.config.local_damping, &mut d.force, &mut d.torque, par);
@@ -314,8 +314,8 @@ impl Simulation {
                     return;
                 }
                 let (i, j) = (bi[b] as usize, bj[b] as usize);
-                let end = |k: usize, axis| crate::bond::BondEnd { centre: g.position[k], radius: g.radius[k], angle: g.angle[k], rotation: g.rotation[k], axis };
-                let kin = crate::bond::bond_kinematics(&end(i, ai[b]), &end(j, aj[b]), d0[b]);
+                let (a, c) = (crate::bond::BondEnd::on(g, i, ai[b]), crate::bond::BondEnd::on(g, j, aj[b]));
+                let kin = crate::bond::bond_kinematics(&a, &c, d0[b]);
                 let (l, d) = law.loads(&kin, mem, criterion);
                 *loads = l;
                 if B::DAMAGES {

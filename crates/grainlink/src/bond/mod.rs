@@ -74,6 +74,14 @@ pub struct BondEnd {
     pub axis: Vec2,
 }
 
+impl BondEnd {
+    /// The end of a bond on grain slot `k`, with the grain's cached rotation.
+    #[inline]
+    pub fn on(g: &Grains, k: usize, axis: Vec2) -> Self {
+        BondEnd { centre: g.position[k], radius: g.radius[k], angle: g.angle[k], rotation: g.rotation[k], axis }
+    }
+}
+
 /// Bond kinematics, Eq. (1): d_n = |C_iC_j| − d0, d_t = I_iI_j · t, γ = θ_i − θ_j.
 #[inline]
 pub fn bond_kinematics(i: &BondEnd, j: &BondEnd, reference_distance: f64) -> BondKinematics {
@@ -296,8 +304,7 @@ impl Bonds {
     #[inline]
     pub fn ends(&self, b: usize, g: &Grains) -> (BondEnd, BondEnd) {
         let (i, j) = (self.i[b] as usize, self.j[b] as usize);
-        let end = |k: usize, axis: Vec2| BondEnd { centre: g.position[k], radius: g.radius[k], angle: g.angle[k], rotation: g.rotation[k], axis };
-        (end(i, self.axis_i[b]), end(j, self.axis_j[b]))
+        (BondEnd::on(g, i, self.axis_i[b]), BondEnd::on(g, j, self.axis_j[b]))
     }
 
     /// Kinematics of bond `b` from the current grain state (rotations
