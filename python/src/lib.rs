@@ -1,6 +1,7 @@
 //! Thin PyO3 glue over the grainlink engine: type conversion and numpy
 //! arrays, nothing else. The physics lives in `crates/grainlink`.
 
+use grainlink::sim::in_order;
 use grainlink::{BondSpec, Config, Error, GrainSpec, PlatenSpec, Simulation, Vec2};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
@@ -43,6 +44,17 @@ fn check_len(name: &str, got: usize, n: usize) -> PyResult<()> {
 #[pyclass(module = "grainlink._core")]
 struct Engine {
     sim: Simulation,
+}
+
+impl Engine {
+    /// Per-grain values in the order the grains were given.
+    fn grain_values<T: Copy>(&self, v: &[T]) -> Vec<T> {
+        in_order(v, self.sim.input_slots())
+    }
+    /// Per-bond values in the bonds' order at construction.
+    fn bond_values<T: Copy>(&self, v: &[T]) -> Vec<T> {
+        in_order(v, self.sim.bond_input_slots())
+    }
 }
 
 #[pymethods]
@@ -164,61 +176,64 @@ impl Engine {
         serde_json::to_string(&self.sim.config).expect("config serialises")
     }
 
+
     fn ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
-        PyArray1::from_slice(py, &self.sim.grains.id)
+        PyArray1::from_vec(py, self.grain_values(&self.sim.grains.id))
     }
     fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        vec2_array(py, self.sim.grains.position.iter().copied())
+        vec2_array(py, self.grain_values(&self.sim.grains.position).into_iter())
     }
     fn velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        vec2_array(py, self.sim.grains.velocity.iter().copied())
+        vec2_array(py, self.grain_values(&self.sim.grains.velocity).into_iter())
     }
     fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        vec2_array(py, self.sim.grains.force.iter().copied())
+        vec2_array(py, self.grain_values(&self.sim.grains.force).into_iter())
     }
     fn angles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.sim.grains.angle)
+        PyArray1::from_vec(py, self.grain_values(&self.sim.grains.angle))
     }
     fn angular_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.sim.grains.angular_velocity)
+        PyArray1::from_vec(py, self.grain_values(&self.sim.grains.angular_velocity))
     }
     fn torques<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.sim.grains.torque)
+        PyArray1::from_vec(py, self.grain_values(&self.sim.grains.torque))
     }
     fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.sim.grains.radius)
+        PyArray1::from_vec(py, self.grain_values(&self.sim.grains.radius))
     }
     fn masses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.sim.grains.mass)
+        PyArray1::from_vec(py, self.grain_values(&(0..self.sim.grains.len()).map(|k| self.sim.grains.mass(k)).collect::<Vec<_>>()))
     }
 
     fn bond_ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
-        PyArray1::from_slice(py, &self.sim.bonds.id)
+        PyArray1::from_vec(py, self.bond_values(&self.sim.bonds.id))
     }
     /// (M, 2) grain ids of each bond.
     fn bond_grains<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<u64>> {
         let (b, g) = (&self.sim.bonds, &self.sim.grains);
-        let flat: Vec<u64> = (0..b.len()).flat_map(|k| [g.id[b.i[k] as usize], g.id[b.j[k] as usize]]).collect();
+        let pairs: Vec<[u64; 2]> = (0..b.len()).map(|k| [g.id[b.i[k] as usize], g.id[b.j[k] as usize]]).collect();
+        let flat: Vec<u64> = self.bond_values(&pairs).into_iter().flatten().collect();
         Array2::from_shape_vec((b.len(), 2), flat).expect("shape").into_pyarray(py)
     }
     fn bond_intact<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
-        PyArray1::from_slice(py, &self.sim.bonds.intact)
+        PyArray1::from_vec(py, self.bond_values(&self.sim.bonds.intact))
     }
     /// (M, 3): f_n (N), f_t (N), M_γ (N·m) at the last step.
     fn bond_loads<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let l = &self.sim.bonds.loads;
+        let l = self.bond_values(&self.sim.bond_loads());
         let flat: Vec<f64> = l.iter().flat_map(|x| [x.normal_force, x.tangential_force, x.moment]).collect();
         Array2::from_shape_vec((l.len(), 3), flat).expect("shape").into_pyarray(py)
     }
     /// (M, 3): d_n (m), d_t (m), γ (rad) now.
     fn bond_kinematics<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let b = &self.sim.bonds;
-        let flat: Vec<f64> = (0..b.len())
-            .flat_map(|k| {
+        let rows: Vec<[f64; 3]> = (0..b.len())
+            .map(|k| {
                 let x = b.kinematics_of(k, &self.sim.grains);
                 [x.normal_displacement, x.tangential_displacement, x.rotation]
             })
             .collect();
+        let flat: Vec<f64> = self.bond_values(&rows).into_iter().flatten().collect();
         Array2::from_shape_vec((b.len(), 3), flat).expect("shape").into_pyarray(py)
     }
     /// (C, 2) grain ids of the grain–grain contacts now.
@@ -268,14 +283,15 @@ impl Engine {
     fn bond_zeta<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         let c = self.sim.config.criterion;
         let c = c.as_dyn();
-        let b = &self.sim.bonds;
-        let v: Vec<f64> = (0..b.len()).map(|k| if b.intact[k] { c.zeta(&c.terms(&b.loads[k])) } else { f64::NAN }).collect();
-        PyArray1::from_vec(py, v)
+        let (b, loads) = (&self.sim.bonds, self.sim.bond_loads());
+        let v: Vec<f64> = (0..b.len()).map(|k| if b.intact[k] { c.zeta(&c.terms(&loads[k])) } else { f64::NAN }).collect();
+        PyArray1::from_vec(py, self.bond_values(&v))
     }
     /// (M,) damage D of each bond (0 for the brittle law).
     fn bond_damage<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let v: Vec<f64> = self.sim.bonds.memory.iter().map(|m| m.damage).collect();
-        PyArray1::from_vec(py, v)
+        let b = &self.sim.bonds;
+        let v: Vec<f64> = (0..b.len()).map(|k| b.memory_of(k).damage).collect();
+        PyArray1::from_vec(py, self.bond_values(&v))
     }
     /// (P, 2) velocity of each platen (m/s).
     fn platen_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {

@@ -81,6 +81,11 @@ pub struct Config {
     /// when a grain has moved by half the skin (or a bond broke). Results do
     /// not depend on it; only the speed does (dimensionless, > 0).
     pub skin_fraction: f64,
+    /// Grains are renumbered in space (Morton order) every this many steps
+    /// for cache locality (and once at the start); their ids, and so bonds,
+    /// events and outputs, are unchanged. 0 never sorts; samples under 1 024
+    /// grains are never sorted (steps).
+    pub sort_interval: u64,
 }
 
 /// The largest accepted fraction of the critical time step.
@@ -100,6 +105,7 @@ impl Default for Config {
             local_damping: 0.0,
             gravity: [0.0, 0.0],
             skin_fraction: 0.3,
+            sort_interval: 1000,
         }
     }
 }

@@ -8,7 +8,7 @@ use crate::contact::Contacts;
 use crate::energy::Ledger;
 use crate::error::{Error, Result};
 use crate::events::BondBroken;
-use crate::sim::{DampingBuffers, Simulation};
+use crate::sim::Simulation;
 use crate::state::Grains;
 
 /// Everything a run needs to go on exactly where it stopped (the restart file).
@@ -29,10 +29,12 @@ struct SavedState {
     ledger: Ledger,
     initial_energy: f64,
     loads_ready: bool,
-    damping: DampingBuffers,
+    pending_damping: f64,
+    input_slot: Vec<u32>,
+    bond_input_slot: Vec<u32>,
 }
 
-const STATE_FORMAT: &str = "grainlink-state-1";
+const STATE_FORMAT: &str = "grainlink-state-2";
 
 impl Simulation {
     /// The whole state as JSON (floats written to round-trip exactly): a run
@@ -54,7 +56,9 @@ impl Simulation {
             ledger: self.ledger,
             initial_energy: self.initial_energy,
             loads_ready: self.loads_ready,
-            damping: self.damping.clone(),
+            pending_damping: self.pending_damping,
+            input_slot: self.input_slot.clone(),
+            bond_input_slot: self.bond_input_slot.clone(),
         };
         serde_json::to_string(&s).expect("state serialises")
     }
@@ -75,7 +79,9 @@ impl Simulation {
         sim.ledger = s.ledger;
         sim.initial_energy = s.initial_energy;
         sim.loads_ready = s.loads_ready;
-        sim.damping = s.damping;
+        sim.pending_damping = s.pending_damping;
+        sim.input_slot = s.input_slot;
+        sim.bond_input_slot = s.bond_input_slot;
         Ok(sim)
     }
 }

@@ -25,7 +25,7 @@ fn load_until_rupture(
         if let Some(e) = sim.events.first() {
             return Some(*e);
         }
-        check(&sim.bonds.kinematics_of(0, &sim.grains), &sim.bonds.loads[0]);
+        check(&sim.bonds.kinematics_of(0, &sim.grains), &sim.bond_loads()[0]);
     }
     None
 }
@@ -60,7 +60,7 @@ fn compression_is_stiffer_and_never_breaks() {
         assert!((l.normal_force - 200e6 * k.normal_displacement).abs() <= 1e-9 * l.normal_force.abs().max(1.0));
     });
     assert!(e.is_none());
-    assert!(sim.bonds.loads[0].normal_force < -19_000.0);
+    assert!(sim.bond_loads()[0].normal_force < -19_000.0);
 }
 
 #[test]

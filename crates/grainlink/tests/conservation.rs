@@ -32,7 +32,7 @@ fn momentum_and_angular_momentum_are_kept_to_round_off() {
     }
     assert!(touched > 0 && !sim.events.is_empty(), "the test must exercise contacts ({touched}) and rupture ({})", sim.events.len());
     let (p1, l1) = (sim.grains.momentum(), sim.grains.angular_momentum());
-    let pscale = sim.grains.mass.iter().sum::<f64>() * 4.0;
+    let pscale = (0..sim.grains.len()).map(|k| sim.grains.mass(k)).sum::<f64>() * 4.0;
     assert!((p1 - p0).norm() < 1e-12 * pscale, "Δp = {:?}", p1 - p0);
     let lscale = pscale * 0.05;
     assert!((l1 - l0).abs() < 1e-12 * lscale, "ΔL = {}", l1 - l0);

@@ -76,7 +76,7 @@ pub struct BondEnd {
 
 impl BondEnd {
     /// The end of a bond on grain slot `k`, with the grain's cached rotation.
-    #[inline]
+    #[inline(always)]
     pub fn on(g: &Grains, k: usize, axis: Vec2) -> Self {
         BondEnd { centre: g.position[k], radius: g.radius[k], angle: g.angle[k], rotation: g.rotation[k], axis }
     }
@@ -135,7 +135,7 @@ pub trait BondLaw: Sync + Send {
     const DAMAGES: bool = false;
     /// Loads carried by an intact bond, and the energy dissipated this step
     /// by damage (J).
-    fn loads<K: crate::rupture::RuptureCriterion>(&self, k: &BondKinematics, memory: &mut BondMemory, criterion: &K) -> (BondLoads, f64);
+    fn loads<K: crate::rupture::RuptureCriterion + ?Sized>(&self, k: &BondKinematics, memory: &mut BondMemory, criterion: &K) -> (BondLoads, f64);
     /// Elastic energy the bond holds (J).
     fn elastic_energy(&self, k: &BondKinematics, memory: &BondMemory) -> f64;
     /// Whether the bond breaks now, given its memory and the criterion's ζ
@@ -176,7 +176,15 @@ macro_rules! each_bond_law {
     };
 }
 
+fn damages<B: BondLaw>(_: &B) -> bool {
+    B::DAMAGES
+}
+
 impl BondLawKind {
+    /// Whether the law has damage (a memory per bond).
+    pub fn damages(&self) -> bool {
+        each_bond_law!(self, l => damages(l))
+    }
     pub fn validate(&self) -> Result<()> {
         each_bond_law!(self, l => l.validate())
     }
@@ -192,6 +200,12 @@ impl BondLawKind {
     pub fn elastic_energy(&self, k: &BondKinematics, memory: &BondMemory) -> f64 {
         each_bond_law!(self, l => l.elastic_energy(k, memory))
     }
+    /// The loads of a bond of these kinematics and memory (the memory is not
+    /// changed: laws give the same loads again on the memory they updated).
+    pub fn loads_now(&self, k: &BondKinematics, memory: &BondMemory, criterion: &dyn crate::rupture::RuptureCriterion) -> BondLoads {
+        let mut m = *memory;
+        each_bond_law!(self, l => l.loads(k, &mut m, criterion).0)
+    }
 }
 
 /// What the user gives to create one bond; the reference state is read from
@@ -204,66 +218,74 @@ pub struct BondSpec {
 }
 
 /// All bonds, one array per field. Bonds are stored in canonical order
-/// (slot_i < slot_j), sorted, and keep their stable ids.
+/// (slot_i < slot_j), sorted by (slot_i, slot_j), and keep their stable ids.
+/// Their loads are not stored: `Simulation::bond_loads` computes them from
+/// the state on demand.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Bonds {
     pub id: Vec<u64>,
     /// Storage slot of grain i (i < j).
     pub i: Vec<u32>,
     pub j: Vec<u32>,
-    /// (cos α_ij, sin α_ij): the direction of I_i in grain i's body frame.
-    pub axis_i: Vec<Vec2>,
-    /// (cos α_ji, sin α_ji): the direction of I_j in grain j's body frame.
-    pub axis_j: Vec<Vec2>,
     /// d0: reference centre distance (m).
     pub reference_distance: Vec<f64>,
     pub intact: Vec<bool>,
-    /// Loads computed at the last step (N, N, N·m); zero when broken.
-    pub loads: Vec<BondLoads>,
-    /// Each bond's memory (damage, for softening laws).
-    pub memory: Vec<BondMemory>,
-    /// Energy dissipated by damage at the last step (J).
-    pub dissipated: Vec<f64>,
-    /// Whether the law fails under the last loads (the rupture pass breaks it).
+    /// Whether the law failed under the last loads (the rupture pass breaks it).
     pub fails: Vec<bool>,
-    /// Loads on the grains at the last step.
-    pub pair_load: Vec<PairLoad>,
+    /// Each bond's memory (damage); empty for a law without damage.
+    pub memory: Vec<BondMemory>,
+}
+
+/// The body-frame directions of a bond's material points (MODEL.md §1): the
+/// bond is made in the reference state, where every grain's angle is 0, at
+/// the point of the line of centres, so α_ij is the direction n0 of C_iC_j
+/// then and α_ji = α_ij + π: axis_i = n0 = (C_j⁰ − C_i⁰)/d0, axis_j = −n0.
+#[inline(always)]
+pub fn reference_axis(reference_i: Vec2, reference_j: Vec2, reference_distance: f64) -> Vec2 {
+    (reference_j - reference_i) * (1.0 / reference_distance)
+}
+
+/// The ends of the bond of grain slots i and j, with the grains' cached rotations.
+#[inline(always)]
+pub fn bond_ends(g: &Grains, i: usize, j: usize, reference_distance: f64) -> (BondEnd, BondEnd) {
+    let axis = reference_axis(g.reference_position[i], g.reference_position[j], reference_distance);
+    (BondEnd::on(g, i, axis), BondEnd::on(g, j, -axis))
 }
 
 impl Bonds {
-    /// Makes bonds from the grains' current (reference) state. The angle of
-    /// each grain must be its reference angle 0.
-    pub fn from_specs(specs: &[BondSpec], grains: &Grains) -> Result<Self> {
-        let slots: std::collections::HashMap<u64, usize> = grains.id.iter().enumerate().map(|(k, &id)| (id, k)).collect();
-        let slot = |id: u64, bond: u64| -> Result<usize> {
-            slots.get(&id).copied().ok_or_else(|| {
-                Error::invalid(format!("grain of bond id {bond}"), id, "the id of an existing grain")
-            })
+    /// Makes bonds from the grains' current (reference) state, where every
+    /// grain's angle is 0. `with_memory` keeps a memory per bond (laws with
+    /// damage). Lean on memory: O(M log M) with 16 bytes per bond of scratch.
+    pub fn from_specs(specs: &[BondSpec], grains: &Grains, with_memory: bool) -> Result<Self> {
+        let identity = grains.id.iter().enumerate().all(|(k, &id)| id == k as u64);
+        let mut by_id: Vec<(u64, u32)> = Vec::new();
+        if !identity {
+            by_id = grains.id.iter().enumerate().map(|(k, &id)| (id, k as u32)).collect();
+            by_id.sort_unstable();
+        }
+        let slot = |id: u64, bond: u64| -> Result<u32> {
+            let found = if identity {
+                (id < grains.len() as u64).then_some(id as u32)
+            } else {
+                by_id.binary_search_by_key(&id, |p| p.0).ok().map(|k| by_id[k].1)
+            };
+            found.ok_or_else(|| Error::invalid(format!("grain of bond id {bond}"), id, "the id of an existing grain"))
         };
-        let mut rows = Vec::with_capacity(specs.len());
-        let mut ids = std::collections::HashSet::new();
+        // (slot i, slot j, id), first sorted by id to find repeated ids.
+        let mut rows: Vec<(u32, u32, u64)> = Vec::with_capacity(specs.len());
         for s in specs {
-            if !ids.insert(s.id) {
-                return Err(Error::invalid("bond id", s.id, "ids unique among bonds"));
-            }
             let (a, b) = (slot(s.grain_i, s.id)?, slot(s.grain_j, s.id)?);
             if a == b {
                 return Err(Error::invalid(format!("grains of bond id {}", s.id), s.grain_i, "two different grains"));
             }
-            let (i, j) = if a < b { (a, b) } else { (b, a) };
-            let cij = grains.position[j] - grains.position[i];
-            let d0 = cij.norm();
-            let sum_r = grains.radius[i] + grains.radius[j];
-            if !(d0 > 0.5 * sum_r) {
-                return Err(Error::invalid(
-                    format!("reference distance of bond id {} (grains {} and {})", s.id, grains.id[i], grains.id[j]),
-                    format!("{d0:e} m"),
-                    format!("more than half the sum of radii {:e} m: the grains overlap beyond sense", sum_r),
-                ));
-            }
-            rows.push((i as u32, j as u32, s.id, cij.angle() - grains.angle[i], (-cij).angle() - grains.angle[j], d0));
+            rows.push((a.min(b), a.max(b), s.id));
         }
-        rows.sort_by_key(|r| (r.0, r.1, r.2));
+        drop(by_id);
+        rows.sort_unstable_by_key(|r| r.2);
+        if let Some(w) = rows.windows(2).find(|w| w[0].2 == w[1].2) {
+            return Err(Error::invalid("bond id", w[0].2, "ids unique among bonds"));
+        }
+        rows.sort_unstable_by_key(|r| (r.0, r.1));
         for w in rows.windows(2) {
             if w[0].0 == w[1].0 && w[0].1 == w[1].1 {
                 return Err(Error::invalid(
@@ -274,19 +296,28 @@ impl Bonds {
             }
         }
         let n = rows.len();
+        let mut reference_distance = Vec::with_capacity(n);
+        for &(i, j, id) in &rows {
+            let (i, j) = (i as usize, j as usize);
+            let d0 = (grains.position[j] - grains.position[i]).norm();
+            let sum_r = grains.radius[i] + grains.radius[j];
+            if !(d0 > 0.5 * sum_r) {
+                return Err(Error::invalid(
+                    format!("reference distance of bond id {id} (grains {} and {})", grains.id[i], grains.id[j]),
+                    format!("{d0:e} m"),
+                    format!("more than half the sum of radii {:e} m: the grains overlap beyond sense", sum_r),
+                ));
+            }
+            reference_distance.push(d0);
+        }
         Ok(Bonds {
             id: rows.iter().map(|r| r.2).collect(),
             i: rows.iter().map(|r| r.0).collect(),
             j: rows.iter().map(|r| r.1).collect(),
-            axis_i: rows.iter().map(|r| Vec2::from_angle(r.3)).collect(),
-            axis_j: rows.iter().map(|r| Vec2::from_angle(r.4)).collect(),
-            reference_distance: rows.iter().map(|r| r.5).collect(),
+            reference_distance,
             intact: vec![true; n],
-            loads: vec![BondLoads::default(); n],
-            memory: vec![BondMemory::default(); n],
-            dissipated: vec![0.0; n],
             fails: vec![false; n],
-            pair_load: vec![PairLoad::default(); n],
+            memory: if with_memory { vec![BondMemory::default(); n] } else { Vec::new() },
         })
     }
 
@@ -300,11 +331,16 @@ impl Bonds {
         self.intact.iter().filter(|&&b| b).count()
     }
 
+    /// The memory of bond `b` (the default, undamaged one when the law keeps none).
+    #[inline]
+    pub fn memory_of(&self, b: usize) -> BondMemory {
+        self.memory.get(b).copied().unwrap_or_default()
+    }
+
     /// The two ends of bond `b`, with the grains' cached rotations.
     #[inline]
     pub fn ends(&self, b: usize, g: &Grains) -> (BondEnd, BondEnd) {
-        let (i, j) = (self.i[b] as usize, self.j[b] as usize);
-        (BondEnd::on(g, i, self.axis_i[b]), BondEnd::on(g, j, self.axis_j[b]))
+        bond_ends(g, self.i[b] as usize, self.j[b] as usize, self.reference_distance[b])
     }
 
     /// Kinematics of bond `b` from the current grain state (rotations

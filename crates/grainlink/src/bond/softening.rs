@@ -87,7 +87,7 @@ impl LinearSoftening {
 impl BondLaw for LinearSoftening {
     const DAMAGES: bool = true;
 
-    fn loads<K: RuptureCriterion>(&self, k: &BondKinematics, m: &mut BondMemory, criterion: &K) -> (BondLoads, f64) {
+    fn loads<K: RuptureCriterion + ?Sized>(&self, k: &BondKinematics, m: &mut BondMemory, criterion: &K) -> (BondLoads, f64) {
         let elastic = self.elastic().elastic_loads(k);
         let s = criterion.load_factor(&elastic);
         if s > m.max_load_factor {

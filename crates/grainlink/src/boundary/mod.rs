@@ -146,15 +146,14 @@ pub struct PlatenContacts {
 }
 
 impl PlatenContacts {
-    /// Finds every grain touching a platen (O(N) per platen) and carries the
-    /// memories over; returns the energy `released` by the contacts that ended (J).
-    pub fn detect(&mut self, platens: &[Platen], position: &[Vec2], radius: &[f64], released: impl Fn(f64) -> f64) -> f64 {
+    /// Finds the grains touching a platen among the `candidates` (platen,
+    /// grain) pairs, sorted, and carries the memories over; returns the
+    /// energy `released` by the contacts that ended (J).
+    pub fn detect(&mut self, platens: &[Platen], candidates: &[(u32, u32)], position: &[Vec2], radius: &[f64], released: impl Fn(f64) -> f64) -> f64 {
         self.found.clear();
-        for (w, p) in platens.iter().enumerate() {
-            for (k, (&c, &r)) in position.iter().zip(radius).enumerate() {
-                if p.distance(c) < r {
-                    self.found.push((w as u32, k as u32));
-                }
+        for &(w, k) in candidates {
+            if platens[w as usize].distance(position[k as usize]) < radius[k as usize] {
+                self.found.push((w, k));
             }
         }
         self.list.update(&self.found, released)

@@ -16,6 +16,11 @@ impl CellList {
     /// Appends to `out` every pair (i, j), i < j, whose discs are closer than
     /// `margin` (m): |C_iC_j| < R_i + R_j + margin. `out` is sorted on return.
     pub fn find_pairs(&mut self, position: &[Vec2], radius: &[f64], margin: f64, out: &mut Vec<(u32, u32)>) {
+        self.find_pairs_where(position, radius, margin, |_, _| true, out)
+    }
+
+    /// As `find_pairs`, keeping only the pairs for which `keep(i, j)` holds.
+    pub fn find_pairs_where(&mut self, position: &[Vec2], radius: &[f64], margin: f64, keep: impl Fn(u32, u32) -> bool, out: &mut Vec<(u32, u32)>) {
         out.clear();
         let n = position.len();
         if n < 2 {
@@ -86,7 +91,7 @@ impl CellList {
                             continue;
                         }
                         let reach = ri + radius[j] + margin;
-                        if (position[j] - pi).norm2() < reach * reach {
+                        if (position[j] - pi).norm2() < reach * reach && keep(i as u32, j as u32) {
                             out.push((i as u32, j as u32));
                         }
                     }

@@ -3,85 +3,62 @@
 //!
 //! A driven degree of freedom (1/m = 0 or 1/I = 0) keeps its prescribed velocity.
 
-use crate::math::Vec2;
+use crate::math::{disc_mass, Rotation, Vec2};
+use crate::par::{reduce, Partial};
 use crate::state::Grains;
 
-/// Half kick of velocity Verlet: v += (dt/2) F/m, ω += (dt/2) T/I.
-pub fn half_kick(g: &mut Grains, dt: f64, parallel: bool) {
+/// Half kick then drift of velocity Verlet (MODEL.md §6), in one pass over
+/// the grains: v += (dt/2) F/m, ω += (dt/2) T/I; x += dt v, θ += dt ω; the
+/// cached (cos θ, sin θ); then the loads are reset to the weight m g for the
+/// next evaluation. Returns the largest squared displacement from
+/// `reference` (m²; 0 when `reference` is empty). Partials by fixed chunks.
+pub fn kick_drift(g: &mut Grains, dt: f64, gravity: Vec2, reference: &[Vec2], partial: &mut Vec<Partial>, parallel: bool) -> f64 {
     let h = 0.5 * dt;
-    let (f, im, t, ii) = (&g.force, &g.inv_mass, &g.torque, &g.inv_inertia);
-    crate::zip_for_each!(parallel, [g.velocity, g.angular_velocity], |(k, (v, w)): (usize, (&mut Vec2, &mut f64))| {
-        *v += f[k] * (h * im[k]);
-        *w += t[k] * h * ii[k];
-    });
-}
-
-/// Half kick then drift of velocity Verlet, in one pass over the grains:
-/// v += (dt/2) F/m, ω += (dt/2) T/I; x += dt v, θ += dt ω; and the cached
-/// (cos θ, sin θ).
-pub fn kick_drift(g: &mut Grains, dt: f64, parallel: bool) {
-    let h = 0.5 * dt;
-    let (f, im, t, ii) = (&g.force, &g.inv_mass, &g.torque, &g.inv_inertia);
-    crate::zip_for_each!(
+    let (im, ii, radius, material, density, length) = (&g.inv_mass, &g.inv_inertia, &g.radius, &g.material, &g.density, g.length);
+    let check = !reference.is_empty();
+    crate::for_chunks!(
         parallel,
-        [g.velocity, g.angular_velocity, g.position, g.angle, g.rotation],
-        |(k, ((((v, w), x), a), r)): (usize, ((((&mut Vec2, &mut f64), &mut Vec2), &mut f64), &mut crate::math::Rotation))| {
-            *v += f[k] * (h * im[k]);
-            *w += t[k] * h * ii[k];
-            *x += *v * dt;
-            *a += *w * dt;
-            *r = crate::math::Rotation::from_angle(*a);
+        partial,
+        [g.velocity, g.angular_velocity, g.position, g.angle, g.rotation, g.force, g.torque],
+        |o: usize, ((((((v, w), x), a), r), f), t): ((((((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Rotation]), &mut [Vec2]), &mut [f64])| {
+            let mut max = 0.0f64;
+            for l in 0..v.len() {
+                let k = o + l;
+                v[l] += f[l] * (h * im[k]);
+                w[l] += t[l] * h * ii[k];
+                x[l] += v[l] * dt;
+                a[l] += w[l] * dt;
+                r[l] = Rotation::from_angle(a[l]);
+                f[l] = gravity * disc_mass(density[material[k] as usize], radius[k], length);
+                t[l] = 0.0;
+                if check {
+                    max = max.max((x[l] - reference[k]).norm2());
+                }
+            }
+            Partial { max, ..Partial::default() }
         }
     );
+    reduce(partial).max
 }
 
-/// Local non-viscous damping (Cundall 1987, as in PFC and YADE): each free
-/// component of the force is reduced by α |F| in the direction of its
-/// velocity, F ← F − α |F| sign(v). It vanishes at equilibrium, so it does
-/// not change static stiffness. The damping loads are written to
-/// `force_out` and `torque_out` (for the energy they remove).
-pub fn local_damping(g: &mut Grains, alpha: f64, force_out: &mut [Vec2], torque_out: &mut [f64], parallel: bool) {
-    let (im, ii, v, w) = (&g.inv_mass, &g.inv_inertia, &g.velocity, &g.angular_velocity);
-    crate::zip_for_each!(parallel, [g.force, g.torque, force_out, torque_out], |(k, (((f, t), fo), to)): (usize, (((&mut Vec2, &mut f64), &mut Vec2), &mut f64))| {
-        let mut d = Vec2::ZERO;
-        if im[k] > 0.0 {
-            d = Vec2::new(damping_force(alpha, f.x, v[k].x), damping_force(alpha, f.y, v[k].y));
-            *f -= d;
-        }
-        let mut dt = 0.0;
-        if ii[k] > 0.0 {
-            dt = damping_force(alpha, *t, w[k]);
-            *t -= dt;
-        }
-        *fo = d;
-        *to = dt;
-    });
+/// The local damping loads of a grain (Cundall 1987, as in PFC and YADE):
+/// each free component of the load is reduced by α |F| in the direction of
+/// its velocity, F ← F − α |F| sign(v). It vanishes at equilibrium, so it
+/// does not change static stiffness. Returns the damping force and torque
+/// (0 for a driven degree of freedom, 1/m = 0 or 1/I = 0).
+#[inline]
+pub fn local_damping(alpha: f64, force: Vec2, torque: f64, velocity: Vec2, angular_velocity: f64, inv_mass: f64, inv_inertia: f64) -> (Vec2, f64) {
+    let d = if inv_mass > 0.0 { Vec2::new(damping_force(alpha, force.x, velocity.x), damping_force(alpha, force.y, velocity.y)) } else { Vec2::ZERO };
+    let dt = if inv_inertia > 0.0 { damping_force(alpha, torque, angular_velocity) } else { 0.0 };
+    (d, dt)
 }
 
-/// Energy the damping removed over one velocity Verlet step (J): the work of
-/// the damping loads as the kicks apply it, (dt/4) Σ (d_n + d_{n+1})·(v_n + v_{n+1})
-/// (exact for the kinetic energy of the scheme: m Δv = (dt/2)(F_n + F_{n+1})).
-/// Summed by fixed chunks, so the bits do not depend on the threads.
-#[allow(clippy::too_many_arguments)]
-pub fn damping_work(dt: f64, d_old: &[Vec2], t_old: &[f64], d_new: &[Vec2], t_new: &[f64], v_old: &[Vec2], w_old: &[f64], v_new: &[Vec2], w_new: &[f64], partial: &mut Vec<f64>, parallel: bool) -> f64 {
-    let n = d_old.len();
-    let chunks = n.div_ceil(crate::par::CHUNK);
-    partial.resize(chunks, 0.0);
-    let sum = |c: usize| {
-        let (a, b) = (c * crate::par::CHUNK, ((c + 1) * crate::par::CHUNK).min(n));
-        let mut e = 0.0;
-        for k in a..b {
-            e += (d_old[k] + d_new[k]).dot(v_old[k] + v_new[k]) + (t_old[k] + t_new[k]) * (w_old[k] + w_new[k]);
-        }
-        e
-    };
-    if parallel {
-        use rayon::prelude::*;
-        partial.par_iter_mut().enumerate().for_each(|(c, p)| *p = sum(c));
-    } else {
-        partial.iter_mut().enumerate().for_each(|(c, p)| *p = sum(c));
-    }
-    0.25 * dt * partial.iter().sum::<f64>()
+/// Work of damping loads (d, d_θ) over one half kick from (v, ω) to (v', ω')
+/// (J), as velocity Verlet applies them: (dt/4) (d·(v + v') + d_θ (ω + ω')),
+/// exact for the scheme's kinetic energy, m Δv = (dt/2) F.
+#[inline]
+pub fn half_kick_damping_work(dt: f64, d: Vec2, dt_theta: f64, v: Vec2, w: f64, v1: Vec2, w1: f64) -> f64 {
+    0.25 * dt * (d.dot(v + v1) + dt_theta * (w + w1))
 }
 
 /// The local damping force of one component: α |F| sign(v) (0 when v = 0).

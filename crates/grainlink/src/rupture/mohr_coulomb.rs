@@ -44,7 +44,7 @@ impl RuptureCriterion for MohrCoulomb {
     fn terms(&self, l: &BondLoads) -> [f64; 3] {
         let s = self.shear_strength(l.normal_force);
         let shear = if s > 0.0 { l.tangential_force.abs() / s } else { f64::INFINITY };
-        [l.normal_force / self.tensile_strength, shear, l.moment.abs() / self.moment_strength]
+        [l.normal_force * (1.0 / self.tensile_strength), shear, l.moment.abs() * (1.0 / self.moment_strength)]
     }
     /// ζ = max(terms) − 1.
     #[inline]
@@ -56,7 +56,7 @@ impl RuptureCriterion for MohrCoulomb {
     #[inline]
     fn load_factor(&self, l: &BondLoads) -> f64 {
         let shear = (l.tangential_force.abs() + self.friction * l.normal_force) / self.cohesion;
-        (l.normal_force / self.tensile_strength).max(shear).max(l.moment.abs() / self.moment_strength).max(0.0)
+        (l.normal_force * (1.0 / self.tensile_strength)).max(shear).max(l.moment.abs() * (1.0 / self.moment_strength)).max(0.0)
     }
     fn validate(&self) -> Result<()> {
         check_strengths(&[

@@ -32,9 +32,9 @@ impl RuptureCriterion for Paraboloid {
     /// The three terms of Eq. (5): [f_n/f_n^r, (f_t/f_t^r)², (M/M^r)²].
     #[inline]
     fn terms(&self, l: &BondLoads) -> [f64; 3] {
-        let t = l.tangential_force / self.shear_strength;
-        let m = l.moment / self.moment_strength;
-        [l.normal_force / self.tensile_strength, t * t, m * m]
+        let t = l.tangential_force * (1.0 / self.shear_strength);
+        let m = l.moment * (1.0 / self.moment_strength);
+        [l.normal_force * (1.0 / self.tensile_strength), t * t, m * m]
     }
 
     /// Eq. (5): ζ = Σ terms − 1.

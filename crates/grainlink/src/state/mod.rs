@@ -60,16 +60,19 @@ pub struct Grains {
     pub torque: Vec<Angular>,
     /// Radius (m).
     pub radius: Vec<f64>,
-    /// Mass (kg).
-    pub mass: Vec<f64>,
-    /// Moment of inertia (kg·m²).
-    pub inertia: Vec<f64>,
+    /// Centre in the reference state, when the bonds were made (m): the bond
+    /// axes of Eq. (1) are read from it.
+    pub reference_position: Vec<Vec2>,
     /// 1/m, 0 for a grain whose translation is driven (1/kg).
     pub inv_mass: Vec<f64>,
     /// 1/I, 0 for a grain whose rotation is driven (1/(kg·m²)).
     pub inv_inertia: Vec<f64>,
     /// Material index.
     pub material: Vec<u16>,
+    /// Density of each material (kg/m³): masses are computed, not stored.
+    pub density: Vec<f64>,
+    /// Out-of-plane length L (m).
+    pub length: f64,
 }
 
 impl Grains {
@@ -80,7 +83,7 @@ impl Grains {
             return Err(Error::invalid("length", length, "a finite out-of-plane length > 0 (m)"));
         }
         let n = specs.len();
-        let mut g = Grains::default();
+        let mut g = Grains { density: densities.to_vec(), length, ..Grains::default() };
         let mut seen = std::collections::HashSet::with_capacity(n);
         for s in specs {
             let who = format!("grain id {}", s.id);
@@ -109,6 +112,7 @@ impl Grains {
             }
             let m = disc_mass(densities[s.material], s.radius, length);
             let inertia = disc_inertia(m, s.radius);
+            g.reference_position.push(s.position);
             g.id.push(s.id);
             g.position.push(s.position);
             g.velocity.push(s.velocity);
@@ -118,8 +122,6 @@ impl Grains {
             g.force.push(Vec2::ZERO);
             g.torque.push(0.0);
             g.radius.push(s.radius);
-            g.mass.push(m);
-            g.inertia.push(inertia);
             g.inv_mass.push(if s.fixed_translation { 0.0 } else { 1.0 / m });
             g.inv_inertia.push(if s.fixed_rotation { 0.0 } else { 1.0 / inertia });
             g.material.push(s.material as u16);
@@ -129,6 +131,18 @@ impl Grains {
 
     pub fn len(&self) -> usize {
         self.id.len()
+    }
+
+    /// Mass of grain `k` (kg), from its material and radius (MODEL.md §1).
+    #[inline]
+    pub fn mass(&self, k: usize) -> f64 {
+        disc_mass(self.density[self.material[k] as usize], self.radius[k], self.length)
+    }
+
+    /// Moment of inertia of grain `k` about its centre (kg·m²).
+    #[inline]
+    pub fn inertia(&self, k: usize) -> f64 {
+        disc_inertia(self.mass(k), self.radius[k])
     }
     pub fn is_empty(&self) -> bool {
         self.id.is_empty()
@@ -141,10 +155,10 @@ impl Grains {
         let mut e = 0.0;
         for k in 0..self.len() {
             if self.inv_mass[k] > 0.0 {
-                e += 0.5 * self.mass[k] * self.velocity[k].norm2();
+                e += 0.5 * self.mass(k) * self.velocity[k].norm2();
             }
             if self.inv_inertia[k] > 0.0 {
-                e += 0.5 * self.inertia[k] * self.angular_velocity[k] * self.angular_velocity[k];
+                e += 0.5 * self.inertia(k) * self.angular_velocity[k] * self.angular_velocity[k];
             }
         }
         e
@@ -154,7 +168,7 @@ impl Grains {
     pub fn momentum(&self) -> Vec2 {
         let mut p = Vec2::ZERO;
         for k in 0..self.len() {
-            p += self.velocity[k] * self.mass[k];
+            p += self.velocity[k] * self.mass(k);
         }
         p
     }
@@ -163,7 +177,7 @@ impl Grains {
     pub fn angular_momentum(&self) -> f64 {
         let mut l = 0.0;
         for k in 0..self.len() {
-            l += self.mass[k] * self.position[k].cross(self.velocity[k]) + self.inertia[k] * self.angular_velocity[k];
+            l += self.mass(k) * self.position[k].cross(self.velocity[k]) + self.inertia(k) * self.angular_velocity[k];
         }
         l
     }

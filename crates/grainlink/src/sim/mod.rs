@@ -1,0 +1,313 @@
+//! The simulation: state, laws and the time step (MODEL.md §6).
+//!
+//! `step_with` is the whole step; the passes it calls are in `passes.rs`,
+//! the Verlet lists in `neighbours.rs`, the spatial sort in `sort.rs`, the
+//! energy and the checks in `inspect.rs`.
+
+mod inspect;
+mod neighbours;
+mod passes;
+mod sort;
+
+use crate::bond::{BondLaw, BondLawKind, BondSpec, Bonds, PairLoad};
+use crate::boundary::{Platen, PlatenContacts, PlatenSpec};
+use crate::config::{Config, MAX_DT_FRACTION};
+use crate::contact::{ContactLaw, ContactLawKind, Contacts};
+use crate::energy::Ledger;
+use crate::error::{Error, Result};
+use crate::events::BondBroken;
+use crate::par::Partial;
+use crate::rupture::{CriterionKind, RuptureCriterion};
+use crate::state::{GrainSpec, Grains};
+use neighbours::Neighbours;
+
+pub use inspect::{critical_time_step, in_order};
+
+/// How often (in steps) `run` checks that the state is finite.
+const FINITE_CHECK_EVERY: u64 = 256;
+
+pub struct Simulation {
+    pub config: Config,
+    pub grains: Grains,
+    pub bonds: Bonds,
+    pub contacts: Contacts,
+    pub platens: Vec<Platen>,
+    pub platen_contacts: PlatenContacts,
+    /// Every rupture so far, in order.
+    pub events: Vec<BondBroken>,
+    pub time: f64,
+    pub step: u64,
+    pub dt: f64,
+    /// 2·sqrt(m_min/k_max) and the viscous limit, whichever is smaller (s).
+    pub critical_dt: f64,
+    pub(crate) ledger: Ledger,
+    pub(crate) initial_energy: f64,
+    /// Work of the damping over the first half kick of the next step (J),
+    /// known when the loads are (booked to the ledger when the kick is made).
+    pub(crate) pending_damping: f64,
+    /// For bonds sorted by (i, j): bonds first_bond[k]..first_bond[k+1] have i = k.
+    first_bond: Vec<u32>,
+    /// The per-grain gather of bond loads, for the parallel step.
+    gather: Gather,
+    friction: Vec<f64>,
+    n_materials: usize,
+    neighbours: Neighbours,
+    found: Vec<(u32, u32)>,
+    /// Slots of the grains with a driven degree of freedom.
+    driven: Vec<u32>,
+    /// Partial results of the passes, one per chunk of grains or bonds.
+    partial: Vec<Partial>,
+    /// Whether the last bond pass flagged a bond for the rupture pass.
+    any_fails: bool,
+    pub(crate) loads_ready: bool,
+    /// Slot of each grain / bond in the order they were given (empty until
+    /// the first spatial sort: then the identity no longer holds).
+    pub(crate) input_slot: Vec<u32>,
+    pub(crate) bond_input_slot: Vec<u32>,
+    pool: Option<rayon::ThreadPool>,
+    threads: usize,
+}
+
+/// The bonds of each grain (CSR, in bond order) and one load slot per bond,
+/// so that on several threads each grain sums its own bonds' loads in a
+/// fixed order. Empty on one thread, where bonds add their loads directly.
+#[derive(Clone, Debug, Default)]
+struct Gather {
+    start: Vec<u32>,
+    list: Vec<u32>,
+    pair_load: Vec<PairLoad>,
+}
+
+impl Simulation {
+    /// Builds a simulation: grains, bonds made from the grains' current
+    /// positions (the reference state), platens, and the config. `threads`
+    /// = 0 uses rayon's default. Every input is checked.
+    pub fn new(config: Config, grains: &[GrainSpec], bonds: &[BondSpec], platens: &[PlatenSpec], threads: usize) -> Result<Self> {
+        config.validate()?;
+        if grains.is_empty() {
+            return Err(Error::invalid("grains", "none", "at least one grain"));
+        }
+        let densities: Vec<f64> = config.materials.iter().map(|m| m.density).collect();
+        let g = Grains::from_specs(grains, &densities, config.length)?;
+        let b = Bonds::from_specs(bonds, &g, config.bond_law.damages())?;
+        let p = platens
+            .iter()
+            .enumerate()
+            .map(|(k, s)| Platen::from_spec(s, k, densities.len()))
+            .collect::<Result<Vec<_>>>()?;
+        let critical_dt = critical_time_step(&config, &g);
+        let limit = MAX_DT_FRACTION * critical_dt;
+        let dt = config.dt.unwrap_or(config.dt_fraction * critical_dt);
+        if dt > limit {
+            return Err(Error::TimeStepTooLarge { dt, limit, critical: critical_dt, fraction: MAX_DT_FRACTION });
+        }
+        let mut sim = Simulation::assemble(config, g, b, p, dt, critical_dt, threads)?;
+        sim.check_overlaps()?;
+        if sim.sorts() {
+            sim.spatial_sort();
+        }
+        sim.run(0)?;
+        let e = sim.energy();
+        sim.initial_energy = e.kinetic + e.elastic_bonds + e.elastic_contacts + e.gravity;
+        Ok(sim)
+    }
+
+    /// Advances `n` steps. The laws are matched once here; the loop inside
+    /// is compiled for each combination. Checks the state stays finite.
+    pub fn run(&mut self, n: u64) -> Result<()> {
+        let pool = self.pool.take();
+        let r = match &pool {
+            Some(p) if self.parallel() => p.install(|| self.dispatch_bond(n)),
+            _ => self.dispatch_bond(n),
+        };
+        self.pool = pool;
+        r
+    }
+
+    fn dispatch_bond(&mut self, n: u64) -> Result<()> {
+        match self.config.bond_law {
+            BondLawKind::LinearElasticBrittle(b) => self.dispatch_contact(&b, n),
+            BondLawKind::LinearSoftening(b) => self.dispatch_contact(&b, n),
+        }
+    }
+    fn dispatch_contact<B: BondLaw>(&mut self, b: &B, n: u64) -> Result<()> {
+        match self.config.contact_law {
+            ContactLawKind::ViscousCoulomb(c) => self.dispatch_criterion(b, &c, n),
+            ContactLawKind::CundallStrack(c) => self.dispatch_criterion(b, &c, n),
+        }
+    }
+    fn dispatch_criterion<B: BondLaw, C: ContactLaw>(&mut self, b: &B, c: &C, n: u64) -> Result<()> {
+        match self.config.criterion {
+            CriterionKind::Paraboloid(k) => self.run_with(b, c, &k, n),
+            CriterionKind::LinearSum(k) => self.run_with(b, c, &k, n),
+            CriterionKind::SeparateThresholds(k) => self.run_with(b, c, &k, n),
+            CriterionKind::MohrCoulomb(k) => self.run_with(b, c, &k, n),
+        }
+    }
+
+    /// Whether the loops go parallel: more than one thread and enough grains
+    /// to share out (below that, rayon's hand-off costs more than it gives).
+    fn parallel(&self) -> bool {
+        self.threads != 1 && self.grains.len() >= crate::par::CHUNK
+    }
+
+    /// Whether grains are sorted in space from time to time.
+    fn sorts(&self) -> bool {
+        self.config.sort_interval > 0 && self.grains.len() >= crate::par::CHUNK
+    }
+
+    fn run_with<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K, n: u64) -> Result<()> {
+        self.find_driven(); // driven degrees of freedom may have been set between runs
+        if self.parallel() && self.gather.start.len() != self.grains.len() + 1 {
+            self.build_gather();
+        }
+        if !self.loads_ready {
+            self.reset_loads();
+            self.compute_loads(b, c, k, false, f64::INFINITY);
+            self.loads_ready = true;
+        }
+        for s in 0..n {
+            self.step_with(b, c, k);
+            if self.sorts() && self.step % self.config.sort_interval == 0 {
+                self.spatial_sort();
+            }
+            if (s + 1) % FINITE_CHECK_EVERY == 0 {
+                self.check_finite()?;
+            }
+        }
+        self.check_finite()
+    }
+
+    /// One step of velocity Verlet (MODEL.md §6), in the library's order.
+    fn step_with<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K) {
+        let dt = self.dt;
+        self.ledger.external_work += 0.5 * self.driver_power() * dt; // work of drivers, first half
+        self.ledger.damping += std::mem::take(&mut self.pending_damping); // damping, first half
+        self.move_platens(dt);
+        let moved2 = self.kick_drift(); // half kick, drift; loads reset to the weight
+        self.compute_loads(b, c, k, true, moved2); // contacts, platens, bonds; damping; half kick
+        self.ledger.external_work += 0.5 * self.driver_power() * dt; // second half
+        self.time += dt;
+        self.step += 1;
+        if std::mem::take(&mut self.any_fails) {
+            self.rupture_pass(b, c, k); // breaks bonds with ζ ≥ 0, emits events
+        }
+    }
+
+    /// Forces and torques at the current positions, added to the weight
+    /// already in place: contacts (detected first), platens, bonds; then the
+    /// damping and, within a step (`kick`), the second half kick.
+    /// `moved2` is the largest squared displacement of a grain in the drift.
+    fn compute_loads<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K, kick: bool, moved2: f64) {
+        self.detect_contacts(c, moved2);
+        self.clear_platen_loads();
+        self.contact_loads(c);
+        self.platen_loads(c);
+        self.bond_pass(b, k);
+        self.finish_loads(kick);
+    }
+
+    fn find_driven(&mut self) {
+        let g = &self.grains;
+        self.driven.clear();
+        self.driven.extend((0..g.len() as u32).filter(|&k| g.inv_mass[k as usize] == 0.0 || g.inv_inertia[k as usize] == 0.0));
+    }
+
+    /// Power of platens and driven grains on the system (W): −Σ F·v over driven
+    /// degrees of freedom, F the force the system exerts on them.
+    fn driver_power(&self) -> f64 {
+        let mut p = 0.0;
+        for w in &self.platens {
+            p -= w.force.dot(w.velocity);
+        }
+        let g = &self.grains;
+        for &k in &self.driven {
+            let k = k as usize;
+            if g.inv_mass[k] == 0.0 {
+                p -= g.force[k].dot(g.velocity[k]);
+            }
+            if g.inv_inertia[k] == 0.0 {
+                p -= g.torque[k] * g.angular_velocity[k];
+            }
+        }
+        p
+    }
+
+    fn move_platens(&mut self, dt: f64) {
+        for p in &mut self.platens {
+            if let Some(v) = p.servo_velocity() {
+                p.velocity = v;
+            }
+            p.point += p.velocity * dt;
+            p.displacement += p.velocity * dt;
+        }
+    }
+
+    /// A simulation of these parts at time 0, with its derived tables.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn assemble(config: Config, grains: Grains, bonds: Bonds, platens: Vec<Platen>, dt: f64, critical_dt: f64, threads: usize) -> Result<Self> {
+        let pool = if threads > 1 {
+            Some(rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::invalid("threads", threads, e.to_string()))?)
+        } else {
+            None
+        };
+        let mut first_bond = Vec::new();
+        neighbours::first_bond_of(&bonds, grains.len(), &mut first_bond);
+        Ok(Simulation {
+            friction: config.friction_matrix(),
+            n_materials: config.materials.len(),
+            config,
+            grains,
+            bonds,
+            contacts: Contacts::default(),
+            platens,
+            platen_contacts: PlatenContacts::default(),
+            events: Vec::new(),
+            time: 0.0,
+            step: 0,
+            dt,
+            critical_dt,
+            ledger: Ledger::default(),
+            initial_energy: 0.0,
+            pending_damping: 0.0,
+            first_bond,
+            gather: Gather::default(),
+            found: Vec::new(),
+            neighbours: Neighbours::default(),
+            driven: Vec::new(),
+            partial: Vec::new(),
+            any_fails: false,
+            loads_ready: false,
+            input_slot: Vec::new(),
+            bond_input_slot: Vec::new(),
+            pool,
+            threads,
+        })
+    }
+
+    /// The CSR table of each grain's bonds (in bond order) and the load slots.
+    fn build_gather(&mut self) {
+        let (b, n) = (&self.bonds, self.grains.len());
+        let gt = &mut self.gather;
+        gt.start.clear();
+        gt.start.resize(n + 1, 0);
+        for k in 0..b.len() {
+            gt.start[b.i[k] as usize + 1] += 1;
+            gt.start[b.j[k] as usize + 1] += 1;
+        }
+        for k in 0..n {
+            gt.start[k + 1] += gt.start[k];
+        }
+        let mut cursor = gt.start.clone();
+        gt.list.clear();
+        gt.list.resize(2 * b.len(), 0);
+        for k in 0..b.len() {
+            for end in [b.i[k] as usize, b.j[k] as usize] {
+                gt.list[cursor[end] as usize] = k as u32;
+                cursor[end] += 1;
+            }
+        }
+        gt.pair_load.clear();
+        gt.pair_load.resize(b.len(), PairLoad::default());
+    }
+}
