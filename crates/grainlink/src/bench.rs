@@ -18,6 +18,8 @@ pub struct BenchReport {
     pub bonds: usize,
     pub steps: u64,
     pub threads: usize,
+    /// The time step (s).
+    pub dt_s: f64,
     /// Building the sample and the engine (s).
     pub setup_s: f64,
     /// The timed steps (s).
@@ -77,6 +79,7 @@ pub fn lattice_benchmark(discs: usize, steps: u64, threads: usize) -> Result<Ben
         bonds: sim.bonds.len(),
         steps,
         threads,
+        dt_s: sim.dt,
         setup_s,
         wall_s,
         particle_steps_per_s: n as f64 * steps as f64 / wall_s,

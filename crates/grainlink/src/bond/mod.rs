@@ -248,8 +248,28 @@ pub fn reference_axis(reference_i: Vec2, reference_j: Vec2, reference_distance: 
 /// The ends of the bond of grain slots i and j, with the grains' cached rotations.
 #[inline(always)]
 pub fn bond_ends(g: &Grains, i: usize, j: usize, reference_distance: f64) -> (BondEnd, BondEnd) {
-    let axis = reference_axis(g.reference_position[i], g.reference_position[j], reference_distance);
-    (BondEnd::on(g, i, axis), BondEnd::on(g, j, -axis))
+    assert!(i < g.len() && j < g.len(), "bond slots {i}, {j} beyond {} grains", g.len());
+    // SAFETY: both slots were just checked.
+    unsafe { bond_ends_unchecked(g, i, j, reference_distance) }
+}
+
+/// `bond_ends` without bounds checks, for the step's bond loop.
+///
+/// # Safety
+/// `i` and `j` are below `g.len()` and every per-grain array of `g` has
+/// `g.len()` items. (Bond slots always are: bonds are built, restored and
+/// renumbered against their grains, whose arrays all have one item each.)
+#[inline(always)]
+pub unsafe fn bond_ends_unchecked(g: &Grains, i: usize, j: usize, reference_distance: f64) -> (BondEnd, BondEnd) {
+    let end = |k: usize, axis: Vec2| BondEnd {
+        centre: *g.position.get_unchecked(k),
+        radius: *g.radius.get_unchecked(k),
+        angle: *g.angle.get_unchecked(k),
+        rotation: *g.rotation.get_unchecked(k),
+        axis,
+    };
+    let axis = reference_axis(*g.reference_position.get_unchecked(i), *g.reference_position.get_unchecked(j), reference_distance);
+    (end(i, axis), end(j, -axis))
 }
 
 impl Bonds {

@@ -23,6 +23,10 @@ use neighbours::Neighbours;
 
 pub use inspect::{critical_time_step, in_order};
 
+/// Grains from which the loops go parallel (4 chunks: below, rayon's
+/// hand-off at each pass costs more than the second thread gives).
+const PARALLEL_FROM: usize = 4 * crate::par::CHUNK;
+
 /// How often (in steps) `run` checks that the state is finite.
 const FINITE_CHECK_EVERY: u64 = 256;
 
@@ -148,7 +152,7 @@ impl Simulation {
     /// Whether the loops go parallel: more than one thread and enough grains
     /// to share out (below that, rayon's hand-off costs more than it gives).
     fn parallel(&self) -> bool {
-        self.threads != 1 && self.grains.len() >= crate::par::CHUNK
+        self.threads != 1 && self.grains.len() >= PARALLEL_FROM
     }
 
     /// Whether grains are sorted in space from time to time.

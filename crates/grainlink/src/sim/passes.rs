@@ -4,7 +4,7 @@
 //! bits do not depend on the number of threads.
 
 use super::Simulation;
-use crate::bond::{bond_ends, bond_kinematics, bond_pair_load, BondLaw, BondLoads, BondMemory, PairLoad};
+use crate::bond::{bond_ends_unchecked, bond_kinematics, bond_pair_load, BondLaw, BondLoads, BondMemory, PairLoad};
 use crate::boundary::{platen_contact_kinematics, platen_grain_load};
 use crate::contact::{contact_pair_load, grain_contact_kinematics, ContactLaw};
 use crate::events::BondBroken;
@@ -19,7 +19,9 @@ use crate::state::Grains;
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn evaluate_bond<B: BondLaw, K: RuptureCriterion>(law: &B, criterion: &K, g: &Grains, i: u32, j: u32, d0: f64, memory: &mut BondMemory) -> (PairLoad, f64, bool) {
-    let (a, c) = bond_ends(g, i as usize, j as usize, d0);
+    debug_assert!((i as usize) < g.len() && (j as usize) < g.len());
+    // SAFETY: bond slots are below the number of grains (an invariant of Bonds, checked when they are built).
+    let (a, c) = unsafe { bond_ends_unchecked(g, i as usize, j as usize, d0) };
     let kin = bond_kinematics(&a, &c, d0);
     let (loads, dissipated) = law.loads(&kin, memory, criterion);
     let fails = law.fails(memory, criterion.zeta(&criterion.terms(&loads)));
@@ -187,20 +189,22 @@ impl Simulation {
                 let end = n.min((c + 1) * CHUNK);
                 for first in (c * CHUNK..end).step_by(BLOCK) {
                     let last = end.min(first + BLOCK);
-                    for b in first..last {
-                        if intact[b] {
-                            let m = if B::DAMAGES { &mut bonds.memory[b] } else { &mut none };
-                            let (load, d, f) = evaluate_bond(law, criterion, g, bi[b], bj[b], d0[b], m);
-                            block[b - first] = load;
+                    let rows = bi[first..last].iter().zip(&bj[first..last]).zip(&d0[first..last]).zip(&intact[first..last]);
+                    for (l, (((&i, &j), &d0), &intact)) in rows.clone().enumerate() {
+                        if intact {
+                            let m = if B::DAMAGES { &mut bonds.memory[first + l] } else { &mut none };
+                            let (load, d, f) = evaluate_bond(law, criterion, g, i, j, d0, m);
+                            block[l] = load;
                             p.a += d;
                             if f {
-                                (bonds.fails[b], p.b) = (true, p.b + 1.0);
+                                (bonds.fails[first + l], p.b) = (true, p.b + 1.0);
                             }
                         }
                     }
-                    for b in first..last {
-                        if intact[b] {
-                            scatter(g, bi[b] as usize, bj[b] as usize, &block[b - first]);
+                    for (l, (((&i, &j), _), &intact)) in rows.enumerate() {
+                        if intact {
+                            // SAFETY: bond slots are below the number of grains.
+                            unsafe { scatter_unchecked(g, i as usize, j as usize, &block[l]) };
                         }
                     }
                 }
@@ -319,6 +323,18 @@ impl Simulation {
             .map(|b| if self.bonds.intact[b] { law.loads_now(&self.bonds.kinematics_of(b, &self.grains), &self.bonds.memory_of(b), c) } else { BondLoads::default() })
             .collect()
     }
+}
+
+/// `scatter` without bounds checks.
+///
+/// # Safety
+/// `i` and `j` are below the length of `g.force` and `g.torque`.
+#[inline(always)]
+unsafe fn scatter_unchecked(g: &mut Grains, i: usize, j: usize, pl: &PairLoad) {
+    *g.force.get_unchecked_mut(i) += pl.force_i;
+    *g.force.get_unchecked_mut(j) -= pl.force_i;
+    *g.torque.get_unchecked_mut(i) += pl.torque_i;
+    *g.torque.get_unchecked_mut(j) += pl.torque_j;
 }
 
 /// Sums one pair's loads on its grains.

@@ -1,0 +1,116 @@
+"""Runs grainlink and its peers on the same problem (`lattice.py`) and
+prints the table of docs/performance.md. Called by `bench/compare`, which
+installs the peers first.
+
+    python bench/peers/compare.py [--sizes 1000 10000 100000] [--steps 1000] [--out FILE.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent.parent
+LAMMPS_VENV = ROOT / "bench" / ".venv-lammps"
+
+
+def measured(cmd: list[str], env: dict | None = None, timeout: float = 3600.0) -> str:
+    """Runs `cmd` in this folder; returns its stdout."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=HERE, env=env)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        raise RuntimeError(f"{cmd[0]} took longer than {timeout:.0f} s")
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{err[-2000:]}")
+    return out
+
+
+def result_line(out: str) -> dict:
+    for line in out.splitlines()[::-1]:
+        line = line.strip()
+        if line.startswith("RESULT "):
+            return json.loads(line[len("RESULT "):])
+        if line.startswith("{"):
+            return json.loads(line)
+    raise RuntimeError(f"no result in the output:\n{out[-2000:]}")
+
+
+def run_grainlink(discs: int, steps: int, threads: int) -> dict:
+    exe = str(Path(sys.executable).with_name("grainlink"))
+    out = measured([exe, "bench", "--discs", str(discs), "--steps", str(steps), "--threads", str(threads), "--json"])
+    r = json.loads(out)
+    from importlib.metadata import version
+    return {**r, "code": "grainlink", "version": version("grainlink"), "peak_rss_bytes": r["peak_rss_bytes"],
+            "model": "the paper's law (Eq. 4), paraboloid rupture, viscous Coulomb contacts, local damping"}
+
+
+def run_lammps(discs: int, steps: int, dt: float) -> dict:
+    env = {**os.environ, "LD_LIBRARY_PATH": f"{LAMMPS_VENV / 'lib'}:{os.environ.get('LD_LIBRARY_PATH', '')}"}
+    out = measured([str(LAMMPS_VENV / "bin" / "python"), "peer_rss.py", "lammps_bpm.py", str(discs), str(steps), repr(dt)], env=env)
+    return result_line(out)
+
+
+def run_yade(discs: int, steps: int, dt: float) -> dict:
+    out = measured(["python3", "peer_rss.py", "--", "yade", "-n", "-x", "-j1", "yade_cohesive.py", str(discs), str(steps), repr(dt)])
+    return result_line(out)
+
+
+def run_esys(discs: int, steps: int, dt: float) -> dict:
+    mpi = ["mpirun", "--allow-run-as-root", "-np", "2"] if os.geteuid() == 0 else ["mpirun", "-np", "2"]
+    out = measured(["python3", "peer_rss.py", "--", *mpi, "esysparticle", "esys_rotbond.py", str(discs), str(steps), repr(dt)])
+    return result_line(out)
+
+
+def table(rows: list[dict]) -> str:
+    head = "| code | version | model | N | bonds | steps | threads | wall s | particle-steps/s | peak RSS MiB | grainlink (1 thread) ÷ code |\n"
+    head += "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n"
+    ours = {r["discs"]: r["particle_steps_per_s"] for r in rows if r["code"] == "grainlink" and r["threads"] == 1}
+    lines = []
+    for r in rows:
+        ratio = ours.get(r["discs"], float("nan")) / r["particle_steps_per_s"]
+        lines.append(f"| {r['code']} | {r['version']} | {r['model']} | {r['discs']} | {r['bonds']} | {r['steps']} | {r['threads']} | "
+                     f"{r['wall_s']:.2f} | {r['particle_steps_per_s'] / 1e6:.2f} M | {r['peak_rss_bytes'] / 2**20:.0f} | {ratio:.1f} |")
+    return head + "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10_000, 100_000])
+    ap.add_argument("--steps", type=int, default=1000)
+    ap.add_argument("--codes", nargs="+", default=["grainlink", "lammps", "yade", "esys"])
+    ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "compare.json")
+    a = ap.parse_args()
+    rows = []
+    for n in a.sizes:
+        base = run_grainlink(n, a.steps, 1)
+        rows.append(base)
+        print(f"grainlink N={n}: {base['particle_steps_per_s'] / 1e6:.2f} M p-s/s", file=sys.stderr)
+        dt = base["dt_s"]
+        for code in a.codes:
+            if code == "grainlink":
+                r = run_grainlink(n, a.steps, 2)
+            else:
+                r = {"lammps": run_lammps, "yade": run_yade, "esys": run_esys}[code](n, a.steps, dt)
+            rows.append(r)
+            print(f"{r['code']} N={n} threads={r['threads']}: {r['particle_steps_per_s'] / 1e6:.2f} M p-s/s", file=sys.stderr)
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
+    md = f"Measured {stamp} on {os.cpu_count()} cores ({cpu}), {a.steps} steps, dt = {rows[0]['dt_s']:.3e} s.\n\n" + table(rows)
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = a.out.with_suffix(".tmp")
+    tmp.write_text(json.dumps({"measured": stamp, "steps": a.steps, "rows": rows}, indent=2) + "\n")
+    tmp.replace(a.out)
+    a.out.with_suffix(".md").write_text(md)
+    print(md)
+
+
+if __name__ == "__main__":
+    main()
