@@ -48,12 +48,14 @@ macro_rules! for_chunks {
     }};
 }
 
-/// Per-chunk partial results of one pass: two sums (added in chunk order)
+/// Per-chunk partial results of one pass: four sums (added in chunk order)
 /// and a maximum.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Partial {
     pub a: f64,
     pub b: f64,
+    pub c: f64,
+    pub d: f64,
     pub max: f64,
 }
 
@@ -63,6 +65,8 @@ pub fn reduce(partial: &[Partial]) -> Partial {
     for p in partial {
         r.a += p.a;
         r.b += p.b;
+        r.c += p.c;
+        r.d += p.d;
         r.max = r.max.max(p.max);
     }
     r

@@ -245,22 +245,39 @@ pub fn reference_axis(reference_i: Vec2, reference_j: Vec2, reference_distance: 
     (reference_j - reference_i) * (1.0 / reference_distance)
 }
 
+/// What bond kinematics read of the grains: one slice per field.
+#[derive(Clone, Copy)]
+pub struct Poses<'a> {
+    pub position: &'a [Vec2],
+    pub radius: &'a [f64],
+    pub angle: &'a [Angular],
+    pub rotation: &'a [Rotation],
+    pub reference_position: &'a [Vec2],
+}
+
+impl Grains {
+    /// The fields bond kinematics read.
+    pub fn poses(&self) -> Poses<'_> {
+        Poses { position: &self.position, radius: &self.radius, angle: &self.angle, rotation: &self.rotation, reference_position: &self.reference_position }
+    }
+}
+
 /// The ends of the bond of grain slots i and j, with the grains' cached rotations.
 #[inline(always)]
 pub fn bond_ends(g: &Grains, i: usize, j: usize, reference_distance: f64) -> (BondEnd, BondEnd) {
     assert!(i < g.len() && j < g.len(), "bond slots {i}, {j} beyond {} grains", g.len());
-    // SAFETY: both slots were just checked.
-    unsafe { bond_ends_unchecked(g, i, j, reference_distance) }
+    // SAFETY: both slots were just checked, and every per-grain array has g.len() items.
+    unsafe { bond_ends_unchecked(g.poses(), i, j, reference_distance) }
 }
 
 /// `bond_ends` without bounds checks, for the step's bond loop.
 ///
 /// # Safety
-/// `i` and `j` are below `g.len()` and every per-grain array of `g` has
-/// `g.len()` items. (Bond slots always are: bonds are built, restored and
-/// renumbered against their grains, whose arrays all have one item each.)
+/// `i` and `j` are below the length of every slice of `g`. (Bond slots
+/// always are: bonds are built, restored and renumbered against their
+/// grains, whose arrays all have one item per grain.)
 #[inline(always)]
-pub unsafe fn bond_ends_unchecked(g: &Grains, i: usize, j: usize, reference_distance: f64) -> (BondEnd, BondEnd) {
+pub unsafe fn bond_ends_unchecked(g: Poses<'_>, i: usize, j: usize, reference_distance: f64) -> (BondEnd, BondEnd) {
     let end = |k: usize, axis: Vec2| BondEnd {
         centre: *g.position.get_unchecked(k),
         radius: *g.radius.get_unchecked(k),

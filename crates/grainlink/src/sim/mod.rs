@@ -4,12 +4,13 @@
 //! the Verlet lists in `neighbours.rs`, the spatial sort in `sort.rs`, the
 //! energy and the checks in `inspect.rs`.
 
+mod bond_chunks;
 mod inspect;
 mod neighbours;
 mod passes;
 mod sort;
 
-use crate::bond::{BondLaw, BondLawKind, BondSpec, Bonds, PairLoad};
+use crate::bond::{BondLaw, BondLawKind, BondSpec, Bonds};
 use crate::boundary::{Platen, PlatenContacts, PlatenSpec};
 use crate::config::{Config, MAX_DT_FRACTION};
 use crate::contact::{ContactLaw, ContactLawKind, Contacts};
@@ -51,8 +52,8 @@ pub struct Simulation {
     pub(crate) pending_damping: f64,
     /// For bonds sorted by (i, j): bonds first_bond[k]..first_bond[k+1] have i = k.
     first_bond: Vec<u32>,
-    /// The per-grain gather of bond loads, for the parallel step.
-    gather: Gather,
+    /// How bonds are shared among threads (see `bond_chunks.rs`).
+    chunks: bond_chunks::BondChunks,
     friction: Vec<f64>,
     n_materials: usize,
     neighbours: Neighbours,
@@ -70,16 +71,6 @@ pub struct Simulation {
     pub(crate) bond_input_slot: Vec<u32>,
     pool: Option<rayon::ThreadPool>,
     threads: usize,
-}
-
-/// The bonds of each grain (CSR, in bond order) and one load slot per bond,
-/// so that on several threads each grain sums its own bonds' loads in a
-/// fixed order. Empty on one thread, where bonds add their loads directly.
-#[derive(Clone, Debug, Default)]
-struct Gather {
-    start: Vec<u32>,
-    list: Vec<u32>,
-    pair_load: Vec<PairLoad>,
 }
 
 impl Simulation {
@@ -162,9 +153,6 @@ impl Simulation {
 
     fn run_with<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K, n: u64) -> Result<()> {
         self.find_driven(); // driven degrees of freedom may have been set between runs
-        if self.parallel() && self.gather.start.len() != self.grains.len() + 1 {
-            self.build_gather();
-        }
         if !self.loads_ready {
             self.reset_loads();
             self.compute_loads(b, c, k, false, f64::INFINITY);
@@ -207,8 +195,7 @@ impl Simulation {
         self.clear_platen_loads();
         self.contact_loads(c);
         self.platen_loads(c);
-        self.bond_pass(b, k);
-        self.finish_loads(kick);
+        self.bond_pass(b, k, kick); // with the damping and the second half kick
     }
 
     fn find_driven(&mut self) {
@@ -275,7 +262,7 @@ impl Simulation {
             initial_energy: 0.0,
             pending_damping: 0.0,
             first_bond,
-            gather: Gather::default(),
+            chunks: Default::default(),
             found: Vec::new(),
             neighbours: Neighbours::default(),
             driven: Vec::new(),
@@ -287,31 +274,5 @@ impl Simulation {
             pool,
             threads,
         })
-    }
-
-    /// The CSR table of each grain's bonds (in bond order) and the load slots.
-    fn build_gather(&mut self) {
-        let (b, n) = (&self.bonds, self.grains.len());
-        let gt = &mut self.gather;
-        gt.start.clear();
-        gt.start.resize(n + 1, 0);
-        for k in 0..b.len() {
-            gt.start[b.i[k] as usize + 1] += 1;
-            gt.start[b.j[k] as usize + 1] += 1;
-        }
-        for k in 0..n {
-            gt.start[k + 1] += gt.start[k];
-        }
-        let mut cursor = gt.start.clone();
-        gt.list.clear();
-        gt.list.resize(2 * b.len(), 0);
-        for k in 0..b.len() {
-            for end in [b.i[k] as usize, b.j[k] as usize] {
-                gt.list[cursor[end] as usize] = k as u32;
-                cursor[end] += 1;
-            }
-        }
-        gt.pair_load.clear();
-        gt.pair_load.resize(b.len(), PairLoad::default());
     }
 }

@@ -4,7 +4,8 @@
 //! bits do not depend on the number of threads.
 
 use super::Simulation;
-use crate::bond::{bond_ends_unchecked, bond_kinematics, bond_pair_load, BondLaw, BondLoads, BondMemory, PairLoad};
+use super::bond_chunks::Disjoint;
+use crate::bond::{bond_ends_unchecked, bond_kinematics, bond_pair_load, BondLaw, BondLoads, BondMemory, PairLoad, Poses};
 use crate::boundary::{platen_contact_kinematics, platen_grain_load};
 use crate::contact::{contact_pair_load, grain_contact_kinematics, ContactLaw};
 use crate::events::BondBroken;
@@ -18,14 +19,43 @@ use crate::state::Grains;
 /// dissipated, and whether the law fails.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn evaluate_bond<B: BondLaw, K: RuptureCriterion>(law: &B, criterion: &K, g: &Grains, i: u32, j: u32, d0: f64, memory: &mut BondMemory) -> (PairLoad, f64, bool) {
-    debug_assert!((i as usize) < g.len() && (j as usize) < g.len());
+fn evaluate_bond<B: BondLaw, K: RuptureCriterion>(law: &B, criterion: &K, g: Poses<'_>, i: u32, j: u32, d0: f64, memory: &mut BondMemory) -> (PairLoad, f64, bool) {
+    debug_assert!((i as usize) < g.position.len() && (j as usize) < g.position.len());
     // SAFETY: bond slots are below the number of grains (an invariant of Bonds, checked when they are built).
     let (a, c) = unsafe { bond_ends_unchecked(g, i as usize, j as usize, d0) };
     let kin = bond_kinematics(&a, &c, d0);
     let (loads, dissipated) = law.loads(&kin, memory, criterion);
     let fails = law.fails(memory, criterion.zeta(&criterion.terms(&loads)));
     (bond_pair_load(&kin, &loads, a.centre, c.centre), dissipated, fails)
+}
+
+/// What the bond passes read and write of the bonds and grains.
+struct BondView<'a> {
+    bi: &'a [u32],
+    bj: &'a [u32],
+    d0: &'a [f64],
+    poses: Poses<'a>,
+    fails: &'a Disjoint<bool>,
+    memory: &'a Disjoint<BondMemory>,
+}
+
+impl BondView<'_> {
+    /// Bond `b`'s loads; its damage energy and failure go into the partials.
+    ///
+    /// # Safety
+    /// No other task touches bond `b` during the pass.
+    #[inline(always)]
+    unsafe fn evaluate<B: BondLaw, K: RuptureCriterion>(&self, law: &B, criterion: &K, b: usize, p: &mut Partial) -> PairLoad {
+        let mut none = BondMemory::default();
+        let m = if B::DAMAGES { self.memory.get(b) } else { &mut none };
+        let (load, d, f) = evaluate_bond(law, criterion, self.poses, self.bi[b], self.bj[b], self.d0[b], m);
+        p.a += d;
+        if f {
+            *self.fails.get(b) = true;
+            p.b += 1.0;
+        }
+        load
+    }
 }
 
 impl Simulation {
@@ -131,135 +161,105 @@ impl Simulation {
         }
     }
 
-    /// Bond loads (Eqs. 1, 4). On one thread each bond adds its loads to its
-    /// grains directly, in bond order; on several, each bond writes its own
-    /// slot and `finish_loads` lets each grain sum its bonds in bond order:
-    /// the same additions in the same order. Bonds whose law fails are
-    /// flagged for the rupture pass; the energy damage dissipates is summed
-    /// by fixed chunks of bonds.
-    pub(super) fn bond_pass<B: BondLaw, K: RuptureCriterion>(&mut self, law: &B, criterion: &K) {
-        let par = self.parallel();
+    /// Bond loads (Eqs. 1, 4), then the end of the load evaluation: each
+    /// grain's local damping (when on) and, within a step (`kick`), the
+    /// second half kick. Outgoing bonds first, then one task per chunk of
+    /// grains (see `bond_chunks.rs`): every grain sums weight, contacts,
+    /// platens and its bonds in bond order on any number of threads. Bonds
+    /// whose law fails are flagged for the rupture pass; damage energy and
+    /// damping work are summed by fixed chunks. The damping's work over this
+    /// kick goes to the ledger, over the next step's first kick (the same
+    /// loads) to `pending_damping`.
+    pub(super) fn bond_pass<B: BondLaw, K: RuptureCriterion>(&mut self, law: &B, criterion: &K, kick: bool) {
+        let (par, alpha, dt, h) = (self.parallel(), self.config.local_damping, self.dt, 0.5 * self.dt);
+        if self.chunks.grains != self.grains.len() {
+            self.chunks.build(&self.bonds, self.grains.len());
+        }
+        let g = &mut self.grains;
+        let poses = Poses { position: &g.position, radius: &g.radius, angle: &g.angle, rotation: &g.rotation, reference_position: &g.reference_position };
         let bonds = &mut self.bonds;
         let (bi, bj, d0, intact) = (&bonds.i, &bonds.j, &bonds.reference_distance, &bonds.intact);
-        let total = if par {
-            let g = &self.grains;
-            let pl = &mut self.gather.pair_load;
-            if B::DAMAGES {
-                crate::for_chunks!(true, self.partial, [pl, bonds.fails, bonds.memory], |o: usize, ((pl, fl), mem): ((&mut [PairLoad], &mut [bool]), &mut [BondMemory])| {
-                    let mut p = Partial::default();
-                    for l in 0..pl.len() {
-                        let b = o + l;
-                        if intact[b] {
-                            let (load, d, f) = evaluate_bond(law, criterion, g, bi[b], bj[b], d0[b], &mut mem[l]);
-                            (pl[l], p.a) = (load, p.a + d);
-                            if f {
-                                (fl[l], p.b) = (true, p.b + 1.0);
-                            }
-                        }
-                    }
-                    p
-                });
-            } else {
-                crate::for_chunks!(true, self.partial, [pl, bonds.fails], |o: usize, (pl, fl): (&mut [PairLoad], &mut [bool])| {
-                    let (mut p, mut none) = (Partial::default(), BondMemory::default());
-                    for l in 0..pl.len() {
-                        let b = o + l;
-                        if intact[b] {
-                            let (load, _, f) = evaluate_bond(law, criterion, g, bi[b], bj[b], d0[b], &mut none);
-                            pl[l] = load;
-                            if f {
-                                (fl[l], p.b) = (true, p.b + 1.0);
-                            }
-                        }
-                    }
-                    p
-                });
-            }
-            reduce(&self.partial)
-        } else {
-            // Blocks of bonds: their loads first (independent, so the
-            // square roots and divisions of many bonds overlap), then added
-            // to the grains in bond order.
-            const BLOCK: usize = 64;
-            let g = &mut self.grains;
-            let (n, mut total, mut none) = (bonds.len(), Partial::default(), BondMemory::default());
-            let mut block = [PairLoad::default(); BLOCK];
-            for c in 0..n.div_ceil(CHUNK) {
-                let mut p = Partial::default();
-                let end = n.min((c + 1) * CHUNK);
-                for first in (c * CHUNK..end).step_by(BLOCK) {
-                    let last = end.min(first + BLOCK);
-                    let rows = bi[first..last].iter().zip(&bj[first..last]).zip(&d0[first..last]).zip(&intact[first..last]);
-                    for (l, (((&i, &j), &d0), &intact)) in rows.clone().enumerate() {
-                        if intact {
-                            let m = if B::DAMAGES { &mut bonds.memory[first + l] } else { &mut none };
-                            let (load, d, f) = evaluate_bond(law, criterion, g, i, j, d0, m);
-                            block[l] = load;
-                            p.a += d;
-                            if f {
-                                (bonds.fails[first + l], p.b) = (true, p.b + 1.0);
-                            }
-                        }
-                    }
-                    for (l, (((&i, &j), _), &intact)) in rows.enumerate() {
-                        if intact {
-                            // SAFETY: bond slots are below the number of grains.
-                            unsafe { scatter_unchecked(g, i as usize, j as usize, &block[l]) };
-                        }
-                    }
+        let (fails, memory) = (Disjoint::new(&mut bonds.fails), Disjoint::new(&mut bonds.memory));
+        let view = BondView { bi, bj, d0, poses, fails: &fails, memory: &memory };
+        // SAFETY (both passes below): each bond is evaluated by one task of one pass only.
+        let bond = |b: usize, p: &mut Partial| unsafe { view.evaluate(law, criterion, b, p) };
+        // Outgoing bonds.
+        let ch = &mut self.chunks;
+        let outgoing = &ch.outgoing;
+        crate::for_chunks!(par, self.partial, [ch.load], |o: usize, load: &mut [PairLoad]| {
+            let mut p = Partial::default();
+            for (l, slot) in load.iter_mut().enumerate() {
+                let b = outgoing[o + l] as usize;
+                if intact[b] {
+                    *slot = bond(b, &mut p);
                 }
-                (total.a, total.b) = (total.a + p.a, total.b + p.b);
             }
-            total
-        };
-        self.ledger.damage += total.a;
-        self.any_fails |= total.b > 0.0;
-    }
-
-    /// Ends the load evaluation, one pass over the grains: on several threads
-    /// each grain first sums its bonds' loads (in bond order); then the local
-    /// damping (when on); then, within a step (`kick`), the second half kick.
-    /// The damping's work over this kick goes to the ledger, over the next
-    /// step's first kick (same loads) to `pending_damping`.
-    pub(super) fn finish_loads(&mut self, kick: bool) {
-        let (par, alpha, dt, h) = (self.parallel(), self.config.local_damping, self.dt, 0.5 * self.dt);
-        let g = &mut self.grains;
-        let (im, ii) = (&g.inv_mass, &g.inv_inertia);
-        let (gt, bi, intact) = (&self.gather, &self.bonds.i, &self.bonds.intact);
+            p
+        });
+        let first = reduce(&self.partial);
+        // One task per chunk of grains.
+        let (im, ii, first_bond) = (&g.inv_mass, &g.inv_inertia, &self.first_bond);
+        let (load, out_start, incoming, in_start) = (&ch.load, &ch.out_start, &ch.incoming, &ch.in_start);
         crate::for_chunks!(
             par,
             self.partial,
             [g.force, g.torque, g.velocity, g.angular_velocity],
             |o: usize, (((f, t), v), w): (((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64])| {
+                let (c, end) = (o / CHUNK, o + f.len());
                 let mut p = Partial::default();
-                for l in 0..f.len() {
-                    let k = o + l;
-                    let (mut fk, mut tk) = (f[l], t[l]);
-                    if par {
-                        for &b in &gt.list[gt.start[k] as usize..gt.start[k + 1] as usize] {
-                            let b = b as usize;
-                            if intact[b] {
-                                let q = &gt.pair_load[b];
-                                if bi[b] as usize == k {
-                                    fk += q.force_i;
-                                    tk += q.torque_i;
-                                } else {
-                                    fk -= q.force_i;
-                                    tk += q.torque_j;
-                                }
-                            }
+                // Bonds from earlier chunks: first in bond order.
+                for &e in &incoming[in_start[c] as usize..in_start[c + 1] as usize] {
+                    let b = outgoing[e as usize] as usize;
+                    if intact[b] {
+                        let (q, j) = (&load[e as usize], bj[b] as usize - o);
+                        f[j] -= q.force_i;
+                        t[j] += q.torque_j;
+                    }
+                }
+                // This chunk's bonds, by blocks: the loads of the internal
+                // ones first (independent, so the square roots and divisions
+                // of many bonds overlap), then everything added in bond order.
+                const BLOCK: usize = 64;
+                let mut block = [PairLoad::default(); BLOCK];
+                let mut e = out_start[c] as usize;
+                let (b_start, b_end) = (first_bond[o] as usize, first_bond[end] as usize);
+                for b0 in (b_start..b_end).step_by(BLOCK) {
+                    let b1 = b_end.min(b0 + BLOCK);
+                    for b in b0..b1 {
+                        if intact[b] && (bj[b] as usize) < end {
+                            block[b - b0] = bond(b, &mut p);
                         }
                     }
-                    let (vk, wk) = (v[l], w[l]);
+                    for b in b0..b1 {
+                        let (i, internal) = (bi[b] as usize - o, (bj[b] as usize) < end);
+                        let q = if internal { &block[b - b0] } else { &load[e] };
+                        if intact[b] {
+                            f[i] += q.force_i;
+                            t[i] += q.torque_i;
+                            if internal {
+                                let j = bj[b] as usize - o;
+                                f[j] -= q.force_i;
+                                t[j] += q.torque_j;
+                            }
+                        }
+                        if !internal {
+                            e += 1;
+                        }
+                    }
+                }
+                // The grains' loads are complete: damping, second half kick.
+                for l in 0..f.len() {
+                    let k = o + l;
+                    let (mut fk, mut tk, vk, wk) = (f[l], t[l], v[l], w[l]);
                     if alpha > 0.0 {
                         let (d, dw) = local_damping(alpha, fk, tk, vk, wk, im[k], ii[k]);
                         fk -= d;
                         tk -= dw;
                         let (v1, w1) = if kick { (vk + fk * (h * im[k]), wk + tk * h * ii[k]) } else { (vk, wk) };
                         if kick {
-                            p.a += half_kick_damping_work(dt, d, dw, vk, wk, v1, w1);
+                            p.c += half_kick_damping_work(dt, d, dw, vk, wk, v1, w1);
                         }
-                        p.b += half_kick_damping_work(dt, d, dw, v1, w1, v1 + fk * (h * im[k]), w1 + tk * h * ii[k]);
+                        p.d += half_kick_damping_work(dt, d, dw, v1, w1, v1 + fk * (h * im[k]), w1 + tk * h * ii[k]);
                     }
                     f[l] = fk;
                     t[l] = tk;
@@ -271,9 +271,11 @@ impl Simulation {
                 p
             }
         );
-        let r = reduce(&self.partial);
-        self.ledger.damping += r.a;
-        self.pending_damping = r.b;
+        let second = reduce(&self.partial);
+        self.ledger.damage += first.a + second.a;
+        self.any_fails |= first.b + second.b > 0.0;
+        self.ledger.damping += second.c;
+        self.pending_damping = second.d;
     }
 
     /// The rupture pass (MODEL.md §4, §6): every bond the bond pass flagged
@@ -323,18 +325,6 @@ impl Simulation {
             .map(|b| if self.bonds.intact[b] { law.loads_now(&self.bonds.kinematics_of(b, &self.grains), &self.bonds.memory_of(b), c) } else { BondLoads::default() })
             .collect()
     }
-}
-
-/// `scatter` without bounds checks.
-///
-/// # Safety
-/// `i` and `j` are below the length of `g.force` and `g.torque`.
-#[inline(always)]
-unsafe fn scatter_unchecked(g: &mut Grains, i: usize, j: usize, pl: &PairLoad) {
-    *g.force.get_unchecked_mut(i) += pl.force_i;
-    *g.force.get_unchecked_mut(j) -= pl.force_i;
-    *g.torque.get_unchecked_mut(i) += pl.torque_i;
-    *g.torque.get_unchecked_mut(j) += pl.torque_j;
 }
 
 /// Sums one pair's loads on its grains.

@@ -105,9 +105,7 @@ impl Simulation {
         renumber_contacts(&mut self.platen_contacts.list, false, |(w, k)| (w, old_to_new[k as usize]));
         self.neighbours.valid = false;
         self.find_driven();
-        if self.parallel() {
-            self.build_gather();
-        }
+        self.chunks.build(&self.bonds, self.grains.len());
     }
 
     /// New slots for the bonds' grains, (i < j) again, and the bonds sorted

@@ -1,0 +1,100 @@
+//! How bonds are shared among threads without changing a bit.
+//!
+//! Grains are cut into fixed chunks of `CHUNK` slots; bonds are sorted by
+//! (i, j), so the bonds whose grain i lies in a chunk are one range. A bond
+//! whose grain j lies in the same chunk is *internal*: the chunk's task adds
+//! its loads to both grains. A bond whose j lies in a later chunk is
+//! *outgoing*: it is evaluated first, in a pass of its own, its loads kept
+//! in a slot; the task of i's chunk adds them to i in bond order, the task of
+//! j's chunk adds them to j before anything else (they come before every
+//! bond of that chunk in bond order, having a smaller i). So every grain
+//! sums its bonds in bond order, as one thread adding bond after bond does,
+//! on any number of threads; and each task writes its own grains only.
+
+use crate::bond::{Bonds, PairLoad};
+use crate::par::CHUNK;
+
+#[derive(Clone, Debug, Default)]
+pub(crate) struct BondChunks {
+    /// Outgoing bonds, in bond order (so grouped by the chunk of i).
+    pub outgoing: Vec<u32>,
+    /// Their loads, once evaluated this step.
+    pub load: Vec<PairLoad>,
+    /// outgoing[out_start[c]..out_start[c+1]] have i in chunk c.
+    pub out_start: Vec<u32>,
+    /// Indices into `outgoing` of the bonds whose j is in chunk c, in bond
+    /// order: incoming[in_start[c]..in_start[c+1]].
+    pub incoming: Vec<u32>,
+    pub in_start: Vec<u32>,
+    /// For how many grains the tables were built.
+    pub grains: usize,
+}
+
+impl BondChunks {
+    /// The tables for bonds sorted by (i, j) over `n` grains.
+    pub fn build(&mut self, bonds: &Bonds, n: usize) {
+        let chunks = n.div_ceil(CHUNK);
+        let chunk = |slot: u32| slot as usize / CHUNK;
+        self.outgoing.clear();
+        self.out_start.clear();
+        self.out_start.resize(chunks + 1, 0);
+        for b in 0..bonds.len() {
+            let (ci, cj) = (chunk(bonds.i[b]), chunk(bonds.j[b]));
+            if ci != cj {
+                self.outgoing.push(b as u32);
+                self.out_start[ci + 1] += 1;
+            }
+        }
+        for c in 0..chunks {
+            self.out_start[c + 1] += self.out_start[c];
+        }
+        self.in_start.clear();
+        self.in_start.resize(chunks + 1, 0);
+        for &b in &self.outgoing {
+            self.in_start[chunk(bonds.j[b as usize]) + 1] += 1;
+        }
+        for c in 0..chunks {
+            self.in_start[c + 1] += self.in_start[c];
+        }
+        let mut cursor = self.in_start.clone();
+        self.incoming.clear();
+        self.incoming.resize(self.outgoing.len(), 0);
+        for (e, &b) in self.outgoing.iter().enumerate() {
+            let c = chunk(bonds.j[b as usize]);
+            self.incoming[cursor[c] as usize] = e as u32;
+            cursor[c] += 1;
+        }
+        self.load.clear();
+        self.load.resize(self.outgoing.len(), PairLoad::default());
+        self.grains = n;
+    }
+}
+
+/// Mutable access to disjoint parts of a slice from several tasks at once.
+/// Each task must touch only indices no other task touches in the same pass
+/// (here: the bonds of its own chunk); that is the caller's promise.
+pub(crate) struct Disjoint<T> {
+    ptr: *mut T,
+    len: usize,
+}
+
+// SAFETY: tasks use disjoint indices (see `get`), so sharing the pointer is sound.
+unsafe impl<T: Send> Sync for Disjoint<T> {}
+unsafe impl<T: Send> Send for Disjoint<T> {}
+
+impl<T> Disjoint<T> {
+    pub fn new(s: &mut [T]) -> Self {
+        Disjoint { ptr: s.as_mut_ptr(), len: s.len() }
+    }
+
+    /// Item `k`.
+    ///
+    /// # Safety
+    /// No other task reads or writes item `k` during the pass.
+    #[allow(clippy::mut_from_ref)]
+    #[inline(always)]
+    pub unsafe fn get(&self, k: usize) -> &mut T {
+        assert!(k < self.len);
+        &mut *self.ptr.add(k)
+    }
+}
