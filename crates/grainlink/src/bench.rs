@@ -4,7 +4,9 @@
 
 use crate::boundary::PlatenSpec;
 use crate::config::Config;
-use crate::generate::hexagonal_lattice;
+use crate::bond::Bonds;
+use crate::generate::{hexagonal_lattice_grains, hexagonal_lattice_pairs};
+use crate::state::Grains;
 use crate::math::Vec2;
 use crate::sim::Simulation;
 use crate::Result;
@@ -59,15 +61,19 @@ pub fn lattice_benchmark(discs: usize, steps: u64, threads: usize) -> Result<Ben
     let side = ((discs as f64).sqrt().round() as usize).max(2);
     let r = 0.004;
     let t0 = Instant::now();
-    let (grains, bonds) = hexagonal_lattice(side, side, r);
+    let config = Config { local_damping: 0.7, ..Config::default() };
+    // Built in stages, each list dropped once used: the peak memory is the engine's.
+    let specs = hexagonal_lattice_grains(side, side, r);
+    let grains = Grains::from_specs(&specs, &config.densities(), config.length)?;
+    drop(specs);
+    let (i, j) = hexagonal_lattice_pairs(side, side);
+    let bonds = Bonds::from_sorted_pairs(i, j, &grains, config.bond_law.damages())?;
     let top = r + r * 3f64.sqrt() * (side - 1) as f64 + r;
     let platens = [
         PlatenSpec { point: Vec2::new(0.0, 0.0), normal: Vec2::new(0.0, 1.0), velocity: Vec2::ZERO, material: 0, control: Default::default() },
         PlatenSpec { point: Vec2::new(0.0, top), normal: Vec2::new(0.0, -1.0), velocity: Vec2::new(0.0, -0.05), material: 0, control: Default::default() },
     ];
-    let config = Config { local_damping: 0.7, ..Config::default() };
-    let mut sim = Simulation::new(config, &grains, &bonds, &platens, threads)?;
-    drop((grains, bonds));
+    let mut sim = Simulation::from_parts(config, grains, bonds, &platens, threads)?;
     sim.run(10)?;
     let setup_s = t0.elapsed().as_secs_f64();
     let t = Instant::now();

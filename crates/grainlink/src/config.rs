@@ -167,6 +167,11 @@ impl Config {
         Ok(())
     }
 
+    /// The density of each material (kg/m³).
+    pub fn densities(&self) -> Vec<f64> {
+        self.materials.iter().map(|m| m.density).collect()
+    }
+
     /// The friction matrix μ[a·n + b], symmetric.
     pub fn friction_matrix(&self) -> Vec<f64> {
         let n = self.materials.len();

@@ -10,6 +10,14 @@ use crate::state::GrainSpec;
 /// and the leftmost x = 0. Every tangent pair is bonded (≈ 3 bonds per disc).
 /// Grain ids are row × cols + col; bond ids count from 0. O(N).
 pub fn hexagonal_lattice(rows: usize, cols: usize, r: f64) -> (Vec<GrainSpec>, Vec<BondSpec>) {
+    let grains = hexagonal_lattice_grains(rows, cols, r);
+    let (i, j) = hexagonal_lattice_pairs(rows, cols);
+    let bonds = i.iter().zip(&j).enumerate().map(|(k, (&i, &j))| BondSpec { id: k as u64, grain_i: i as u64, grain_j: j as u64 }).collect();
+    (grains, bonds)
+}
+
+/// The discs of `hexagonal_lattice`, in row-major order (ids = slots).
+pub fn hexagonal_lattice_grains(rows: usize, cols: usize, r: f64) -> Vec<GrainSpec> {
     let mut grains = Vec::with_capacity(rows * cols);
     for row in 0..rows {
         for col in 0..cols {
@@ -18,25 +26,34 @@ pub fn hexagonal_lattice(rows: usize, cols: usize, r: f64) -> (Vec<GrainSpec>, V
             grains.push(GrainSpec::new((row * cols + col) as u64, Vec2::new(x, y), r));
         }
     }
-    let id = |row: usize, col: usize| (row * cols + col) as u64;
-    let mut bonds = Vec::with_capacity(3 * rows * cols);
+    grains
+}
+
+/// The tangent pairs (i < j) of `hexagonal_lattice`, sorted, as two arrays
+/// of slots (for `Bonds::from_sorted_pairs`).
+pub fn hexagonal_lattice_pairs(rows: usize, cols: usize) -> (Vec<u32>, Vec<u32>) {
+    let slot = |row: usize, col: usize| (row * cols + col) as u32;
+    let (mut i, mut j) = (Vec::with_capacity(3 * rows * cols), Vec::with_capacity(3 * rows * cols));
     for row in 0..rows {
         for col in 0..cols {
-            let mut add = |j: u64| bonds.push(BondSpec { id: bonds.len() as u64, grain_i: id(row, col), grain_j: j });
+            let mut add = |other: u32| {
+                i.push(slot(row, col));
+                j.push(other);
+            };
             if col + 1 < cols {
-                add(id(row, col + 1));
+                add(slot(row, col + 1));
             }
             if row + 1 < rows {
                 let (a, b) = if row % 2 == 0 { (col as isize - 1, col as isize) } else { (col as isize, col as isize + 1) };
                 for c in [a, b] {
                     if c >= 0 && (c as usize) < cols {
-                        add(id(row + 1, c as usize));
+                        add(slot(row + 1, c as usize));
                     }
                 }
             }
         }
     }
-    (grains, bonds)
+    (i, j)
 }
 
 #[cfg(test)]

@@ -31,7 +31,6 @@ struct SavedState {
     loads_ready: bool,
     pending_damping: f64,
     input_slot: Vec<u32>,
-    bond_input_slot: Vec<u32>,
 }
 
 const STATE_FORMAT: &str = "grainlink-state-2";
@@ -58,7 +57,6 @@ impl Simulation {
             loads_ready: self.loads_ready,
             pending_damping: self.pending_damping,
             input_slot: self.input_slot.clone(),
-            bond_input_slot: self.bond_input_slot.clone(),
         };
         serde_json::to_string(&s).expect("state serialises")
     }
@@ -81,7 +79,6 @@ impl Simulation {
         sim.loads_ready = s.loads_ready;
         sim.pending_damping = s.pending_damping;
         sim.input_slot = s.input_slot;
-        sim.bond_input_slot = s.bond_input_slot;
         Ok(sim)
     }
 }

@@ -358,6 +358,41 @@ impl Bonds {
         })
     }
 
+    /// Bonds of ids 0, 1, … joining the grain slots i[k] < j[k], the pairs
+    /// sorted and unique, as a generator makes them (no spec list, no
+    /// scratch: 26 bytes a bond). Checked like `from_specs`.
+    pub fn from_sorted_pairs(i: Vec<u32>, j: Vec<u32>, grains: &Grains, with_memory: bool) -> Result<Self> {
+        let (n, m) = (grains.len(), i.len());
+        if j.len() != m {
+            return Err(Error::invalid("bond pairs", format!("{m} i and {} j", j.len()), "as many i as j"));
+        }
+        let mut reference_distance = Vec::with_capacity(m);
+        for k in 0..m {
+            let (a, b) = (i[k] as usize, j[k] as usize);
+            if !(a < b && b < n) {
+                return Err(Error::invalid(format!("grains of bond {k}"), format!("slots {a} and {b}"), format!("slots i < j below {n}")));
+            }
+            if k > 0 && (i[k - 1], j[k - 1]) >= (i[k], j[k]) {
+                return Err(Error::invalid(format!("bond {k}"), format!("({a}, {b}) after ({}, {})", i[k - 1], j[k - 1]), "pairs sorted, each once"));
+            }
+            let d0 = (grains.position[b] - grains.position[a]).norm();
+            let sum_r = grains.radius[a] + grains.radius[b];
+            if !(d0 > 0.5 * sum_r) {
+                return Err(Error::invalid(format!("reference distance of bond {k}"), format!("{d0:e} m"), format!("more than half the sum of radii {sum_r:e} m")));
+            }
+            reference_distance.push(d0);
+        }
+        Ok(Bonds {
+            id: (0..m as u64).collect(),
+            i,
+            j,
+            reference_distance,
+            intact: vec![true; m],
+            fails: vec![false; m],
+            memory: if with_memory { vec![BondMemory::default(); m] } else { Vec::new() },
+        })
+    }
+
     pub fn len(&self) -> usize {
         self.id.len()
     }
@@ -393,6 +428,20 @@ impl Bonds {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sorted_pairs_make_the_same_bonds_as_specs_and_bad_pairs_are_refused() {
+        let (specs, bond_specs) = crate::generate::hexagonal_lattice(4, 5, 0.004);
+        let g = Grains::from_specs(&specs, &[2700.0], 0.06).unwrap();
+        let (i, j) = crate::generate::hexagonal_lattice_pairs(4, 5);
+        let a = Bonds::from_sorted_pairs(i.clone(), j.clone(), &g, false).unwrap();
+        let b = Bonds::from_specs(&bond_specs, &g, false).unwrap();
+        assert_eq!((&a.id, &a.i, &a.j, &a.reference_distance), (&b.id, &b.i, &b.j, &b.reference_distance));
+        let err = |i: Vec<u32>, j: Vec<u32>| Bonds::from_sorted_pairs(i, j, &g, false).err().unwrap().to_string();
+        assert!(err(vec![1, 0], vec![2, 1]).contains("sorted"));
+        assert!(err(vec![2], vec![1]).contains("i < j"));
+        assert!(err(vec![0], vec![99]).contains("below 20"));
+    }
 
     #[test]
     fn reference_state_has_zero_kinematics() {

@@ -5,35 +5,35 @@
 
 use crate::math::{disc_mass, Rotation, Vec2};
 use crate::par::{reduce, Partial};
-use crate::state::Grains;
+use crate::state::{inverse_inertia, Grains};
 
 /// Half kick then drift of velocity Verlet (MODEL.md §6), in one pass over
 /// the grains: v += (dt/2) F/m, ω += (dt/2) T/I; x += dt v, θ += dt ω; the
 /// cached (cos θ, sin θ); then the loads are reset to the weight m g for the
-/// next evaluation. Returns the largest squared displacement from
-/// `reference` (m²; 0 when `reference` is empty). Partials by fixed chunks.
-pub fn kick_drift(g: &mut Grains, dt: f64, gravity: Vec2, reference: &[Vec2], partial: &mut Vec<Partial>, parallel: bool) -> f64 {
+/// next evaluation. `moved` sums each grain's displacement (in f32, for the
+/// Verlet lists); returns the largest squared sum (m²). Partials by fixed chunks.
+pub fn kick_drift(g: &mut Grains, dt: f64, gravity: Vec2, moved: &mut [[f32; 2]], partial: &mut Vec<Partial>, parallel: bool) -> f64 {
     let h = 0.5 * dt;
-    let (im, ii, radius, material, density, length) = (&g.inv_mass, &g.inv_inertia, &g.radius, &g.material, &g.density, g.length);
-    let check = !reference.is_empty();
+    let (im, rotates, radius, material, density, length) = (&g.inv_mass, &g.rotates, &g.radius, &g.material, &g.density, g.length);
     crate::for_chunks!(
         parallel,
         partial,
-        [g.velocity, g.angular_velocity, g.position, g.angle, g.rotation, g.force, g.torque],
-        |o: usize, ((((((v, w), x), a), r), f), t): ((((((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Rotation]), &mut [Vec2]), &mut [f64])| {
+        [g.velocity, g.angular_velocity, g.position, g.angle, g.rotation, g.force, g.torque, moved],
+        |o: usize, (((((((v, w), x), a), r), f), t), s): (((((((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Rotation]), &mut [Vec2]), &mut [f64]), &mut [[f32; 2]])| {
             let mut max = 0.0f64;
             for l in 0..v.len() {
                 let k = o + l;
+                let m = disc_mass(density[material[k] as usize], radius[k], length);
                 v[l] += f[l] * (h * im[k]);
-                w[l] += t[l] * h * ii[k];
+                w[l] += t[l] * h * inverse_inertia(rotates[k], m, radius[k]);
                 x[l] += v[l] * dt;
                 a[l] += w[l] * dt;
                 r[l] = Rotation::from_angle(a[l]);
-                f[l] = gravity * disc_mass(density[material[k] as usize], radius[k], length);
+                f[l] = gravity * m;
                 t[l] = 0.0;
-                if check {
-                    max = max.max((x[l] - reference[k]).norm2());
-                }
+                let step = v[l] * dt;
+                s[l] = [s[l][0] + step.x as f32, s[l][1] + step.y as f32];
+                max = max.max(s[l][0] as f64 * s[l][0] as f64 + s[l][1] as f64 * s[l][1] as f64);
             }
             Partial { max, ..Partial::default() }
         }

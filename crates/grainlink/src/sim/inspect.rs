@@ -153,10 +153,12 @@ impl Simulation {
         (!self.input_slot.is_empty()).then_some(&self.input_slot[..])
     }
 
-    /// The storage slot of each bond, in the bonds' order at construction
-    /// (sorted by grain slots then; `None` while it is the identity).
-    pub fn bond_input_slots(&self) -> Option<&[u32]> {
-        (!self.bond_input_slot.is_empty()).then_some(&self.bond_input_slot[..])
+    /// The storage slot of each bond in the order of bond ids (an order
+    /// spatial sorting does not change). O(M log M).
+    pub fn bond_slots_by_id(&self) -> Vec<u32> {
+        let mut s: Vec<u32> = (0..self.bonds.len() as u32).collect();
+        s.sort_unstable_by_key(|&k| self.bonds.id[k as usize]);
+        s
     }
 }
 

@@ -65,10 +65,9 @@ pub struct Simulation {
     /// Whether the last bond pass flagged a bond for the rupture pass.
     any_fails: bool,
     pub(crate) loads_ready: bool,
-    /// Slot of each grain / bond in the order they were given (empty until
-    /// the first spatial sort: then the identity no longer holds).
+    /// Slot of each grain in the order they were given (empty until the
+    /// first spatial sort: then the identity no longer holds).
     pub(crate) input_slot: Vec<u32>,
-    pub(crate) bond_input_slot: Vec<u32>,
     pool: Option<rayon::ThreadPool>,
     threads: usize,
 }
@@ -82,13 +81,30 @@ impl Simulation {
         if grains.is_empty() {
             return Err(Error::invalid("grains", "none", "at least one grain"));
         }
-        let densities: Vec<f64> = config.materials.iter().map(|m| m.density).collect();
-        let g = Grains::from_specs(grains, &densities, config.length)?;
+        let g = Grains::from_specs(grains, &config.densities(), config.length)?;
         let b = Bonds::from_specs(bonds, &g, config.bond_law.damages())?;
+        Simulation::from_parts(config, g, b, platens, threads)
+    }
+
+    /// As `new`, from grains and bonds already built (for large generated
+    /// samples, which need no list of specs beside the arrays). The grains
+    /// must have been built with the config's densities and length.
+    pub fn from_parts(config: Config, g: Grains, mut b: Bonds, platens: &[PlatenSpec], threads: usize) -> Result<Self> {
+        config.validate()?;
+        if g.is_empty() {
+            return Err(Error::invalid("grains", "none", "at least one grain"));
+        }
+        if g.density != config.densities() || g.length != config.length {
+            return Err(Error::invalid("grains", "built with other densities or length", "the config's materials and length"));
+        }
+        if config.bond_law.damages() && b.memory.len() != b.len() {
+            b.memory = vec![Default::default(); b.len()];
+        }
+        let n_materials = config.materials.len();
         let p = platens
             .iter()
             .enumerate()
-            .map(|(k, s)| Platen::from_spec(s, k, densities.len()))
+            .map(|(k, s)| Platen::from_spec(s, k, n_materials))
             .collect::<Result<Vec<_>>>()?;
         let critical_dt = critical_time_step(&config, &g);
         let limit = MAX_DT_FRACTION * critical_dt;
@@ -201,7 +217,7 @@ impl Simulation {
     fn find_driven(&mut self) {
         let g = &self.grains;
         self.driven.clear();
-        self.driven.extend((0..g.len() as u32).filter(|&k| g.inv_mass[k as usize] == 0.0 || g.inv_inertia[k as usize] == 0.0));
+        self.driven.extend((0..g.len() as u32).filter(|&k| g.inv_mass[k as usize] == 0.0 || !g.rotates[k as usize]));
     }
 
     /// Power of platens and driven grains on the system (W): −Σ F·v over driven
@@ -217,7 +233,7 @@ impl Simulation {
             if g.inv_mass[k] == 0.0 {
                 p -= g.force[k].dot(g.velocity[k]);
             }
-            if g.inv_inertia[k] == 0.0 {
+            if !g.rotates[k] {
                 p -= g.torque[k] * g.angular_velocity[k];
             }
         }
@@ -270,7 +286,6 @@ impl Simulation {
             any_fails: false,
             loads_ready: false,
             input_slot: Vec::new(),
-            bond_input_slot: Vec::new(),
             pool,
             threads,
         })

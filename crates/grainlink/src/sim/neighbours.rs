@@ -11,14 +11,20 @@ use crate::detect::CellList;
 use crate::math::Vec2;
 use crate::state::Grains;
 
+/// Steps after which the lists are rebuilt whatever the displacements.
+const MAX_STEPS: u64 = 1_000_000;
+
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Neighbours {
     /// Grain pairs (i < j), sorted.
     pub candidates: Vec<(u32, u32)>,
     /// (platen, grain) pairs, sorted.
     pub platen_candidates: Vec<(u32, u32)>,
-    /// Grain centres at the build (m).
-    pub reference: Vec<Vec2>,
+    /// Each grain's displacement since the build, summed step by step in
+    /// f32 (m): 8 bytes a grain instead of 16 for its centre then.
+    pub moved: Vec<[f32; 2]>,
+    /// Steps since the build (the f32 sums are trusted for a bounded number).
+    pub steps: u64,
     /// Platen points at the build (m).
     platen_reference: Vec<Vec2>,
     /// Skin (m).
@@ -29,15 +35,20 @@ pub(crate) struct Neighbours {
 }
 
 impl Neighbours {
-    /// The squared displacement beyond which a grain makes the lists stale (m²).
+    /// The squared displacement beyond which a grain makes the lists stale
+    /// (m²): (0.45 skin)², 0.05 skin short of half the skin, a margin far
+    /// above the rounding of the f32 sums over `MAX_STEPS` steps
+    /// (≤ 0.45 skin × 2⁻²⁴ per step).
     pub fn limit(&self) -> f64 {
-        0.25 * self.skin * self.skin
+        let d = 0.45 * self.skin;
+        d * d
     }
 
     /// Whether the lists must be rebuilt, given the largest squared
-    /// displacement of a grain since the build (computed during the drift).
+    /// displacement of a grain since the build (summed during the drift).
     pub fn stale(&self, max_displacement2: f64, platens: &[Platen]) -> bool {
         !self.valid
+            || self.steps >= MAX_STEPS
             || max_displacement2 > self.limit()
             || platens.iter().zip(&self.platen_reference).any(|(p, r)| (p.point - *r).norm2() > self.limit())
     }
@@ -60,7 +71,9 @@ impl Neighbours {
                 }
             }
         }
-        self.reference.clone_from(&g.position);
+        self.moved.clear();
+        self.moved.resize(g.len(), [0.0; 2]);
+        self.steps = 0;
         self.platen_reference.clear();
         self.platen_reference.extend(platens.iter().map(|p| p.point));
         self.valid = true;

@@ -13,7 +13,8 @@ use crate::integrate::{half_kick_damping_work, kick_drift, local_damping};
 use crate::math::Vec2;
 use crate::par::{reduce, Partial, CHUNK};
 use crate::rupture::RuptureCriterion;
-use crate::state::Grains;
+use crate::math::disc_mass;
+use crate::state::{inverse_inertia, Grains};
 
 /// One bond's loads on its grains (Eqs. 1, 4 and §3), the energy its law
 /// dissipated, and whether the law fails.
@@ -65,8 +66,10 @@ impl Simulation {
     pub(super) fn kick_drift(&mut self) -> f64 {
         let par = self.parallel();
         let gravity = Vec2::new(self.config.gravity[0], self.config.gravity[1]);
-        let reference = if self.neighbours.valid { &self.neighbours.reference[..] } else { &[] };
-        kick_drift(&mut self.grains, self.dt, gravity, reference, &mut self.partial, par)
+        let nb = &mut self.neighbours;
+        nb.moved.resize(self.grains.len(), [0.0; 2]);
+        nb.steps += 1;
+        kick_drift(&mut self.grains, self.dt, gravity, &mut nb.moved, &mut self.partial, par)
     }
 
     /// Sets every grain's load to its weight (before the first evaluation).
@@ -198,7 +201,8 @@ impl Simulation {
         });
         let first = reduce(&self.partial);
         // One task per chunk of grains.
-        let (im, ii, first_bond) = (&g.inv_mass, &g.inv_inertia, &self.first_bond);
+        let (im, rotates, first_bond) = (&g.inv_mass, &g.rotates, &self.first_bond);
+        let (radius, material, density, length) = (&g.radius, &g.material, &g.density, g.length);
         let (load, out_start, incoming, in_start) = (&ch.load, &ch.out_start, &ch.incoming, &ch.in_start);
         crate::for_chunks!(
             par,
@@ -251,21 +255,22 @@ impl Simulation {
                 for l in 0..f.len() {
                     let k = o + l;
                     let (mut fk, mut tk, vk, wk) = (f[l], t[l], v[l], w[l]);
+                    let ii = inverse_inertia(rotates[k], disc_mass(density[material[k] as usize], radius[k], length), radius[k]);
                     if alpha > 0.0 {
-                        let (d, dw) = local_damping(alpha, fk, tk, vk, wk, im[k], ii[k]);
+                        let (d, dw) = local_damping(alpha, fk, tk, vk, wk, im[k], ii);
                         fk -= d;
                         tk -= dw;
-                        let (v1, w1) = if kick { (vk + fk * (h * im[k]), wk + tk * h * ii[k]) } else { (vk, wk) };
+                        let (v1, w1) = if kick { (vk + fk * (h * im[k]), wk + tk * h * ii) } else { (vk, wk) };
                         if kick {
                             p.c += half_kick_damping_work(dt, d, dw, vk, wk, v1, w1);
                         }
-                        p.d += half_kick_damping_work(dt, d, dw, v1, w1, v1 + fk * (h * im[k]), w1 + tk * h * ii[k]);
+                        p.d += half_kick_damping_work(dt, d, dw, v1, w1, v1 + fk * (h * im[k]), w1 + tk * h * ii);
                     }
                     f[l] = fk;
                     t[l] = tk;
                     if kick {
                         v[l] = vk + fk * (h * im[k]);
-                        w[l] = wk + tk * h * ii[k];
+                        w[l] = wk + tk * h * ii;
                     }
                 }
                 p

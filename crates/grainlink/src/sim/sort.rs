@@ -8,10 +8,9 @@ use super::{neighbours, Simulation};
 use crate::bond::PairLoad;
 use crate::contact::{ContactKinematics, Contacts};
 
-/// The bits of `x` (16 low bits of each half used) spread to the even bits.
+/// The 16 low bits of `x` spread to the even bits.
 fn spread(x: u32) -> u64 {
-    let mut v = x as u64;
-    v = (v | (v << 16)) & 0x0000_FFFF_0000_FFFF;
+    let mut v = (x & 0xFFFF) as u64;
     v = (v | (v << 8)) & 0x00FF_00FF_00FF_00FF;
     v = (v | (v << 4)) & 0x0F0F_0F0F_0F0F_0F0F;
     v = (v | (v << 2)) & 0x3333_3333_3333_3333;
@@ -19,7 +18,7 @@ fn spread(x: u32) -> u64 {
     v
 }
 
-/// Morton code of the cell (cx, cy): the bits of x and y interleaved.
+/// Morton code of the cell (cx, cy) < 2¹⁶: the bits of x and y interleaved (32 bits).
 fn morton(cx: u32, cy: u32) -> u64 {
     spread(cx) | (spread(cy) << 1)
 }
@@ -65,11 +64,13 @@ impl Simulation {
             r_sum += g.radius[k];
         }
         let cell = 2.0 * r_sum / n as f64;
-        let quantise = |v: f64| ((v / cell) as u64).min(u32::MAX as u64) as u32;
-        let code: Vec<u64> = (0..n).map(|k| morton(quantise(g.position[k].x - lo_x), quantise(g.position[k].y - lo_y))).collect();
-        let mut new_to_old: Vec<u32> = (0..n as u32).collect();
-        new_to_old.sort_unstable_by_key(|&k| (code[k as usize], k));
-        drop(code);
+        // Key: the Morton code of 16-bit cell coordinates above the slot
+        // (8 bytes a grain; farther than 65 535 cells the grid is clamped).
+        let quantise = |v: f64| ((v / cell) as u64).min(0xFFFF) as u32;
+        let mut keys: Vec<u64> = (0..n).map(|k| (morton(quantise(g.position[k].x - lo_x), quantise(g.position[k].y - lo_y)) << 32) | k as u64).collect();
+        keys.sort_unstable();
+        let new_to_old: Vec<u32> = keys.iter().map(|&k| k as u32).collect();
+        drop(keys);
         if new_to_old.iter().enumerate().all(|(a, &b)| a == b as usize) {
             return; // already in order
         }
@@ -90,7 +91,7 @@ impl Simulation {
         permute(&mut g.radius, &new_to_old, &mut done);
         permute(&mut g.reference_position, &new_to_old, &mut done);
         permute(&mut g.inv_mass, &new_to_old, &mut done);
-        permute(&mut g.inv_inertia, &new_to_old, &mut done);
+        permute(&mut g.rotates, &new_to_old, &mut done);
         permute(&mut g.material, &new_to_old, &mut done);
         drop((new_to_old, done));
         if self.input_slot.is_empty() {
@@ -138,17 +139,6 @@ impl Simulation {
         permute(&mut b.intact, &new_to_old, &mut done);
         permute(&mut b.fails, &new_to_old, &mut done);
         permute(&mut b.memory, &new_to_old, &mut done);
-        let mut old_to_new_bond = vec![0u32; m];
-        for (new, &old) in new_to_old.iter().enumerate() {
-            old_to_new_bond[old as usize] = new as u32;
-        }
-        if self.bond_input_slot.is_empty() {
-            self.bond_input_slot = old_to_new_bond;
-        } else {
-            for s in &mut self.bond_input_slot {
-                *s = old_to_new_bond[*s as usize];
-            }
-        }
     }
 }
 
@@ -175,5 +165,27 @@ fn renumber_contacts(c: &mut Contacts, grains: bool, map: impl Fn((u32, u32)) ->
     rows.sort_by_key(|r| r.0);
     for (k, r) in rows.into_iter().enumerate() {
         (c.pairs[k], c.memory[k], c.kinematics[k], c.loads[k], c.pair_load[k]) = r;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn morton_codes_interleave_x_then_y() {
+        assert_eq!(morton(1, 0), 1);
+        assert_eq!(morton(0, 1), 2);
+        assert_eq!(morton(3, 3), 15);
+        assert_eq!(morton(2, 1), 0b0110);
+        assert_eq!(morton(0xFFFF, 0xFFFF), 0xFFFF_FFFF);
+    }
+
+    #[test]
+    fn permute_applies_new_to_old() {
+        let mut a = vec![10, 11, 12, 13, 14];
+        let new_to_old = [3, 0, 4, 1, 2];
+        permute(&mut a, &new_to_old, &mut [false; 5]);
+        assert_eq!(a, vec![13, 10, 14, 11, 12]);
     }
 }

@@ -4,6 +4,17 @@
 use crate::error::{Error, Result};
 use crate::math::{disc_inertia, disc_mass, Angular, Rotation, Vec2};
 
+/// 1/I of a disc of mass `mass` (kg) and radius `radius` (m) whose rotation
+/// is free, 0 when it is driven (1/(kg·m²)).
+#[inline(always)]
+pub fn inverse_inertia(rotates: bool, mass: f64, radius: f64) -> f64 {
+    if rotates {
+        1.0 / disc_inertia(mass, radius)
+    } else {
+        0.0
+    }
+}
+
 /// What the user gives to create one grain.
 #[derive(Clone, Debug)]
 pub struct GrainSpec {
@@ -65,8 +76,9 @@ pub struct Grains {
     pub reference_position: Vec<Vec2>,
     /// 1/m, 0 for a grain whose translation is driven (1/kg).
     pub inv_mass: Vec<f64>,
-    /// 1/I, 0 for a grain whose rotation is driven (1/(kg·m²)).
-    pub inv_inertia: Vec<f64>,
+    /// Whether the rotation is free (integrated from torques); false when
+    /// driven. 1/I is computed from the radius when needed.
+    pub rotates: Vec<bool>,
     /// Material index.
     pub material: Vec<u16>,
     /// Density of each material (kg/m³): masses are computed, not stored.
@@ -84,6 +96,7 @@ impl Grains {
         }
         let n = specs.len();
         let mut g = Grains { density: densities.to_vec(), length, ..Grains::default() };
+        g.reserve_exact(n);
         let mut seen = std::collections::HashSet::with_capacity(n);
         for s in specs {
             let who = format!("grain id {}", s.id);
@@ -111,7 +124,6 @@ impl Grains {
                 ));
             }
             let m = disc_mass(densities[s.material], s.radius, length);
-            let inertia = disc_inertia(m, s.radius);
             g.reference_position.push(s.position);
             g.id.push(s.id);
             g.position.push(s.position);
@@ -123,7 +135,7 @@ impl Grains {
             g.torque.push(0.0);
             g.radius.push(s.radius);
             g.inv_mass.push(if s.fixed_translation { 0.0 } else { 1.0 / m });
-            g.inv_inertia.push(if s.fixed_rotation { 0.0 } else { 1.0 / inertia });
+            g.rotates.push(!s.fixed_rotation);
             g.material.push(s.material as u16);
         }
         Ok(g)
@@ -131,6 +143,23 @@ impl Grains {
 
     pub fn len(&self) -> usize {
         self.id.len()
+    }
+
+    /// Room for `n` more grains in every array, and no more.
+    fn reserve_exact(&mut self, n: usize) {
+        self.id.reserve_exact(n);
+        self.position.reserve_exact(n);
+        self.velocity.reserve_exact(n);
+        self.angle.reserve_exact(n);
+        self.rotation.reserve_exact(n);
+        self.angular_velocity.reserve_exact(n);
+        self.force.reserve_exact(n);
+        self.torque.reserve_exact(n);
+        self.radius.reserve_exact(n);
+        self.reference_position.reserve_exact(n);
+        self.inv_mass.reserve_exact(n);
+        self.rotates.reserve_exact(n);
+        self.material.reserve_exact(n);
     }
 
     /// Mass of grain `k` (kg), from its material and radius (MODEL.md §1).
@@ -143,6 +172,12 @@ impl Grains {
     #[inline]
     pub fn inertia(&self, k: usize) -> f64 {
         disc_inertia(self.mass(k), self.radius[k])
+    }
+
+    /// 1/I of grain `k`, 0 when its rotation is driven (1/(kg·m²)).
+    #[inline]
+    pub fn inv_inertia(&self, k: usize) -> f64 {
+        inverse_inertia(self.rotates[k], self.mass(k), self.radius[k])
     }
     pub fn is_empty(&self) -> bool {
         self.id.is_empty()
@@ -157,7 +192,7 @@ impl Grains {
             if self.inv_mass[k] > 0.0 {
                 e += 0.5 * self.mass(k) * self.velocity[k].norm2();
             }
-            if self.inv_inertia[k] > 0.0 {
+            if self.rotates[k] {
                 e += 0.5 * self.inertia(k) * self.angular_velocity[k] * self.angular_velocity[k];
             }
         }
