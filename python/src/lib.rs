@@ -51,9 +51,9 @@ impl Engine {
     fn grain_values<T: Copy>(&self, v: &[T]) -> Vec<T> {
         in_order(v, self.sim.input_slots())
     }
-    /// Per-bond values in the bonds' order at construction.
+    /// Per-bond values in the order of bond ids (stable whatever the engine's storage order).
     fn bond_values<T: Copy>(&self, v: &[T]) -> Vec<T> {
-        in_order(v, self.sim.bond_input_slots())
+        in_order(v, Some(&self.sim.bond_slots_by_id()))
     }
 }
 
