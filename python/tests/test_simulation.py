@@ -68,3 +68,22 @@ def test_a_non_finite_velocity_is_refused_naming_the_grain():
     sim = gl.Simulation(gl.Sample.from_arrays([[0.0, 0.0], [2 * R, 0.0]], [R, R]))
     with pytest.raises(gl.InputError, match=r"velocity of grain id 1: got \(NaN, 0, 0\), expected finite values"):
         sim.set_grain_velocity(1, (np.nan, 0.0))
+
+
+def test_outputs_keep_the_samples_order_when_the_engine_sorts_grains_in_space():
+    # A random packing is made in placement order, far from spatial order;
+    # with 3000 discs the engine renumbers its slots in Morton order at the
+    # start (and every `sort_interval` steps), but every per-grain array
+    # reads in the sample's order and every per-bond array in bond-id order.
+    s = gl.samples.random_packing(3000, seed=4)
+    sim = gl.Simulation(s, platens=gl.samples.platens_around(s, 0.05))
+    np.testing.assert_array_equal(sim.ids, s.ids)
+    np.testing.assert_array_equal(sim.positions, s.positions)
+    np.testing.assert_array_equal(sim.radii, s.radii)
+    assert np.all(np.diff(sim.bond_ids.astype(np.int64)) > 0)
+    expected = {int(b[0]): tuple(sorted((int(b[1]), int(b[2])))) for b in s.bonds}
+    got = {int(i): tuple(sorted(map(int, g))) for i, g in zip(sim.bond_ids, sim.bond_grains)}
+    assert got == expected
+    sim.run(2500)  # through two more sorts
+    np.testing.assert_array_equal(sim.ids, s.ids)
+    assert np.abs(sim.positions - s.positions).max() < 0.1 * s.radii.min()

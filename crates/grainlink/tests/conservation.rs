@@ -99,11 +99,12 @@ fn free_doublet_vibrates_with_the_analytic_period_and_keeps_energy() {
 
 #[test]
 fn one_and_two_threads_give_bitwise_identical_runs() {
-    // Loads are computed one slot per pair and summed in a fixed order, so the
-    // thread count cannot change a bit. A run with rupture and contacts.
-    // 4 900 grains and ~14 500 bonds: every parallel loop is split (chunks of
-    // 1 024 pairs, 4 096 grains); random velocities (±15 m/s: more kinetic energy than the
-    // bonds can hold) break bonds and make contacts.
+    // Every grain sums its loads in one fixed order and every energy is
+    // summed by fixed chunks, so the thread count cannot change a bit. A
+    // run with rupture and contacts: 4 900 grains (over the 4 096 from which
+    // the step goes parallel: 5 chunks of 1 024) and ~14 500 bonds; random
+    // velocities (±15 m/s: more kinetic energy than the bonds can hold)
+    // break bonds and make contacts.
     let run = |threads: usize| {
         let (mut g, b) = hex_patch(70, 70);
         let mut seed = 11u64;
@@ -127,7 +128,7 @@ fn one_and_two_threads_give_bitwise_identical_runs() {
             .flat_map(|(p, v)| [p.x.to_bits(), p.y.to_bits(), v.x.to_bits(), v.y.to_bits()])
             .chain(sim.grains.angle.iter().map(|a| a.to_bits()))
             .collect();
-        (bits, sim.events.len())
+        (bits, sim.events.len(), format!("{:?}", sim.energy()))
     };
     assert_eq!(run(1), run(2));
 }

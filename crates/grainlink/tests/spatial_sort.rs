@@ -11,7 +11,7 @@ use std::collections::BTreeSet;
 /// A random packing (placement order, far from spatial order) with ids that
 /// are not slots, bonded at contacts within a 0.1 mm gap.
 fn packing() -> (Vec<GrainSpec>, Vec<BondSpec>, Vec<PlatenSpec>) {
-    let (p, r) = grainlink::deposit::deposit(3000, 0.003, 0.005, 0.12, 11);
+    let (p, r) = grainlink::deposit::deposit(5000, 0.003, 0.005, 0.12, 11);
     let grains: Vec<GrainSpec> = (0..p.len()).map(|k| GrainSpec::new(7 * k as u64 + 3, p[k], r[k])).collect();
     let mut pairs = Vec::new();
     CellList::default().find_pairs(&p, &r, 1e-4, &mut pairs);
