@@ -86,24 +86,28 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10_000, 100_000])
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--codes", nargs="+", default=["grainlink", "lammps", "yade", "esys"])
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each case; the table keeps the median (this machine's timings vary by ±15%%)")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "compare.json")
     a = ap.parse_args()
     rows = []
     for n in a.sizes:
-        base = run_grainlink(n, a.steps, 1)
-        rows.append(base)
-        print(f"grainlink N={n}: {base['particle_steps_per_s'] / 1e6:.2f} M p-s/s", file=sys.stderr)
-        dt = base["dt_s"]
+        dt = run_grainlink(n, 1, 1)["dt_s"]  # the peers run at grainlink's time step
         for code in a.codes:
-            if code == "grainlink":
-                r = run_grainlink(n, a.steps, 2)
-            else:
-                r = {"lammps": run_lammps, "yade": run_yade, "esys": run_esys}[code](n, a.steps, dt)
-            rows.append(r)
-            print(f"{r['code']} N={n} threads={r['threads']}: {r['particle_steps_per_s'] / 1e6:.2f} M p-s/s", file=sys.stderr)
+            cases = [("grainlink", 1), ("grainlink", 2)] if code == "grainlink" else [(code, 1)]
+            for name, threads in cases:
+                runs = []
+                for _ in range(a.repeat):
+                    r = run_grainlink(n, a.steps, threads) if name == "grainlink" else {"lammps": run_lammps, "yade": run_yade, "esys": run_esys}[name](n, a.steps, dt)
+                    runs.append(r)
+                    print(f"{r['code']} N={n} threads={r['threads']}: {r['particle_steps_per_s'] / 1e6:.2f} M p-s/s", file=sys.stderr)
+                runs.sort(key=lambda r: r["particle_steps_per_s"])
+                median = runs[len(runs) // 2]
+                median["runs_particle_steps_per_s"] = [r["particle_steps_per_s"] for r in runs]
+                rows.append(median)
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
-    md = f"Measured {stamp} on {os.cpu_count()} cores ({cpu}), {a.steps} steps, dt = {rows[0]['dt_s']:.3e} s.\n\n" + table(rows)
+    md = (f"Measured {stamp} on {os.cpu_count()} cores ({cpu}), {a.steps} steps, dt = {rows[0]['dt_s']:.3e} s, "
+          f"median of {a.repeat} runs each.\n\n" + table(rows))
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_suffix(".tmp")
     tmp.write_text(json.dumps({"measured": stamp, "steps": a.steps, "rows": rows}, indent=2) + "\n")

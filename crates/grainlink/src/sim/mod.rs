@@ -141,13 +141,13 @@ impl Simulation {
             BondLawKind::LinearSoftening(b) => self.dispatch_contact(&b, n),
         }
     }
-    fn dispatch_contact<B: BondLaw>(&mut self, b: &B, n: u64) -> Result<()> {
+    fn dispatch_contact<B: BondLaw + Copy>(&mut self, b: &B, n: u64) -> Result<()> {
         match self.config.contact_law {
             ContactLawKind::ViscousCoulomb(c) => self.dispatch_criterion(b, &c, n),
             ContactLawKind::CundallStrack(c) => self.dispatch_criterion(b, &c, n),
         }
     }
-    fn dispatch_criterion<B: BondLaw, C: ContactLaw>(&mut self, b: &B, c: &C, n: u64) -> Result<()> {
+    fn dispatch_criterion<B: BondLaw + Copy, C: ContactLaw>(&mut self, b: &B, c: &C, n: u64) -> Result<()> {
         match self.config.criterion {
             CriterionKind::Paraboloid(k) => self.run_with(b, c, &k, n),
             CriterionKind::LinearSum(k) => self.run_with(b, c, &k, n),
@@ -167,7 +167,7 @@ impl Simulation {
         self.config.sort_interval > 0 && self.grains.len() >= crate::par::CHUNK
     }
 
-    fn run_with<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K, n: u64) -> Result<()> {
+    fn run_with<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(&mut self, b: &B, c: &C, k: &K, n: u64) -> Result<()> {
         self.find_driven(); // driven degrees of freedom may have been set between runs
         if !self.loads_ready {
             self.reset_loads();
@@ -187,7 +187,7 @@ impl Simulation {
     }
 
     /// One step of velocity Verlet (MODEL.md §6), in the library's order.
-    fn step_with<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K) {
+    fn step_with<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(&mut self, b: &B, c: &C, k: &K) {
         let dt = self.dt;
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // work of drivers, first half
         self.ledger.damping += std::mem::take(&mut self.pending_damping); // damping, first half
@@ -206,7 +206,7 @@ impl Simulation {
     /// already in place: contacts (detected first), platens, bonds; then the
     /// damping and, within a step (`kick`), the second half kick.
     /// `moved2` is the largest squared displacement of a grain in the drift.
-    fn compute_loads<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K, kick: bool, moved2: f64) {
+    fn compute_loads<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(&mut self, b: &B, c: &C, k: &K, kick: bool, moved2: f64) {
         self.detect_contacts(c, moved2);
         self.clear_platen_loads();
         self.contact_loads(c);

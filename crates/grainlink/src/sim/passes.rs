@@ -173,7 +173,7 @@ impl Simulation {
     /// damping work are summed by fixed chunks. The damping's work over this
     /// kick goes to the ledger, over the next step's first kick (the same
     /// loads) to `pending_damping`.
-    pub(super) fn bond_pass<B: BondLaw, K: RuptureCriterion>(&mut self, law: &B, criterion: &K, kick: bool) {
+    pub(super) fn bond_pass<B: BondLaw + Copy, K: RuptureCriterion + Copy>(&mut self, law: &B, criterion: &K, kick: bool) {
         let (par, alpha, dt, h) = (self.parallel(), self.config.local_damping, self.dt, 0.5 * self.dt);
         if self.chunks.grains != self.grains.len() {
             self.chunks.build(&self.bonds, self.grains.len());
@@ -184,17 +184,21 @@ impl Simulation {
         let (bi, bj, d0, intact) = (&bonds.i, &bonds.j, &bonds.reference_distance, &bonds.intact);
         let (fails, memory) = (Disjoint::new(&mut bonds.fails), Disjoint::new(&mut bonds.memory));
         let view = BondView { bi, bj, d0, poses, fails: &fails, memory: &memory };
+        // Each task evaluates bonds with its own copies of the law and the
+        // criterion: locals the compiler keeps in registers (it cannot see
+        // that the flags written through `Disjoint` do not alias a shared
+        // copy, and would reload them and redo 1/strength for every bond).
         // SAFETY (both passes below): each bond is evaluated by one task of one pass only.
-        let bond = |b: usize, p: &mut Partial| unsafe { view.evaluate(law, criterion, b, p) };
+        let bond = |law: &B, criterion: &K, b: usize, p: &mut Partial| unsafe { view.evaluate(law, criterion, b, p) };
         // Outgoing bonds.
         let ch = &mut self.chunks;
         let outgoing = &ch.outgoing;
         crate::for_chunks!(par, self.partial, [ch.load], |o: usize, load: &mut [PairLoad]| {
-            let mut p = Partial::default();
+            let (law, criterion, mut p) = (*law, *criterion, Partial::default());
             for (l, slot) in load.iter_mut().enumerate() {
                 let b = outgoing[o + l] as usize;
                 if intact[b] {
-                    *slot = bond(b, &mut p);
+                    *slot = bond(&law, &criterion, b, &mut p);
                 }
             }
             p
@@ -210,7 +214,7 @@ impl Simulation {
             [g.force, g.torque, g.velocity, g.angular_velocity],
             |o: usize, (((f, t), v), w): (((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64])| {
                 let (c, end) = (o / CHUNK, o + f.len());
-                let mut p = Partial::default();
+                let (law, criterion, mut p) = (*law, *criterion, Partial::default());
                 // Bonds from earlier chunks: first in bond order.
                 for &e in &incoming[in_start[c] as usize..in_start[c + 1] as usize] {
                     let b = outgoing[e as usize] as usize;
@@ -231,7 +235,7 @@ impl Simulation {
                     let b1 = b_end.min(b0 + BLOCK);
                     for b in b0..b1 {
                         if intact[b] && (bj[b] as usize) < end {
-                            block[b - b0] = bond(b, &mut p);
+                            block[b - b0] = bond(&law, &criterion, b, &mut p);
                         }
                     }
                     for b in b0..b1 {
