@@ -69,15 +69,25 @@ def run_esys(discs: int, steps: int, dt: float) -> dict:
     return result_line(out)
 
 
+def header(stamp: str, steps: int, rows: list[dict], repeat, repeat_large) -> str:
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
+    return (f"Measured {stamp} on {os.cpu_count()} cores ({cpu}), {steps} steps, dt = {rows[0]['dt_s']:.3e} s, "
+            f"median of {repeat} runs each below 100 000 discs, of {repeat_large} from there.\n\n")
+
+
 def table(rows: list[dict]) -> str:
     head = "| code | version | model | N | bonds | steps | threads | wall s | particle-steps/s | peak RSS MiB | grainlink (1 thread) ÷ code |\n"
     head += "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n"
     ours = {r["discs"]: r["particle_steps_per_s"] for r in rows if r["code"] == "grainlink" and r["threads"] == 1}
     lines = []
     for r in rows:
-        ratio = ours.get(r["discs"], float("nan")) / r["particle_steps_per_s"]
+        if r["code"] == "grainlink":
+            gain = r["particle_steps_per_s"] / ours.get(r["discs"], float("nan"))
+            ratio = "—" if r["threads"] == 1 else f"({gain:.2f}× from the 2nd thread)"
+        else:
+            ratio = f"{ours.get(r['discs'], float('nan')) / r['particle_steps_per_s']:.1f}"
         lines.append(f"| {r['code']} | {r['version']} | {r['model']} | {r['discs']} | {r['bonds']} | {r['steps']} | {r['threads']} | "
-                     f"{r['wall_s']:.2f} | {r['particle_steps_per_s'] / 1e6:.2f} M | {r['peak_rss_bytes'] / 2**20:.0f} | {ratio:.1f} |")
+                     f"{r['wall_s']:.2f} | {r['particle_steps_per_s'] / 1e6:.2f} M | {r['peak_rss_bytes'] / 2**20:.0f} | {ratio} |")
     return head + "\n".join(lines) + "\n"
 
 
@@ -87,8 +97,14 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--codes", nargs="+", default=["grainlink", "lammps", "yade", "esys"])
     ap.add_argument("--repeat", type=int, default=3, help="runs of each case; the table keeps the median (this machine's timings vary by ±15%%)")
+    ap.add_argument("--repeat-large", type=int, default=1, help="runs of each case from 100 000 discs (the peers take minutes there)")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "compare.json")
+    ap.add_argument("--render", action="store_true", help="only print the table of the results already in --out")
     a = ap.parse_args()
+    if a.render:
+        saved = json.loads(a.out.read_text())
+        print(header(saved["measured"], saved["steps"], saved["rows"], saved.get("repeat", "?"), saved.get("repeat_large", "?")) + table(saved["rows"]))
+        return
     rows = []
     for n in a.sizes:
         dt = run_grainlink(n, 1, 1)["dt_s"]  # the peers run at grainlink's time step
@@ -96,7 +112,7 @@ def main() -> None:
             cases = [("grainlink", 1), ("grainlink", 2)] if code == "grainlink" else [(code, 1)]
             for name, threads in cases:
                 runs = []
-                for _ in range(a.repeat):
+                for _ in range(a.repeat if n < 100_000 else a.repeat_large):
                     r = run_grainlink(n, a.steps, threads) if name == "grainlink" else {"lammps": run_lammps, "yade": run_yade, "esys": run_esys}[name](n, a.steps, dt)
                     runs.append(r)
                     print(f"{r['code']} N={n} threads={r['threads']}: {r['particle_steps_per_s'] / 1e6:.2f} M p-s/s", file=sys.stderr)
@@ -105,12 +121,10 @@ def main() -> None:
                 median["runs_particle_steps_per_s"] = [r["particle_steps_per_s"] for r in runs]
                 rows.append(median)
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
-    md = (f"Measured {stamp} on {os.cpu_count()} cores ({cpu}), {a.steps} steps, dt = {rows[0]['dt_s']:.3e} s, "
-          f"median of {a.repeat} runs each.\n\n" + table(rows))
+    md = header(stamp, a.steps, rows, a.repeat, a.repeat_large) + table(rows)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_suffix(".tmp")
-    tmp.write_text(json.dumps({"measured": stamp, "steps": a.steps, "rows": rows}, indent=2) + "\n")
+    tmp.write_text(json.dumps({"measured": stamp, "steps": a.steps, "repeat": a.repeat, "repeat_large": a.repeat_large, "rows": rows}, indent=2) + "\n")
     tmp.replace(a.out)
     a.out.with_suffix(".md").write_text(md)
     print(md)

@@ -42,9 +42,12 @@ def main():
     sim.setTimeStepSize(dt)
     xs = [p[0] for p in pos]
     sim.setSpatialDomain(BoundingBox(Vec3(min(xs) - 4 * r, -4 * r, -4 * r), Vec3(max(xs) + 4 * r, top + 4 * r, 4 * r)))
-    for k, (x, y) in enumerate(pos):
-        sim.createParticle(RotSphere(id=k, posn=Vec3(x, y, 0.0), radius=r, mass=MASS))
+    t0 = time.perf_counter()
+    # All at once (one by one, createParticle costs O(N) each: hours at 1e5).
+    sim.createParticles([RotSphere(id=k, posn=Vec3(x, y, 0.0), radius=r, mass=MASS) for k, (x, y) in enumerate(pos)])
+    t1 = time.perf_counter()
     sim.createConnections([TaggedIdConnection(i, j, 0) for i, j in bonds])
+    print(f"particles {t1 - t0:.1f} s, connections {time.perf_counter() - t1:.1f} s", file=sys.stderr)
     sim.createInteractionGroup(RotBondPrms(
         name="bonds", normalK=b["normal_stiffness"], shearK=b["shear_stiffness"],
         torsionK=b["rotational_stiffness"], bendingK=b["rotational_stiffness"],
@@ -62,8 +65,10 @@ def main():
     mover = MovePlaten(sim, PLATEN_SPEED * dt)  # kept alive: ESyS holds a bare pointer
     sim.addPreTimeStepRunnable(mover)
     sim.setNumTimeSteps(10 + steps)
+    t2 = time.perf_counter()
     for _ in range(10):  # set-up and warm-up, as grainlink bench
         sim.runTimeStep()
+    print(f"first 10 steps {time.perf_counter() - t2:.1f} s", file=sys.stderr)
     t = time.perf_counter()
     for _ in range(steps):
         sim.runTimeStep()
