@@ -69,7 +69,10 @@ impl Vec2 {
 }
 
 /// An orientation as its cosine and sine, to turn body-frame vectors without
-/// evaluating trigonometric functions per bond.
+/// evaluating trigonometric functions per bond. A grain's is carried from
+/// step to step by `turned` (no `sin`/`cos` per grain either): it stays
+/// (cos θ, sin θ) of the grain's angle θ to rounding (~1e-16 a step, unit
+/// length restored each step).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Rotation {
     pub cos: f64,
@@ -81,6 +84,28 @@ impl Rotation {
     pub fn from_angle(a: Angular) -> Self {
         let (sin, cos) = a.sin_cos();
         Rotation { cos, sin }
+    }
+    /// This rotation turned further by the angle `d` (rad): composed with
+    /// (cos d, sin d), the two by their series for |d| ≤ 1e-2 (the first
+    /// term left out is below 2e-16 d), by `sin_cos` beyond; then scaled back
+    /// to unit length by one Newton step for 1/|r|.
+    #[inline]
+    pub fn turned(self, d: Angular) -> Self {
+        let (s, c) = if d.abs() <= 1e-2 {
+            // Multiplications by the reciprocals (a division each would cost more than the rest).
+            const S3: f64 = 1.0 / 6.0;
+            const S5: f64 = 1.0 / 20.0;
+            const C2: f64 = 0.5;
+            const C4: f64 = 1.0 / 12.0;
+            const C6: f64 = 1.0 / 30.0;
+            let d2 = d * d;
+            (d * (1.0 - d2 * S3 * (1.0 - d2 * S5)), 1.0 - d2 * C2 * (1.0 - d2 * C4 * (1.0 - d2 * C6)))
+        } else {
+            d.sin_cos()
+        };
+        let (cos, sin) = (self.cos * c - self.sin * s, self.sin * c + self.cos * s);
+        let k = 1.5 - 0.5 * (cos * cos + sin * sin);
+        Rotation { cos: cos * k, sin: sin * k }
     }
     /// The body-frame vector `v` turned by this rotation.
     #[inline]
@@ -165,5 +190,26 @@ mod tests {
         let a = Vec2::new(0.3, -1.2);
         let r = a.rotated(std::f64::consts::FRAC_PI_2);
         assert!((r - a.perp()).norm() < 1e-15);
+    }
+
+    #[test]
+    fn a_rotation_turned_step_by_step_stays_cos_and_sin_of_the_summed_angle() {
+        // 10⁶ steps of 1e-4 to 9e-3 rad (both sides of the series' range)
+        // and a few large ones, against (cos θ, sin θ) of the exact sum θ
+        // (Kahan-compensated): within 1e-12 — the drift of the plain sum θ
+        // the engine keeps beside it is larger (3e-11 here).
+        let (mut r, mut theta, mut carry) = (Rotation::from_angle(0.3), 0.3f64, 0.0f64);
+        for k in 0..1_000_000u64 {
+            let d = if k % 100_000 == 7 { 0.7 } else { 1e-4 + 9e-3 * ((k * 7919 % 1000) as f64 / 1000.0) * if k % 2 == 0 { 1.0 } else { -0.9 } };
+            r = r.turned(d);
+            let y = d - carry;
+            let t = theta + y;
+            carry = (t - theta) - y;
+            theta = t;
+        }
+        let exact = Rotation::from_angle(theta);
+        assert!((r.cos - exact.cos).abs() < 1e-12 && (r.sin - exact.sin).abs() < 1e-12, "{r:?} vs {exact:?}");
+        assert!((r.cos * r.cos + r.sin * r.sin - 1.0).abs() < 1e-15);
+        assert_eq!(Rotation::from_angle(0.0).turned(0.0), Rotation::from_angle(0.0));
     }
 }

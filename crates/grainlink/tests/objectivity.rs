@@ -26,7 +26,7 @@ fn rigid_translation_and_quarter_turn_keep_zero_bond_loads() {
         for k in 0..sim.grains.len() {
             let p = g[k].position;
             sim.grains.position[k] = pivot + (p - pivot).rotated(turn) + shift;
-            sim.grains.angle[k] = turn;
+            sim.grains.set_angle(k, turn);
         }
         let (dn, dt, gamma) = max_bond_load(&sim);
         // Round-off on coordinates of order 1 m: ~1e-16 m relative to 8 mm discs.

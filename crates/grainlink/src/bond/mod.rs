@@ -415,12 +415,10 @@ impl Bonds {
         bond_ends(g, self.i[b] as usize, self.j[b] as usize, self.reference_distance[b])
     }
 
-    /// Kinematics of bond `b` from the current grain state (rotations
-    /// evaluated from the angles: for use outside the step).
+    /// Kinematics of bond `b` from the current grain state (as the step
+    /// computes them, with the grains' rotations).
     pub fn kinematics_of(&self, b: usize, g: &Grains) -> BondKinematics {
-        let (mut a, mut c) = self.ends(b, g);
-        a.rotation = Rotation::from_angle(a.angle);
-        c.rotation = Rotation::from_angle(c.angle);
+        let (a, c) = self.ends(b, g);
         bond_kinematics(&a, &c, self.reference_distance[b])
     }
 }

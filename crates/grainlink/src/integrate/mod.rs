@@ -27,8 +27,9 @@ pub fn kick_drift(g: &mut Grains, dt: f64, gravity: Vec2, moved: &mut [[f32; 2]]
                 v[l] += f[l] * (h * im[k]);
                 w[l] += t[l] * h * inverse_inertia(rotates[k], m, radius[k]);
                 x[l] += v[l] * dt;
-                a[l] += w[l] * dt;
-                r[l] = Rotation::from_angle(a[l]);
+                let turn = w[l] * dt;
+                a[l] += turn;
+                r[l] = r[l].turned(turn);
                 f[l] = gravity * m;
                 t[l] = 0.0;
                 let step = v[l] * dt;

@@ -162,6 +162,13 @@ impl Grains {
         self.material.reserve_exact(n);
     }
 
+    /// Sets grain `k`'s angle θ (rad) and, with it, its rotation (cos θ,
+    /// sin θ): the two must agree (the step carries both).
+    pub fn set_angle(&mut self, k: usize, theta: Angular) {
+        self.angle[k] = theta;
+        self.rotation[k] = Rotation::from_angle(theta);
+    }
+
     /// Mass of grain `k` (kg), from its material and radius (MODEL.md §1).
     #[inline]
     pub fn mass(&self, k: usize) -> f64 {
