@@ -93,10 +93,10 @@ def table(rows: list[dict]) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10_000, 100_000])
-    ap.add_argument("--steps", type=int, default=1000)
-    ap.add_argument("--codes", nargs="+", default=["grainlink", "lammps", "yade", "esys"])
-    ap.add_argument("--repeat", type=int, default=3, help="runs of each case; the table keeps the median (this machine's timings vary by ±15%%)")
+    ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10_000, 100_000], help="about how many discs (square lattices)")
+    ap.add_argument("--steps", type=int, default=1000, help="timed steps of every code")
+    ap.add_argument("--codes", nargs="+", default=["grainlink", "lammps", "yade", "esys"], help="codes to run (grainlink on 1 and 2 threads)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each case; the table keeps the median (timings on a VM vary by 15-30%%)")
     ap.add_argument("--repeat-large", type=int, default=1, help="runs of each case from 100 000 discs (the peers take minutes there)")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "compare.json")
     ap.add_argument("--render", action="store_true", help="only print the table of the results already in --out")
