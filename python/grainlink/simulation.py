@@ -234,8 +234,12 @@ class Simulation:
         self._engine.set_grain_velocity(int(grain_id), float(velocity[0]), float(velocity[1]), float(angular_velocity))
 
     # -- bonds ---------------------------------------------------------------
+    # Every per-bond array is in increasing bond id (the engine may store
+    # bonds in another order, for locality); per-grain arrays are in the
+    # sample's order.
     @property
     def bond_ids(self) -> np.ndarray:
+        """(M,) bond ids, increasing: the order of every per-bond array."""
         return self._engine.bond_ids()
 
     @property
@@ -249,7 +253,7 @@ class Simulation:
 
     @property
     def bond_loads(self) -> np.ndarray:
-        """(M, 3) f_n (N, > 0 traction), f_t (N), M_γ (N·m) at the last step; 0 once broken."""
+        """(M, 3) f_n (N, > 0 traction), f_t (N), M_γ (N·m) now (computed from the state); 0 once broken."""
         return self._engine.bond_loads()
 
     @property
