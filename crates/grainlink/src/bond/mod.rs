@@ -76,9 +76,18 @@ pub struct BondEnd {
 
 impl BondEnd {
     /// The end of a bond on grain slot `k`, with the grain's cached rotation.
+    ///
+    /// # Safety
+    /// `k` is below the length of every slice of `g`.
     #[inline(always)]
-    pub fn on(g: &Grains, k: usize, axis: Vec2) -> Self {
-        BondEnd { centre: g.position[k], radius: g.radius[k], angle: g.angle[k], rotation: g.rotation[k], axis }
+    pub unsafe fn at(g: Poses<'_>, k: usize, axis: Vec2) -> Self {
+        BondEnd {
+            centre: *g.position.get_unchecked(k),
+            radius: *g.radius.get_unchecked(k),
+            angle: *g.angle.get_unchecked(k),
+            rotation: *g.rotation.get_unchecked(k),
+            axis,
+        }
     }
 }
 
@@ -278,15 +287,23 @@ pub fn bond_ends(g: &Grains, i: usize, j: usize, reference_distance: f64) -> (Bo
 /// grains, whose arrays all have one item per grain.)
 #[inline(always)]
 pub unsafe fn bond_ends_unchecked(g: Poses<'_>, i: usize, j: usize, reference_distance: f64) -> (BondEnd, BondEnd) {
-    let end = |k: usize, axis: Vec2| BondEnd {
-        centre: *g.position.get_unchecked(k),
-        radius: *g.radius.get_unchecked(k),
-        angle: *g.angle.get_unchecked(k),
-        rotation: *g.rotation.get_unchecked(k),
-        axis,
-    };
     let axis = reference_axis(*g.reference_position.get_unchecked(i), *g.reference_position.get_unchecked(j), reference_distance);
-    (end(i, axis), end(j, -axis))
+    (BondEnd::at(g, i, axis), BondEnd::at(g, j, -axis))
+}
+
+/// d0 = |C_iC_j| of the bond of id `id` between grain slots i and j, refused
+/// when the grains overlap by more than half the sum of their radii.
+fn checked_reference_distance(grains: &Grains, i: usize, j: usize, id: u64) -> Result<f64> {
+    let d0 = (grains.position[j] - grains.position[i]).norm();
+    let sum_r = grains.radius[i] + grains.radius[j];
+    if !(d0 > 0.5 * sum_r) {
+        return Err(Error::invalid(
+            format!("reference distance of bond id {id} (grains {} and {})", grains.id[i], grains.id[j]),
+            format!("{d0:e} m"),
+            format!("more than half the sum of radii {sum_r:e} m: the grains overlap beyond sense"),
+        ));
+    }
+    Ok(d0)
 }
 
 impl Bonds {
@@ -335,17 +352,7 @@ impl Bonds {
         let n = rows.len();
         let mut reference_distance = Vec::with_capacity(n);
         for &(i, j, id) in &rows {
-            let (i, j) = (i as usize, j as usize);
-            let d0 = (grains.position[j] - grains.position[i]).norm();
-            let sum_r = grains.radius[i] + grains.radius[j];
-            if !(d0 > 0.5 * sum_r) {
-                return Err(Error::invalid(
-                    format!("reference distance of bond id {id} (grains {} and {})", grains.id[i], grains.id[j]),
-                    format!("{d0:e} m"),
-                    format!("more than half the sum of radii {:e} m: the grains overlap beyond sense", sum_r),
-                ));
-            }
-            reference_distance.push(d0);
+            reference_distance.push(checked_reference_distance(grains, i as usize, j as usize, id)?);
         }
         Ok(Bonds {
             id: rows.iter().map(|r| r.2).collect(),
@@ -375,12 +382,7 @@ impl Bonds {
             if k > 0 && (i[k - 1], j[k - 1]) >= (i[k], j[k]) {
                 return Err(Error::invalid(format!("bond {k}"), format!("({a}, {b}) after ({}, {})", i[k - 1], j[k - 1]), "pairs sorted, each once"));
             }
-            let d0 = (grains.position[b] - grains.position[a]).norm();
-            let sum_r = grains.radius[a] + grains.radius[b];
-            if !(d0 > 0.5 * sum_r) {
-                return Err(Error::invalid(format!("reference distance of bond {k}"), format!("{d0:e} m"), format!("more than half the sum of radii {sum_r:e} m")));
-            }
-            reference_distance.push(d0);
+            reference_distance.push(checked_reference_distance(grains, a, b, k as u64)?);
         }
         Ok(Bonds {
             id: (0..m as u64).collect(),

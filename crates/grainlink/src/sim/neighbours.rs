@@ -1,7 +1,8 @@
 //! Verlet lists with a skin: the candidate grain pairs (within R_i + R_j +
 //! skin, not held by an intact bond) and the candidate grain–platen pairs
 //! (within R + skin), rebuilt only when a grain or a platen has moved by
-//! more than half the skin since the build, or a bond broke. The contacts
+//! more than 0.45 of the skin since the build (half, less a margin for the
+//! f32 sums), or a bond broke. The contacts
 //! found each step are the candidates that touch, so results do not depend
 //! on the skin or on when the lists were rebuilt.
 
