@@ -40,6 +40,13 @@ def _main(
     """grainlink: bonded granular media by the discrete element method."""
 
 
+class InstructionSetName(str, Enum):
+    auto = "auto"
+    baseline = "baseline"
+    avx2 = "avx2"
+    avx512 = "avx512"
+
+
 def _fail(e: Exception) -> None:
     typer.echo(f"grainlink: error: {e}", err=True)
     raise typer.Exit(code=2)
@@ -258,6 +265,9 @@ def bench(
     steps: int = typer.Option(2000, "--steps", help="Timed steps."),
     threads: int = typer.Option(1, "--threads", help="Threads."),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object only."),
+    instruction_set: InstructionSetName = typer.Option(
+        "auto", "--instruction-set", help="Vector instructions of the bond loop: auto (the widest the processor has), baseline, avx2, avx512. Same bits on each."
+    ),
 ) -> None:
     """Throughput: compress a bonded lattice between platens, contact
     detection live, and report particle-steps per second, peak memory and a
@@ -270,14 +280,17 @@ def bench(
     for name, v, low in (("--discs", discs, 4), ("--steps", steps, 1), ("--threads", threads, 1)):
         if v < low:
             _fail(InputError(f"invalid {name}: got {v}, expected at least {low}"))
-    report = json.loads(_core.bench_lattice(discs, steps, threads))
+    try:
+        report = json.loads(_core.bench_lattice(discs, steps, threads, instruction_set.value))
+    except InputError as e:
+        _fail(e)
     report["peak_rss_bytes"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     if json_out:
         typer.echo(json.dumps(report))
     else:
         typer.echo(f"{report['discs']} discs, {report['bonds']} bonds, {report['steps']} steps on {threads} thread(s): "
                    f"{report['wall_s']:.3f} s, {report['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s, "
-                   f"peak RSS {report['peak_rss_bytes'] / 2**20:.0f} MiB, digest {report['state_digest']}")
+                   f"peak RSS {report['peak_rss_bytes'] / 2**20:.0f} MiB, {report['instruction_set']}, digest {report['state_digest']}")
 
 
 class Study(str, Enum):

@@ -353,10 +353,19 @@ fn evaluate_criterion<'py>(py: Python<'py>, criterion_json: &str, loads: PyReado
     Ok(Array2::from_shape_vec((l.nrows(), 5), flat).expect("shape").into_pyarray(py))
 }
 
-/// Runs the lattice throughput benchmark (see `grainlink bench`); returns its report as JSON.
+/// Runs the lattice throughput benchmark (see `grainlink bench`); returns its
+/// report as JSON. `instruction_set`: "auto" (the widest), "baseline", "avx2" or "avx512".
 #[pyfunction]
-fn bench_lattice(py: Python<'_>, discs: usize, steps: u64, threads: usize) -> PyResult<String> {
-    let r = py.detach(|| grainlink::bench::lattice_benchmark(discs, steps, threads)).map_err(to_py)?;
+#[pyo3(signature = (discs, steps, threads, instruction_set = "auto"))]
+fn bench_lattice(py: Python<'_>, discs: usize, steps: u64, threads: usize, instruction_set: &str) -> PyResult<String> {
+    let isa = match instruction_set {
+        "auto" => None,
+        name => Some(
+            serde_json::from_value(serde_json::Value::String(name.to_string()))
+                .map_err(|_| InputError::new_err(format!("invalid --instruction-set: got {name:?}, expected auto, baseline, avx2 or avx512")))?,
+        ),
+    };
+    let r = py.detach(|| grainlink::bench::lattice_benchmark(discs, steps, threads, isa)).map_err(to_py)?;
     Ok(serde_json::to_string(&r).expect("report serialises"))
 }
 

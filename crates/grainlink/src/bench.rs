@@ -8,7 +8,7 @@ use crate::bond::Bonds;
 use crate::generate::{hexagonal_lattice_grains, hexagonal_lattice_pairs};
 use crate::state::Grains;
 use crate::math::Vec2;
-use crate::sim::Simulation;
+use crate::sim::{InstructionSet, Simulation};
 use crate::Result;
 use serde::Serialize;
 use std::time::Instant;
@@ -20,6 +20,8 @@ pub struct BenchReport {
     pub bonds: usize,
     pub steps: u64,
     pub threads: usize,
+    /// The vector instructions of the bond loop.
+    pub instruction_set: InstructionSet,
     /// The time step (s).
     pub dt_s: f64,
     /// Building the sample and the engine (s).
@@ -56,8 +58,9 @@ pub fn state_digest(sim: &Simulation) -> String {
 
 /// Compresses a square-ish bonded lattice of about `discs` discs of the
 /// paper's size between two platens (upper one at 0.05 m/s, local damping
-/// 0.7) for `steps` steps after 10 warm-up steps.
-pub fn lattice_benchmark(discs: usize, steps: u64, threads: usize) -> Result<BenchReport> {
+/// 0.7) for `steps` steps after 10 warm-up steps. The bond loop runs with
+/// the widest vector instructions the processor has, or `isa`.
+pub fn lattice_benchmark(discs: usize, steps: u64, threads: usize, isa: Option<InstructionSet>) -> Result<BenchReport> {
     let side = ((discs as f64).sqrt().round() as usize).max(2);
     let r = 0.004;
     let t0 = Instant::now();
@@ -74,6 +77,9 @@ pub fn lattice_benchmark(discs: usize, steps: u64, threads: usize) -> Result<Ben
         PlatenSpec { point: Vec2::new(0.0, top), normal: Vec2::new(0.0, -1.0), velocity: Vec2::new(0.0, -0.05), material: 0, control: Default::default() },
     ];
     let mut sim = Simulation::from_parts(config, grains, bonds, &platens, threads)?;
+    if let Some(isa) = isa {
+        sim.set_instruction_set(isa)?;
+    }
     sim.run(10)?;
     let setup_s = t0.elapsed().as_secs_f64();
     let t = Instant::now();
@@ -85,6 +91,7 @@ pub fn lattice_benchmark(discs: usize, steps: u64, threads: usize) -> Result<Ben
         bonds: sim.bonds.len(),
         steps,
         threads,
+        instruction_set: sim.instruction_set(),
         dt_s: sim.dt,
         setup_s,
         wall_s,

@@ -18,6 +18,11 @@ use crate::par::CHUNK;
 pub(crate) struct BondChunks {
     /// Outgoing bonds, in bond order (so grouped by the chunk of i).
     pub outgoing: Vec<u32>,
+    /// Their grain slots and reference distances (copies of the bonds', read
+    /// in order by the outgoing pass).
+    pub out_i: Vec<u32>,
+    pub out_j: Vec<u32>,
+    pub out_d0: Vec<f64>,
     /// Their loads, once evaluated this step.
     pub load: Vec<PairLoad>,
     /// outgoing[out_start[c]..out_start[c+1]] have i in chunk c.
@@ -64,6 +69,13 @@ impl BondChunks {
             self.incoming[cursor[c] as usize] = e as u32;
             cursor[c] += 1;
         }
+        let at = |b: &u32| *b as usize;
+        self.out_i.clear();
+        self.out_i.extend(self.outgoing.iter().map(|b| bonds.i[at(b)]));
+        self.out_j.clear();
+        self.out_j.extend(self.outgoing.iter().map(|b| bonds.j[at(b)]));
+        self.out_d0.clear();
+        self.out_d0.extend(self.outgoing.iter().map(|b| bonds.reference_distance[at(b)]));
         self.load.clear();
         self.load.resize(self.outgoing.len(), PairLoad::default());
         self.grains = n;

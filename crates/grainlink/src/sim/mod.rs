@@ -4,6 +4,7 @@
 //! the Verlet lists in `neighbours.rs`, the spatial sort in `sort.rs`, the
 //! energy and the checks in `inspect.rs`.
 
+mod bond_block;
 mod bond_chunks;
 mod inspect;
 mod neighbours;
@@ -22,6 +23,7 @@ use crate::rupture::{CriterionKind, RuptureCriterion};
 use crate::state::{GrainSpec, Grains};
 use neighbours::Neighbours;
 
+pub use bond_block::InstructionSet;
 pub use inspect::{critical_time_step, in_order};
 
 /// Grains from which the loops go parallel (4 chunks: below, rayon's
@@ -70,6 +72,8 @@ pub struct Simulation {
     pub(crate) input_slot: Vec<u32>,
     pool: Option<rayon::ThreadPool>,
     threads: usize,
+    /// The vector instructions of the bond loop (the widest available).
+    isa: InstructionSet,
 }
 
 impl Simulation {
@@ -154,6 +158,22 @@ impl Simulation {
             CriterionKind::SeparateThresholds(k) => self.run_with(b, c, &k, n),
             CriterionKind::MohrCoulomb(k) => self.run_with(b, c, &k, n),
         }
+    }
+
+    /// The vector instructions the bond loop runs with.
+    pub fn instruction_set(&self) -> InstructionSet {
+        self.isa
+    }
+
+    /// Runs the bond loop with these vector instructions (the results are
+    /// the same bits on each; for tests and benchmarks). Refused when the
+    /// processor does not have them.
+    pub fn set_instruction_set(&mut self, isa: InstructionSet) -> Result<()> {
+        if !isa.available() {
+            return Err(Error::invalid("instruction_set", format!("{isa:?}"), "an instruction set this processor has"));
+        }
+        self.isa = isa;
+        Ok(())
     }
 
     /// Whether the loops go parallel: more than one thread and enough grains
@@ -288,6 +308,7 @@ impl Simulation {
             input_slot: Vec::new(),
             pool,
             threads,
+            isa: InstructionSet::detect(),
         })
     }
 }

@@ -4,8 +4,9 @@
 //! bits do not depend on the number of threads.
 
 use super::Simulation;
+use super::bond_block::{Block, BondSource, Lanes, LANES};
 use super::bond_chunks::Disjoint;
-use crate::bond::{bond_ends_unchecked, bond_kinematics, bond_pair_load, BondLaw, BondLoads, BondMemory, PairLoad, Poses};
+use crate::bond::{BondLaw, BondLoads, PairLoad, Poses};
 use crate::boundary::{platen_contact_kinematics, platen_grain_load};
 use crate::contact::{contact_pair_load, grain_contact_kinematics, ContactLaw};
 use crate::events::BondBroken;
@@ -15,49 +16,6 @@ use crate::par::{reduce, Partial, CHUNK};
 use crate::rupture::RuptureCriterion;
 use crate::math::disc_mass;
 use crate::state::{inverse_inertia, Grains};
-
-/// One bond's loads on its grains (Eqs. 1, 4 and §3), the energy its law
-/// dissipated, and whether the law fails.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn evaluate_bond<B: BondLaw, K: RuptureCriterion>(law: &B, criterion: &K, g: Poses<'_>, i: u32, j: u32, d0: f64, memory: &mut BondMemory) -> (PairLoad, f64, bool) {
-    debug_assert!((i as usize) < g.position.len() && (j as usize) < g.position.len());
-    // SAFETY: bond slots are below the number of grains (an invariant of Bonds, checked when they are built).
-    let (a, c) = unsafe { bond_ends_unchecked(g, i as usize, j as usize, d0) };
-    let kin = bond_kinematics(&a, &c, d0);
-    let (loads, dissipated) = law.loads(&kin, memory, criterion);
-    let fails = law.fails(memory, criterion.zeta(&criterion.terms(&loads)));
-    (bond_pair_load(&kin, &loads, a.centre, c.centre), dissipated, fails)
-}
-
-/// What the bond passes read and write of the bonds and grains.
-struct BondView<'a> {
-    bi: &'a [u32],
-    bj: &'a [u32],
-    d0: &'a [f64],
-    poses: Poses<'a>,
-    fails: &'a Disjoint<bool>,
-    memory: &'a Disjoint<BondMemory>,
-}
-
-impl BondView<'_> {
-    /// Bond `b`'s loads; its damage energy and failure go into the partials.
-    ///
-    /// # Safety
-    /// No other task touches bond `b` during the pass.
-    #[inline(always)]
-    unsafe fn evaluate<B: BondLaw, K: RuptureCriterion>(&self, law: &B, criterion: &K, b: usize, p: &mut Partial) -> PairLoad {
-        let mut none = BondMemory::default();
-        let m = if B::DAMAGES { self.memory.get(b) } else { &mut none };
-        let (load, d, f) = evaluate_bond(law, criterion, self.poses, self.bi[b], self.bj[b], self.d0[b], m);
-        p.a += d;
-        if f {
-            *self.fails.get(b) = true;
-            p.b += 1.0;
-        }
-        load
-    }
-}
 
 impl Simulation {
     /// The first half kick and the drift (MODEL.md §6); the loads are reset to
@@ -183,22 +141,25 @@ impl Simulation {
         let bonds = &mut self.bonds;
         let (bi, bj, d0, intact) = (&bonds.i, &bonds.j, &bonds.reference_distance, &bonds.intact);
         let (fails, memory) = (Disjoint::new(&mut bonds.fails), Disjoint::new(&mut bonds.memory));
-        let view = BondView { bi, bj, d0, poses, fails: &fails, memory: &memory };
+        let source = BondSource { poses, fails: &fails, memory: &memory };
+        let isa = self.isa;
         // Each task evaluates bonds with its own copies of the law and the
         // criterion: locals the compiler keeps in registers (it cannot see
         // that the flags written through `Disjoint` do not alias a shared
         // copy, and would reload them and redo 1/strength for every bond).
-        // SAFETY (both passes below): each bond is evaluated by one task of one pass only.
-        let bond = |law: &B, criterion: &K, b: usize, p: &mut Partial| unsafe { view.evaluate(law, criterion, b, p) };
-        // Outgoing bonds.
+        // SAFETY (both passes below): each bond is evaluated for its loads by one task of one pass only.
+        // Outgoing bonds, by blocks (the loads of broken ones are not used).
         let ch = &mut self.chunks;
-        let outgoing = &ch.outgoing;
+        let (outgoing, out_i, out_j, out_d0) = (&ch.outgoing, &ch.out_i, &ch.out_j, &ch.out_d0);
         crate::for_chunks!(par, self.partial, [ch.load], |o: usize, load: &mut [PairLoad]| {
             let (law, criterion, mut p) = (*law, *criterion, Partial::default());
-            for (l, slot) in load.iter_mut().enumerate() {
-                let b = outgoing[o + l] as usize;
-                if intact[b] {
-                    *slot = bond(&law, &criterion, b, &mut p);
+            let mut block = Block::default();
+            for (s0, slots) in load.chunks_mut(LANES).enumerate() {
+                let (e0, e1) = (o + s0 * LANES, o + s0 * LANES + slots.len());
+                let lanes = Lanes { bi: &out_i[e0..e1], bj: &out_j[e0..e1], d0: &out_d0[e0..e1], bond: |l| outgoing[e0 + l] as usize };
+                unsafe { block.evaluate(&source, lanes, |b| intact[b], &law, &criterion, isa, &mut p) };
+                for (l, slot) in slots.iter_mut().enumerate() {
+                    *slot = block.load(l);
                 }
             }
             p
@@ -224,33 +185,34 @@ impl Simulation {
                         t[j] += q.torque_j;
                     }
                 }
-                // This chunk's bonds, by blocks: the loads of the internal
-                // ones first (independent, so the square roots and divisions
-                // of many bonds overlap), then everything added in bond order.
-                const BLOCK: usize = 64;
-                let mut block = [PairLoad::default(); BLOCK];
+                // This chunk's bonds, by blocks of LANES: all evaluated
+                // together (vector lanes; the results of the broken ones and
+                // of the outgoing ones, already known, are not used), then
+                // added in bond order.
+                let mut block = Block::default();
                 let mut e = out_start[c] as usize;
                 let (b_start, b_end) = (first_bond[o] as usize, first_bond[end] as usize);
-                for b0 in (b_start..b_end).step_by(BLOCK) {
-                    let b1 = b_end.min(b0 + BLOCK);
+                let internal = |b: usize| (bj[b] as usize) < end;
+                for b0 in (b_start..b_end).step_by(LANES) {
+                    let b1 = b_end.min(b0 + LANES);
+                    let lanes = Lanes { bi: &bi[b0..b1], bj: &bj[b0..b1], d0: &d0[b0..b1], bond: |l| b0 + l };
+                    unsafe { block.evaluate(&source, lanes, |b| intact[b] && internal(b), &law, &criterion, isa, &mut p) };
                     for b in b0..b1 {
-                        if intact[b] && (bj[b] as usize) < end {
-                            block[b - b0] = bond(&law, &criterion, b, &mut p);
-                        }
-                    }
-                    for b in b0..b1 {
-                        let (i, internal) = (bi[b] as usize - o, (bj[b] as usize) < end);
-                        let q = if internal { &block[b - b0] } else { &load[e] };
-                        if intact[b] {
-                            f[i] += q.force_i;
-                            t[i] += q.torque_i;
-                            if internal {
-                                let j = bj[b] as usize - o;
+                        let i = bi[b] as usize - o;
+                        if internal(b) {
+                            if intact[b] {
+                                let (q, j) = (block.load(b - b0), bj[b] as usize - o);
+                                f[i] += q.force_i;
+                                t[i] += q.torque_i;
                                 f[j] -= q.force_i;
                                 t[j] += q.torque_j;
                             }
-                        }
-                        if !internal {
+                        } else {
+                            if intact[b] {
+                                let q = &load[e];
+                                f[i] += q.force_i;
+                                t[i] += q.torque_i;
+                            }
                             e += 1;
                         }
                     }

@@ -1,0 +1,214 @@
+//! Bonds evaluated by blocks of lanes, so that the compiler turns the
+//! kinematics, the law and the criterion into vector instructions.
+//!
+//! A block gathers up to `LANES` bonds' inputs, one array per field (the
+//! gathers are scalar loads); one loop over the lanes then calls the same
+//! functions as every other place (Eq. 1 `bond_kinematics`, the law, the
+//! criterion, `bond_pair_load`), with no branch the compiler cannot turn
+//! into a select, so it runs 2, 4 or 8 bonds per instruction. The loop is
+//! compiled once for the baseline x86-64 and once each for AVX2 and AVX-512,
+//! and the widest the processor has is chosen at run time ([`InstructionSet`]).
+//! Vector lanes do each lane's operations in IEEE order, with no fused
+//! multiply-add (Rust never contracts `a * b + c`), and their square roots
+//! and divisions are correctly rounded as the scalar ones: the bits are the
+//! same on every instruction set (a test).
+
+use super::bond_chunks::Disjoint;
+use crate::bond::{bond_ends_unchecked, bond_kinematics, bond_pair_load, BondLaw, BondMemory, PairLoad, Poses};
+use crate::math::Vec2;
+use crate::par::Partial;
+use crate::rupture::RuptureCriterion;
+use serde::{Deserialize, Serialize};
+
+/// Bonds per block: the block's arrays (≈ 14 KB) stay in the L1 cache.
+pub(super) const LANES: usize = 64;
+
+/// The vector instructions the bond loop is compiled for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InstructionSet {
+    /// The baseline of the target (SSE2 on x86-64: 2 lanes of f64).
+    Baseline,
+    /// AVX2: 4 lanes of f64.
+    Avx2,
+    /// AVX-512: 8 lanes of f64.
+    Avx512,
+}
+
+impl InstructionSet {
+    /// The widest this processor runs.
+    pub fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx512f") {
+                return InstructionSet::Avx512;
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                return InstructionSet::Avx2;
+            }
+        }
+        InstructionSet::Baseline
+    }
+
+    /// Whether this processor runs it.
+    pub fn available(self) -> bool {
+        match self {
+            InstructionSet::Baseline => true,
+            #[cfg(target_arch = "x86_64")]
+            InstructionSet::Avx2 => std::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            InstructionSet::Avx512 => std::is_x86_feature_detected!("avx512f"),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+}
+
+/// The outputs of up to `LANES` bonds and their laws' memory.
+pub(super) struct Block {
+    /// The laws' memory (in and out; only for laws with damage).
+    memory: [BondMemory; LANES],
+    out: Outputs,
+}
+
+/// What the lanes compute: the pair loads, the energy dissipated, whether the law fails.
+struct Outputs {
+    fx: [f64; LANES],
+    fy: [f64; LANES],
+    ti: [f64; LANES],
+    tj: [f64; LANES],
+    dissipated: [f64; LANES],
+    fails: [bool; LANES],
+}
+
+impl Default for Block {
+    fn default() -> Self {
+        let z = [0.0; LANES];
+        Block { memory: [BondMemory::default(); LANES], out: Outputs { fx: z, fy: z, ti: z, tj: z, dissipated: z, fails: [false; LANES] } }
+    }
+}
+
+/// What blocks read and write of the bonds and grains.
+pub(super) struct BondSource<'a> {
+    pub poses: Poses<'a>,
+    pub fails: &'a Disjoint<bool>,
+    pub memory: &'a Disjoint<BondMemory>,
+}
+
+/// A run of up to `LANES` bonds: lane l is bond `bond(l)`, between grain
+/// slots bi[l] and bj[l] at reference distance d0[l] (slices of the bond
+/// arrays, or of the table of outgoing bonds).
+pub(super) struct Lanes<'a, F: Fn(usize) -> usize> {
+    pub bi: &'a [u32],
+    pub bj: &'a [u32],
+    pub d0: &'a [f64],
+    pub bond: F,
+}
+
+impl Block {
+    /// The pair load of lane `l`, once evaluated.
+    #[inline(always)]
+    pub fn load(&self, l: usize) -> PairLoad {
+        let o = &self.out;
+        PairLoad { force_i: Vec2::new(o.fx[l], o.fy[l]), torque_i: o.ti[l], torque_j: o.tj[l] }
+    }
+
+    /// Evaluates every lane of `r`; the memory, failure and dissipation of
+    /// the lanes whose bond `counts` go back to their bonds and into `p`
+    /// (the results of the others are not used: broken bonds, or bonds
+    /// another pass evaluates).
+    ///
+    /// # Safety
+    /// The lanes' bonds exist, and no other task touches the counted ones during the pass.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub unsafe fn evaluate<B: BondLaw, K: RuptureCriterion, F: Fn(usize) -> usize>(&mut self, s: &BondSource<'_>, r: Lanes<'_, F>, counts: impl Fn(usize) -> bool, law: &B, criterion: &K, isa: InstructionSet, p: &mut Partial) {
+        let n = r.bi.len();
+        assert!(n <= LANES && r.bj.len() == n && r.d0.len() == n);
+        if B::DAMAGES {
+            for l in 0..n {
+                self.memory[l] = *s.memory.get((r.bond)(l));
+            }
+        }
+        let any = evaluate(&mut self.out, r.bi, r.bj, r.d0, &mut self.memory, s.poses, law, criterion, isa);
+        if B::DAMAGES || any {
+            for l in 0..n {
+                let b = (r.bond)(l);
+                if !counts(b) {
+                    continue;
+                }
+                if B::DAMAGES {
+                    *s.memory.get(b) = self.memory[l];
+                    p.a += self.out.dissipated[l];
+                }
+                if self.out.fails[l] {
+                    *s.fails.get(b) = true;
+                    p.b += 1.0;
+                }
+            }
+        }
+    }
+}
+
+/// `lanes` with the instruction set given, which the processor must have
+/// ([`InstructionSet::available`]). Returns whether any lane fails.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn evaluate<B: BondLaw, K: RuptureCriterion>(out: &mut Outputs, bi: &[u32], bj: &[u32], d0: &[f64], memory: &mut [BondMemory; LANES], g: Poses<'_>, law: &B, criterion: &K, isa: InstructionSet) -> bool {
+    match isa {
+        // SAFETY: the caller chose an instruction set the processor has.
+        #[cfg(target_arch = "x86_64")]
+        InstructionSet::Avx512 => unsafe { lanes_avx512(out, bi, bj, d0, memory, g, law, criterion) },
+        #[cfg(target_arch = "x86_64")]
+        InstructionSet::Avx2 => unsafe { lanes_avx2(out, bi, bj, d0, memory, g, law, criterion) },
+        _ => lanes(out, bi, bj, d0, memory, g, law, criterion),
+    }
+}
+
+/// The loop over the lanes: one bond per lane (grain slots bi[l], bj[l],
+/// reference distance d0[l]), straight-line code (Eqs. 1, 4 and §3; the
+/// law's memory and dissipation; whether it fails). Returns whether any
+/// lane fails.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn lanes<B: BondLaw, K: RuptureCriterion>(out: &mut Outputs, bi: &[u32], bj: &[u32], d0: &[f64], memory: &mut [BondMemory; LANES], g: Poses<'_>, law: &B, criterion: &K) -> bool {
+    let n = bi.len().min(LANES);
+    let (bi, bj, d0) = (&bi[..n], &bj[..n], &d0[..n]);
+    let (n_grains, mut any) = (g.position.len(), false);
+    assert!(g.radius.len() == n_grains && g.angle.len() == n_grains && g.rotation.len() == n_grains && g.reference_position.len() == n_grains);
+    for l in 0..n {
+        let (i, j) = (bi[l] as usize, bj[l] as usize);
+        debug_assert!(i < n_grains && j < n_grains);
+        // SAFETY: bond slots are below the number of grains (an invariant of Bonds, checked when they are built).
+        let (a, c) = unsafe { bond_ends_unchecked(g, i, j, d0[l]) };
+        let kin = bond_kinematics(&a, &c, d0[l]);
+        let (loads, dissipated) = law.loads(&kin, &mut memory[l], criterion);
+        let fails = law.fails(&memory[l], criterion.zeta(&criterion.terms(&loads)));
+        let q = bond_pair_load(&kin, &loads, a.centre, c.centre);
+        (out.fx[l], out.fy[l], out.ti[l], out.tj[l], out.dissipated[l], out.fails[l]) = (q.force_i.x, q.force_i.y, q.torque_i, q.torque_j, dissipated, fails);
+        any |= fails;
+    }
+    any
+}
+
+/// `lanes` compiled for AVX2.
+///
+/// # Safety
+/// The processor has AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn lanes_avx2<B: BondLaw, K: RuptureCriterion>(out: &mut Outputs, bi: &[u32], bj: &[u32], d0: &[f64], memory: &mut [BondMemory; LANES], g: Poses<'_>, law: &B, criterion: &K) -> bool {
+    lanes(out, bi, bj, d0, memory, g, law, criterion)
+}
+
+/// `lanes` compiled for AVX-512.
+///
+/// # Safety
+/// The processor has AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn lanes_avx512<B: BondLaw, K: RuptureCriterion>(out: &mut Outputs, bi: &[u32], bj: &[u32], d0: &[f64], memory: &mut [BondMemory; LANES], g: Poses<'_>, law: &B, criterion: &K) -> bool {
+    lanes(out, bi, bj, d0, memory, g, law, criterion)
+}
