@@ -22,6 +22,7 @@ pub mod par;
 pub mod restart;
 pub mod rupture;
 pub mod sim;
+pub mod simd;
 pub mod state;
 
 pub use bond::{BondLawKind, BondSpec, LinearElasticBrittle, LinearSoftening};

@@ -68,6 +68,9 @@ impl Vec2 {
     }
 }
 
+/// The largest turn per step (rad) that `Rotation::turned` makes by its series.
+pub const SERIES_TURN: f64 = 1e-2;
+
 /// An orientation as its cosine and sine, to turn body-frame vectors without
 /// evaluating trigonometric functions per bond. A grain's is carried from
 /// step to step by `turned` (no `sin`/`cos` per grain either): it stays
@@ -86,23 +89,35 @@ impl Rotation {
         Rotation { cos, sin }
     }
     /// This rotation turned further by the angle `d` (rad): composed with
-    /// (cos d, sin d), the two by their series for |d| ≤ 1e-2 (the first
-    /// term left out is below 2e-16 d), by `sin_cos` beyond; then scaled back
-    /// to unit length by one Newton step for 1/|r|.
+    /// (cos d, sin d), the two by their series for |d| ≤ `SERIES_TURN`
+    /// (`turned_by_series`), by `sin_cos` beyond; then scaled back to unit
+    /// length by one Newton step for 1/|r|.
     #[inline]
     pub fn turned(self, d: Angular) -> Self {
-        let (s, c) = if d.abs() <= 1e-2 {
-            // Multiplications by the reciprocals (a division each would cost more than the rest).
-            const S3: f64 = 1.0 / 6.0;
-            const S5: f64 = 1.0 / 20.0;
-            const C2: f64 = 0.5;
-            const C4: f64 = 1.0 / 12.0;
-            const C6: f64 = 1.0 / 30.0;
-            let d2 = d * d;
-            (d * (1.0 - d2 * S3 * (1.0 - d2 * S5)), 1.0 - d2 * C2 * (1.0 - d2 * C4 * (1.0 - d2 * C6)))
+        if d.abs() <= SERIES_TURN {
+            self.turned_by_series(d)
         } else {
-            d.sin_cos()
-        };
+            let (s, c) = d.sin_cos();
+            self.composed(s, c)
+        }
+    }
+    /// `turned` for |d| ≤ `SERIES_TURN`: sin d and cos d by their series
+    /// (the first term left out is below 2e-16 d). Straight-line code, for
+    /// vector loops.
+    #[inline(always)]
+    pub fn turned_by_series(self, d: Angular) -> Self {
+        // Multiplications by the reciprocals (a division each would cost more than the rest).
+        const S3: f64 = 1.0 / 6.0;
+        const S5: f64 = 1.0 / 20.0;
+        const C2: f64 = 0.5;
+        const C4: f64 = 1.0 / 12.0;
+        const C6: f64 = 1.0 / 30.0;
+        let d2 = d * d;
+        self.composed(d * (1.0 - d2 * S3 * (1.0 - d2 * S5)), 1.0 - d2 * C2 * (1.0 - d2 * C4 * (1.0 - d2 * C6)))
+    }
+    /// Composed with the turn (cos d, sin d) = (c, s), then one Newton step towards unit length.
+    #[inline(always)]
+    fn composed(self, s: f64, c: f64) -> Self {
         let (cos, sin) = (self.cos * c - self.sin * s, self.sin * c + self.cos * s);
         let k = 1.5 - 0.5 * (cos * cos + sin * sin);
         Rotation { cos: cos * k, sin: sin * k }

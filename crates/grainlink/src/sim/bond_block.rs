@@ -18,51 +18,10 @@ use crate::bond::{bond_ends_unchecked, bond_kinematics, bond_pair_load, BondLaw,
 use crate::math::Vec2;
 use crate::par::Partial;
 use crate::rupture::RuptureCriterion;
-use serde::{Deserialize, Serialize};
+use crate::simd::{self, InstructionSet};
 
 /// Bonds per block: the block's arrays (≈ 14 KB) stay in the L1 cache.
 pub(super) const LANES: usize = 64;
-
-/// The vector instructions the bond loop is compiled for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum InstructionSet {
-    /// The baseline of the target (SSE2 on x86-64: 2 lanes of f64).
-    Baseline,
-    /// AVX2: 4 lanes of f64.
-    Avx2,
-    /// AVX-512: 8 lanes of f64.
-    Avx512,
-}
-
-impl InstructionSet {
-    /// The widest this processor runs.
-    pub fn detect() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::is_x86_feature_detected!("avx512f") {
-                return InstructionSet::Avx512;
-            }
-            if std::is_x86_feature_detected!("avx2") {
-                return InstructionSet::Avx2;
-            }
-        }
-        InstructionSet::Baseline
-    }
-
-    /// Whether this processor runs it.
-    pub fn available(self) -> bool {
-        match self {
-            InstructionSet::Baseline => true,
-            #[cfg(target_arch = "x86_64")]
-            InstructionSet::Avx2 => std::is_x86_feature_detected!("avx2"),
-            #[cfg(target_arch = "x86_64")]
-            InstructionSet::Avx512 => std::is_x86_feature_detected!("avx512f"),
-            #[cfg(not(target_arch = "x86_64"))]
-            _ => false,
-        }
-    }
-}
 
 /// The outputs of up to `LANES` bonds and their laws' memory.
 pub(super) struct Block {
@@ -150,19 +109,11 @@ impl Block {
     }
 }
 
-/// `lanes` with the instruction set given, which the processor must have
-/// ([`InstructionSet::available`]). Returns whether any lane fails.
+/// `lanes` compiled for `isa`. Returns whether any lane fails.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn evaluate<B: BondLaw, K: RuptureCriterion>(out: &mut Outputs, bi: &[u32], bj: &[u32], d0: &[f64], memory: &mut [BondMemory; LANES], g: Poses<'_>, law: &B, criterion: &K, isa: InstructionSet) -> bool {
-    match isa {
-        // SAFETY: the caller chose an instruction set the processor has.
-        #[cfg(target_arch = "x86_64")]
-        InstructionSet::Avx512 => unsafe { lanes_avx512(out, bi, bj, d0, memory, g, law, criterion) },
-        #[cfg(target_arch = "x86_64")]
-        InstructionSet::Avx2 => unsafe { lanes_avx2(out, bi, bj, d0, memory, g, law, criterion) },
-        _ => lanes(out, bi, bj, d0, memory, g, law, criterion),
-    }
+    simd::run(isa, #[inline(always)] || lanes(out, bi, bj, d0, memory, g, law, criterion))
 }
 
 /// The loop over the lanes: one bond per lane (grain slots bi[l], bj[l],
@@ -189,26 +140,4 @@ fn lanes<B: BondLaw, K: RuptureCriterion>(out: &mut Outputs, bi: &[u32], bj: &[u
         any |= fails;
     }
     any
-}
-
-/// `lanes` compiled for AVX2.
-///
-/// # Safety
-/// The processor has AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn lanes_avx2<B: BondLaw, K: RuptureCriterion>(out: &mut Outputs, bi: &[u32], bj: &[u32], d0: &[f64], memory: &mut [BondMemory; LANES], g: Poses<'_>, law: &B, criterion: &K) -> bool {
-    lanes(out, bi, bj, d0, memory, g, law, criterion)
-}
-
-/// `lanes` compiled for AVX-512.
-///
-/// # Safety
-/// The processor has AVX-512F.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn lanes_avx512<B: BondLaw, K: RuptureCriterion>(out: &mut Outputs, bi: &[u32], bj: &[u32], d0: &[f64], memory: &mut [BondMemory; LANES], g: Poses<'_>, law: &B, criterion: &K) -> bool {
-    lanes(out, bi, bj, d0, memory, g, law, criterion)
 }

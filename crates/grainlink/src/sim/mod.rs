@@ -23,7 +23,7 @@ use crate::rupture::{CriterionKind, RuptureCriterion};
 use crate::state::{GrainSpec, Grains};
 use neighbours::Neighbours;
 
-pub use bond_block::InstructionSet;
+pub use crate::simd::InstructionSet;
 pub use inspect::{critical_time_step, in_order};
 
 /// Grains from which the loops go parallel (4 chunks: below, rayon's

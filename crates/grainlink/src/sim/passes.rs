@@ -10,12 +10,11 @@ use crate::bond::{BondLaw, BondLoads, PairLoad, Poses};
 use crate::boundary::{platen_contact_kinematics, platen_grain_load};
 use crate::contact::{contact_pair_load, grain_contact_kinematics, ContactLaw};
 use crate::events::BondBroken;
-use crate::integrate::{half_kick_damping_work, kick_drift, local_damping};
+use crate::integrate::{damp_and_kick, kick_drift, Masses};
 use crate::math::Vec2;
 use crate::par::{reduce, Partial, CHUNK};
 use crate::rupture::RuptureCriterion;
-use crate::math::disc_mass;
-use crate::state::{inverse_inertia, Grains};
+use crate::state::Grains;
 
 impl Simulation {
     /// The first half kick and the drift (MODEL.md §6); the loads are reset to
@@ -27,7 +26,7 @@ impl Simulation {
         let nb = &mut self.neighbours;
         nb.moved.resize(self.grains.len(), [0.0; 2]);
         nb.steps += 1;
-        kick_drift(&mut self.grains, self.dt, gravity, &mut nb.moved, &mut self.partial, par)
+        kick_drift(&mut self.grains, self.dt, gravity, &mut nb.moved, &mut self.partial, par, self.isa)
     }
 
     /// Sets every grain's load to its weight (before the first evaluation).
@@ -132,7 +131,7 @@ impl Simulation {
     /// kick goes to the ledger, over the next step's first kick (the same
     /// loads) to `pending_damping`.
     pub(super) fn bond_pass<B: BondLaw + Copy, K: RuptureCriterion + Copy>(&mut self, law: &B, criterion: &K, kick: bool) {
-        let (par, alpha, dt, h) = (self.parallel(), self.config.local_damping, self.dt, 0.5 * self.dt);
+        let (par, alpha, dt) = (self.parallel(), self.config.local_damping, self.dt);
         if self.chunks.grains != self.grains.len() {
             self.chunks.build(&self.bonds, self.grains.len());
         }
@@ -166,8 +165,8 @@ impl Simulation {
         });
         let first = reduce(&self.partial);
         // One task per chunk of grains.
-        let (im, rotates, first_bond) = (&g.inv_mass, &g.rotates, &self.first_bond);
-        let (radius, material, density, length) = (&g.radius, &g.material, &g.density, g.length);
+        let first_bond = &self.first_bond;
+        let masses = Masses { inv_mass: &g.inv_mass, rotates: &g.rotates, radius: &g.radius, material: &g.material, density: &g.density, length: g.length };
         let (load, out_start, incoming, in_start) = (&ch.load, &ch.out_start, &ch.incoming, &ch.in_start);
         crate::for_chunks!(
             par,
@@ -218,27 +217,9 @@ impl Simulation {
                     }
                 }
                 // The grains' loads are complete: damping, second half kick.
-                for l in 0..f.len() {
-                    let k = o + l;
-                    let (mut fk, mut tk, vk, wk) = (f[l], t[l], v[l], w[l]);
-                    let ii = inverse_inertia(rotates[k], disc_mass(density[material[k] as usize], radius[k], length), radius[k]);
-                    if alpha > 0.0 {
-                        let (d, dw) = local_damping(alpha, fk, tk, vk, wk, im[k], ii);
-                        fk -= d;
-                        tk -= dw;
-                        let (v1, w1) = if kick { (vk + fk * (h * im[k]), wk + tk * h * ii) } else { (vk, wk) };
-                        if kick {
-                            p.c += half_kick_damping_work(dt, d, dw, vk, wk, v1, w1);
-                        }
-                        p.d += half_kick_damping_work(dt, d, dw, v1, w1, v1 + fk * (h * im[k]), w1 + tk * h * ii);
-                    }
-                    f[l] = fk;
-                    t[l] = tk;
-                    if kick {
-                        v[l] = vk + fk * (h * im[k]);
-                        w[l] = wk + tk * h * ii;
-                    }
-                }
+                let mut work = [[0.0; 2]; CHUNK];
+                let (now, next) = damp_and_kick(&masses, o, f, t, v, w, alpha, dt, kick, isa, &mut work);
+                (p.c, p.d) = (p.c + now, p.d + next);
                 p
             }
         );
