@@ -76,16 +76,24 @@ def test_help_and_version():
     assert r.returncode == 0 and r.stdout.startswith("grainlink ")
 
 
-def test_bench_prints_one_json_object_and_its_digest_does_not_depend_on_threads():
+def test_bench_prints_one_json_object_and_its_digest_depends_neither_on_threads_nor_on_vector_instructions():
     import json as _json
 
     runs = []
-    for threads in (1, 2):
-        r = grainlink("bench", "--discs", "1200", "--steps", "300", "--threads", str(threads), "--json")
+    for threads, isa in ((1, "auto"), (2, "auto"), (1, "baseline")):
+        r = grainlink("bench", "--discs", "5000", "--steps", "100", "--threads", str(threads), "--instruction-set", isa, "--json")
         assert r.returncode == 0, r.stderr
         runs.append(_json.loads(r.stdout))
-    for key in ("discs", "bonds", "steps", "threads", "wall_s", "particle_steps_per_s", "peak_rss_bytes", "state_digest"):
+    for key in ("discs", "bonds", "steps", "threads", "instruction_set", "wall_s", "particle_steps_per_s", "peak_rss_bytes", "state_digest"):
         assert key in runs[0]
-    assert runs[0]["discs"] == 1225 and runs[0]["steps"] == 300
-    # 1 225 discs: every loop is split on 2 threads (chunks of 1 024), and the bits are the same.
-    assert runs[0]["state_digest"] == runs[1]["state_digest"]
+    assert runs[0]["discs"] == 5041 and runs[0]["steps"] == 100
+    assert runs[2]["instruction_set"] == "baseline" and runs[0]["instruction_set"] in ("baseline", "avx2", "avx512")
+    # 5 041 discs: above 4 096 every loop is split on 2 threads (chunks of 1 024 grains);
+    # the bits are the same on 1 and 2 threads and in the baseline's scalar-width lanes.
+    assert runs[0]["state_digest"] == runs[1]["state_digest"] == runs[2]["state_digest"]
+
+
+def test_bench_refuses_an_unknown_instruction_set():
+    r = grainlink("bench", "--discs", "100", "--steps", "5", "--instruction-set", "avx9")
+    assert r.returncode == 2
+    assert "instruction-set" in r.stderr
