@@ -53,7 +53,7 @@ impl Engine {
     }
     /// Per-bond values in the order of bond ids (stable whatever the engine's storage order).
     fn bond_values<T: Copy>(&self, v: &[T]) -> Vec<T> {
-        in_order(v, Some(&self.sim.bond_slots_by_id()))
+        in_order(v, Some(self.sim.bond_slots_by_id()))
     }
 }
 

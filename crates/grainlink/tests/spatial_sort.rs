@@ -55,8 +55,13 @@ fn sorting_changes_neither_ids_nor_results() {
     // fragments fly and collide, any change of rounding — the same run with
     // its grains given in reverse order, unsorted, too — grows ~10× per 100
     // steps: the dynamics is chaotic, so only this early window is compared.)
+    let ids_by_slot_order = |s: &Simulation| -> Vec<u64> { s.bond_slots_by_id().iter().map(|&k| s.bonds.id[k as usize]).collect() };
+    let before = ids_by_slot_order(&sorted); // kept by the engine until the next sort
     plain.run(600).unwrap();
     sorted.run(600).unwrap();
+    // The bonds were renumbered by the sorts: the order by id is asked again, not the one kept.
+    assert_eq!(ids_by_slot_order(&sorted), before);
+    assert!(before.windows(2).all(|w| w[0] < w[1]), "bond slots in increasing id order");
     // Bonds keep their ids and grains; the same bonds broke.
     let pairs = |s: &Simulation| -> BTreeSet<(u64, u64, u64)> {
         (0..s.bonds.len()).map(|k| (s.bonds.id[k], s.grains.id[s.bonds.i[k] as usize].min(s.grains.id[s.bonds.j[k] as usize]), s.grains.id[s.bonds.i[k] as usize].max(s.grains.id[s.bonds.j[k] as usize]))).collect()

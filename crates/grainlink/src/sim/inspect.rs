@@ -154,11 +154,14 @@ impl Simulation {
     }
 
     /// The storage slot of each bond in the order of bond ids (an order
-    /// spatial sorting does not change). O(M log M).
-    pub fn bond_slots_by_id(&self) -> Vec<u32> {
-        let mut s: Vec<u32> = (0..self.bonds.len() as u32).collect();
-        s.sort_unstable_by_key(|&k| self.bonds.id[k as usize]);
-        s
+    /// spatial sorting does not change). Sorted (O(M log M)) on the first
+    /// call after a spatial sort, kept until the next.
+    pub fn bond_slots_by_id(&self) -> &[u32] {
+        self.bond_slots_by_id.get_or_init(|| {
+            let mut s: Vec<u32> = (0..self.bonds.len() as u32).collect();
+            s.sort_unstable_by_key(|&k| self.bonds.id[k as usize]);
+            s
+        })
     }
 }
 

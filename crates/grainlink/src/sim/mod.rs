@@ -70,6 +70,8 @@ pub struct Simulation {
     /// Slot of each grain in the order they were given (empty until the
     /// first spatial sort: then the identity no longer holds).
     pub(crate) input_slot: Vec<u32>,
+    /// `bond_slots_by_id`, once asked for (emptied by a spatial sort).
+    bond_slots_by_id: std::sync::OnceLock<Vec<u32>>,
     pool: Option<rayon::ThreadPool>,
     threads: usize,
     /// The vector instructions of the bond loop (the widest available).
@@ -306,6 +308,7 @@ impl Simulation {
             any_fails: false,
             loads_ready: false,
             input_slot: Vec::new(),
+            bond_slots_by_id: Default::default(),
             pool,
             threads,
             isa: InstructionSet::detect(),

@@ -54,6 +54,7 @@ impl Simulation {
     /// every table that refers to slots; the Verlet lists are rebuilt at the
     /// next step.
     pub(crate) fn spatial_sort(&mut self) {
+        self.bond_slots_by_id = Default::default(); // bonds are renumbered below
         let g = &self.grains;
         let n = g.len();
         let (mut lo_x, mut lo_y) = (f64::INFINITY, f64::INFINITY);
