@@ -138,12 +138,18 @@ def _all_files_valid(folder: Path) -> None:
 
 def test_ctrl_c_stops_cleanly_and_the_run_can_go_on(tmp_path):
     p = _long_scenario(tmp_path)
-    proc = subprocess.Popen([sys.executable, "-m", "grainlink.cli", "run", str(p), "--out", str(tmp_path / "out"), "--quiet"],
+    # -X faulthandler: if the run does not stop, SIGABRT makes it print where it is.
+    proc = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "grainlink.cli", "run", str(p), "--out", str(tmp_path / "out"), "--quiet"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     _wait_for_the_run(tmp_path / "out", proc)
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    try:
+        _, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGABRT)
+        _, err = proc.communicate(timeout=30)
+        pytest.fail(f"the run did not stop within 60 s of SIGINT; its stacks at SIGABRT:\n{err[-8000:]}")
     assert proc.returncode == 130, err
     assert "interrupted" in err and "--restart" in err
     _all_files_valid(tmp_path / "out")
