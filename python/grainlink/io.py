@@ -25,8 +25,11 @@ def _umask() -> int:
 def _interrupts_deferred():
     """Holds Ctrl-C (SIGINT) back until the block ends, then raises
     KeyboardInterrupt: a write is never cut between its temporary file and
-    its rename. Only in the main thread (where Python handles signals)."""
-    if threading.current_thread() is not threading.main_thread():
+    its rename. Only in the main thread (where Python handles signals), and
+    only while Ctrl-C raises KeyboardInterrupt: a process that ignores SIGINT
+    (a job started in the background by a shell inherits SIG_IGN) keeps
+    ignoring it during writes too."""
+    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
         yield
         return
     caught: list[int] = []

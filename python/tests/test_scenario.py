@@ -113,6 +113,10 @@ def _long_scenario(tmp_path) -> Path:
     return p
 
 
+def _sigint_at_default() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _wait_for_the_run(out: Path, proc, timeout: float = 60.0) -> None:
     """Until the run loop has started (its manifest exists), so a signal
     lands in the run, not in the interpreter's start-up."""
@@ -138,9 +142,12 @@ def _all_files_valid(folder: Path) -> None:
 
 def test_ctrl_c_stops_cleanly_and_the_run_can_go_on(tmp_path):
     p = _long_scenario(tmp_path)
-    # -X faulthandler: if the run does not stop, SIGABRT makes it print where it is.
+    # As from a terminal: SIGINT at its default in the child, whatever this
+    # process inherited (a shell's background job, CI's for instance, ignores
+    # SIGINT and its children inherit that). -X faulthandler: if the run does
+    # not stop, SIGABRT makes it print where it is.
     proc = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "grainlink.cli", "run", str(p), "--out", str(tmp_path / "out"), "--quiet"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_sigint_at_default)
     _wait_for_the_run(tmp_path / "out", proc)
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
@@ -162,6 +169,28 @@ def test_ctrl_c_stops_cleanly_and_the_run_can_go_on(tmp_path):
     r = cli("run", p2, "--restart", tmp_path / "out" / "state.json", "--out", tmp_path / "more", "--quiet")
     assert r.returncode == 0, r.stderr
     assert gl.Results(tmp_path / "more").manifest["steps"] == m["steps"] + 500
+
+
+def test_a_run_that_ignores_sigint_keeps_ignoring_it_even_while_it_writes(tmp_path):
+    # A background job inherits SIGINT ignored: grainlink must not catch it
+    # during its atomic writes (it once did, so Ctrl-C stopped such a run only
+    # when it landed in a write). Expected: still running after five SIGINTs
+    # over 1.5 s (flushes every 0.2 s), no temporary file left.
+    p = _long_scenario(tmp_path)
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "grainlink.cli", "run", str(p), "--out", str(out), "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    try:
+        _wait_for_the_run(out, proc)
+        for _ in range(5):
+            proc.send_signal(signal.SIGINT)
+            time.sleep(0.3)
+        assert proc.poll() is None, f"the run stopped (exit {proc.returncode}) on a SIGINT it ignores"
+    finally:
+        proc.kill()
+        proc.wait()
+    _all_files_valid(out)
 
 
 def test_a_run_killed_at_any_moment_leaves_valid_files(tmp_path):
