@@ -1,17 +1,17 @@
 //! Bonds evaluated by blocks of lanes, so that the compiler turns the
 //! kinematics, the law and the criterion into vector instructions.
 //!
-//! A block gathers up to `LANES` bonds' inputs, one array per field (the
-//! gathers are scalar loads); one loop over the lanes then calls the same
-//! functions as every other place (Eq. 1 `bond_kinematics`, the law, the
-//! criterion, `bond_pair_load`), with no branch the compiler cannot turn
-//! into a select, so it runs 2, 4 or 8 bonds per instruction. The loop is
-//! compiled once for the baseline x86-64 and once each for AVX2 and AVX-512,
-//! and the widest the processor has is chosen at run time ([`InstructionSet`]).
-//! Vector lanes do each lane's operations in IEEE order, with no fused
-//! multiply-add (Rust never contracts `a * b + c`), and their square roots
-//! and divisions are correctly rounded as the scalar ones: the bits are the
-//! same on every instruction set (a test).
+//! A run of up to `LANES` bonds (their slots and d0 read in place from the
+//! bond arrays, or from the table of chunk-crossing bonds) goes through one
+//! loop over the lanes that calls the same functions as every other place
+//! (Eq. 1 `bond_kinematics`, the law, the criterion, `bond_pair_load`),
+//! with no branch the compiler cannot turn into a select: it reads the
+//! grains' data by vector gathers and runs 2, 4 or 8 bonds per instruction.
+//! The loop is compiled for the baseline x86-64, AVX2 and AVX-512 by
+//! `simd::run`, the widest the processor has chosen at run time
+//! ([`InstructionSet`]); the bits are the same on each (see `simd.rs`,
+//! tests/instruction_sets.rs). The block keeps the lanes' outputs until
+//! they are added to the grains in bond order.
 
 use super::bond_chunks::Disjoint;
 use crate::bond::{bond_ends_unchecked, bond_kinematics, bond_pair_load, BondLaw, BondMemory, PairLoad, Poses};
@@ -20,7 +20,7 @@ use crate::par::Partial;
 use crate::rupture::RuptureCriterion;
 use crate::simd::{self, InstructionSet};
 
-/// Bonds per block: the block's arrays (≈ 14 KB) stay in the L1 cache.
+/// Bonds per block: the block's arrays (≈ 4.5 KB) stay in the L1 cache.
 pub(super) const LANES: usize = 64;
 
 /// The outputs of up to `LANES` bonds and their laws' memory.
