@@ -3,10 +3,10 @@
 //!
 //! A driven degree of freedom (1/m = 0 or 1/I = 0) keeps its prescribed velocity.
 
-use crate::math::{disc_mass, Rotation, Vec2, SERIES_TURN};
+use crate::math::{Rotation, Vec2, SERIES_TURN};
 use crate::simd::{self, InstructionSet};
 use crate::par::{reduce, Partial};
-use crate::state::{inverse_inertia, Grains};
+use crate::state::{inverse_inertia, Grains, Masses};
 
 /// Half kick then drift of velocity Verlet (MODEL.md §6), in one pass over
 /// the grains: v += (dt/2) F/m, ω += (dt/2) T/I; x += dt v, θ += dt ω; the
@@ -70,39 +70,6 @@ fn kick_drift_lanes(v: &mut [Vec2], w: &mut [f64], x: &mut [Vec2], a: &mut [f64]
         max_bits = max_bits.max((s[l][0] as f64 * s[l][0] as f64 + s[l][1] as f64 * s[l][1] as f64).to_bits());
     }
     (max_bits, large)
-}
-
-/// What a grain's mass and inertia are computed from (slices of `Grains`).
-pub struct Masses<'a> {
-    pub inv_mass: &'a [f64],
-    pub rotates: &'a [bool],
-    pub radius: &'a [f64],
-    pub material: &'a [u16],
-    pub density: &'a [f64],
-    pub length: f64,
-}
-
-impl Masses<'_> {
-    /// The grains of slots o..o+n.
-    #[inline(always)]
-    pub fn range(&self, o: usize, n: usize) -> Masses<'_> {
-        assert!(!self.density.is_empty(), "grains without materials");
-        let r = o..o + n;
-        Masses { inv_mass: &self.inv_mass[r.clone()], rotates: &self.rotates[r.clone()], radius: &self.radius[r.clone()], material: &self.material[r], density: self.density, length: self.length }
-    }
-    /// m of grain k (kg).
-    #[inline(always)]
-    pub fn mass(&self, k: usize) -> f64 {
-        // Material indices are checked when the grains are built; the `min`
-        // (not a bounds check that could panic) keeps the loop straight.
-        let material = (self.material[k] as usize).min(self.density.len() - 1);
-        disc_mass(self.density[material], self.radius[k], self.length)
-    }
-    /// 1/I of grain k, 0 when its rotation is driven (1/(kg·m²)).
-    #[inline(always)]
-    pub fn inverse_inertia(&self, k: usize) -> f64 {
-        inverse_inertia(self.rotates[k], self.mass(k), self.radius[k])
-    }
 }
 
 /// The end of a load evaluation for the grains of slots o..o+n (`f`, `t`,

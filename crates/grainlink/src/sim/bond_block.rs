@@ -89,7 +89,8 @@ impl Block {
                 self.memory[l] = *s.memory.get((r.bond)(l));
             }
         }
-        let any = evaluate(&mut self.out, r.bi, r.bj, r.d0, &mut self.memory, s.poses, law, criterion, isa);
+        let (out, memory, g) = (&mut self.out, &mut self.memory, s.poses);
+        let any = simd::run(isa, #[inline(always)] || lanes(out, r.bi, r.bj, r.d0, memory, g, law, criterion));
         if B::DAMAGES || any {
             for l in 0..n {
                 let b = (r.bond)(l);
@@ -107,13 +108,6 @@ impl Block {
             }
         }
     }
-}
-
-/// `lanes` compiled for `isa`. Returns whether any lane fails.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn evaluate<B: BondLaw, K: RuptureCriterion>(out: &mut Outputs, bi: &[u32], bj: &[u32], d0: &[f64], memory: &mut [BondMemory; LANES], g: Poses<'_>, law: &B, criterion: &K, isa: InstructionSet) -> bool {
-    simd::run(isa, #[inline(always)] || lanes(out, bi, bj, d0, memory, g, law, criterion))
 }
 
 /// The loop over the lanes: one bond per lane (grain slots bi[l], bj[l],

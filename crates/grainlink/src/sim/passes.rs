@@ -10,11 +10,11 @@ use crate::bond::{BondLaw, BondLoads, PairLoad, Poses};
 use crate::boundary::{platen_contact_kinematics, platen_grain_load};
 use crate::contact::{contact_pair_load, grain_contact_kinematics, ContactLaw};
 use crate::events::BondBroken;
-use crate::integrate::{damp_and_kick, kick_drift, Masses};
+use crate::integrate::{damp_and_kick, kick_drift};
 use crate::math::Vec2;
 use crate::par::{reduce, Partial, CHUNK};
 use crate::rupture::RuptureCriterion;
-use crate::state::Grains;
+use crate::state::{Grains, Masses};
 
 impl Simulation {
     /// The first half kick and the drift (MODEL.md §6); the loads are reset to
@@ -146,7 +146,9 @@ impl Simulation {
         // criterion: locals the compiler keeps in registers (it cannot see
         // that the flags written through `Disjoint` do not alias a shared
         // copy, and would reload them and redo 1/strength for every bond).
-        // SAFETY (both passes below): each bond is evaluated for its loads by one task of one pass only.
+        // SAFETY (both passes below): a bond's memory and failure flag are
+        // touched, in each pass, only by the task its lanes belong to (the
+        // outgoing pass's slice of the table, or the chunk of its grain i).
         // Outgoing bonds, by blocks (the loads of broken ones are not used).
         let ch = &mut self.chunks;
         let (outgoing, out_i, out_j, out_d0) = (&ch.outgoing, &ch.out_i, &ch.out_j, &ch.out_d0);

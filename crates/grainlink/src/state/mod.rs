@@ -15,6 +15,41 @@ pub fn inverse_inertia(rotates: bool, mass: f64, radius: f64) -> f64 {
     }
 }
 
+/// What a grain's mass and inertia are computed from (slices of `Grains`;
+/// `Grains::masses`, or built field by field beside mutable borrows of the
+/// other arrays).
+pub struct Masses<'a> {
+    pub inv_mass: &'a [f64],
+    pub rotates: &'a [bool],
+    pub radius: &'a [f64],
+    pub material: &'a [u16],
+    pub density: &'a [f64],
+    pub length: f64,
+}
+
+impl Masses<'_> {
+    /// The grains of slots o..o+n.
+    #[inline(always)]
+    pub fn range(&self, o: usize, n: usize) -> Masses<'_> {
+        assert!(!self.density.is_empty(), "grains without materials");
+        let r = o..o + n;
+        Masses { inv_mass: &self.inv_mass[r.clone()], rotates: &self.rotates[r.clone()], radius: &self.radius[r.clone()], material: &self.material[r], density: self.density, length: self.length }
+    }
+    /// m of grain k (kg).
+    #[inline(always)]
+    pub fn mass(&self, k: usize) -> f64 {
+        // Material indices are checked when the grains are built; the `min`
+        // (not a bounds check that could panic) keeps the loop straight.
+        let material = (self.material[k] as usize).min(self.density.len() - 1);
+        disc_mass(self.density[material], self.radius[k], self.length)
+    }
+    /// 1/I of grain k, 0 when its rotation is driven (1/(kg·m²)).
+    #[inline(always)]
+    pub fn inverse_inertia(&self, k: usize) -> f64 {
+        inverse_inertia(self.rotates[k], self.mass(k), self.radius[k])
+    }
+}
+
 /// What the user gives to create one grain.
 #[derive(Clone, Debug)]
 pub struct GrainSpec {
@@ -169,10 +204,15 @@ impl Grains {
         self.rotation[k] = Rotation::from_angle(theta);
     }
 
+    /// What masses and inertias are computed from.
+    pub fn masses(&self) -> Masses<'_> {
+        Masses { inv_mass: &self.inv_mass, rotates: &self.rotates, radius: &self.radius, material: &self.material, density: &self.density, length: self.length }
+    }
+
     /// Mass of grain `k` (kg), from its material and radius (MODEL.md §1).
     #[inline]
     pub fn mass(&self, k: usize) -> f64 {
-        disc_mass(self.density[self.material[k] as usize], self.radius[k], self.length)
+        self.masses().mass(k)
     }
 
     /// Moment of inertia of grain `k` about its centre (kg·m²).
@@ -181,11 +221,6 @@ impl Grains {
         disc_inertia(self.mass(k), self.radius[k])
     }
 
-    /// 1/I of grain `k`, 0 when its rotation is driven (1/(kg·m²)).
-    #[inline]
-    pub fn inv_inertia(&self, k: usize) -> f64 {
-        inverse_inertia(self.rotates[k], self.mass(k), self.radius[k])
-    }
     pub fn is_empty(&self) -> bool {
         self.id.is_empty()
     }
