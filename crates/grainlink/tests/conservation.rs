@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use grainlink::{BondSpec, Config, GrainSpec, Simulation, Vec2};
+use grainlink::{BondLawKind, BondSpec, Config, GrainSpec, LinearSoftening, Simulation, Vec2};
 
 #[test]
 fn momentum_and_angular_momentum_are_kept_to_round_off() {
@@ -36,6 +36,38 @@ fn momentum_and_angular_momentum_are_kept_to_round_off() {
     assert!((p1 - p0).norm() < 1e-12 * pscale, "Δp = {:?}", p1 - p0);
     let lscale = pscale * 0.05;
     assert!((l1 - l0).abs() < 1e-12 * lscale, "ΔL = {}", l1 - l0);
+}
+
+#[test]
+fn a_damaging_law_keeps_momentum_across_the_chunks_the_step_cuts_the_grains_into() {
+    // 3 600 grains, sorted in space, cut into four chunks of 1 024 slots: a
+    // bond across two chunks has its loads computed twice, in the outgoing
+    // pass (for grain j) and with its chunk's other bonds (for grain i), and
+    // the two must be the same bits, damage included (a softening law called
+    // again on the memory it updated gives the same loads), or the pair
+    // loads would not be opposite (MODEL.md §3) and momentum would drift by
+    // ~ΔD × 1e3 N × dt per step. Random velocities (±15 m/s) damage bonds
+    // everywhere; no external load, damping off.
+    let (mut g, b) = hex_patch(60, 60);
+    let mut seed = 5u64;
+    for s in g.iter_mut() {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let u = (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5;
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let w = (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5;
+        (s.velocity, s.angular_velocity) = (Vec2::new(30.0 * u, 30.0 * w), 400.0 * (u - w));
+    }
+    let config = Config { bond_law: BondLawKind::LinearSoftening(LinearSoftening::default()), ..Config::default() };
+    let mut sim = Simulation::new(config, &g, &b, &[], 1).unwrap();
+    let (p0, l0) = (sim.grains.momentum(), sim.grains.angular_momentum());
+    sim.run(1_500).unwrap();
+    let damaged = sim.bonds.memory.iter().zip(&sim.bonds.intact).filter(|(m, &ok)| ok && m.damage > 0.0).count();
+    assert!(damaged > 1_000 && !sim.events.is_empty(), "{damaged} bonds damaged and intact, {} broken", sim.events.len());
+    let (p1, l1) = (sim.grains.momentum(), sim.grains.angular_momentum());
+    // Scales: Σm × the largest speed, and that times the sample's size (0.5 m).
+    let pscale = (0..sim.grains.len()).map(|k| sim.grains.mass(k)).sum::<f64>() * 15.0;
+    assert!((p1 - p0).norm() < 1e-12 * pscale, "Δp = {:?}, scale {pscale:e}", p1 - p0);
+    assert!((l1 - l0).abs() < 1e-12 * pscale * 0.5, "ΔL = {:e}", l1 - l0);
 }
 
 /// d_n of the bond between the two grains of a free doublet.

@@ -169,7 +169,7 @@ impl Simulation {
         // One task per chunk of grains.
         let first_bond = &self.first_bond;
         let masses = Masses { inv_mass: &g.inv_mass, rotates: &g.rotates, radius: &g.radius, material: &g.material, density: &g.density, length: g.length };
-        let (load, out_start, incoming, in_start) = (&ch.load, &ch.out_start, &ch.incoming, &ch.in_start);
+        let (load, incoming, in_start) = (&ch.load, &ch.incoming, &ch.in_start);
         crate::for_chunks!(
             par,
             self.partial,
@@ -187,49 +187,31 @@ impl Simulation {
                     }
                 }
                 // This chunk's bonds, by blocks of LANES: all evaluated
-                // together (vector lanes; the results of the broken ones and
-                // of the outgoing ones, already known, are not used), then
-                // added in bond order. Bonds are sorted by i and no bond of
-                // a run of equal i has it as j (j > i): grain i's sum is
-                // kept in registers over its run, the same additions in the
-                // same order as in memory.
+                // together (vector lanes; the results of the broken ones are
+                // not used), then added in bond order. A chunk-crossing bond
+                // is evaluated here too, for its grain i: the outgoing pass
+                // gave the same loads (the same function of the same state;
+                // a law with damage gives the same loads again on the memory
+                // that pass updated), and its j side was added by j's task.
                 let mut block = Block::default();
-                let mut e = out_start[c] as usize;
                 let (b_start, b_end) = (first_bond[o] as usize, first_bond[end] as usize);
-                let internal = |b: usize| (bj[b] as usize) < end;
-                let (mut gi, mut fi, mut ti) = (usize::MAX, Vec2::ZERO, 0.0);
+                let n = f.len();
                 for b0 in (b_start..b_end).step_by(LANES) {
                     let b1 = b_end.min(b0 + LANES);
                     let lanes = Lanes { bi: &bi[b0..b1], bj: &bj[b0..b1], d0: &d0[b0..b1], bond: |l| b0 + l };
-                    unsafe { block.evaluate(&source, lanes, |b| intact[b] && internal(b), &law, &criterion, isa, &mut p) };
-                    for b in b0..b1 {
-                        let i = bi[b] as usize - o;
-                        if i != gi {
-                            if gi != usize::MAX {
-                                (f[gi], t[gi]) = (fi, ti);
-                            }
-                            (gi, fi, ti) = (i, f[i], t[i]);
-                        }
-                        if internal(b) {
-                            if intact[b] {
-                                let (q, j) = (block.load(b - b0), bj[b] as usize - o);
-                                fi += q.force_i;
-                                ti += q.torque_i;
+                    unsafe { block.evaluate(&source, lanes, |b| intact[b] && (bj[b] as usize) < end, &law, &criterion, isa, &mut p) };
+                    let (li, lj, ok) = (&bi[b0..b1], &bj[b0..b1], &intact[b0..b1]);
+                    for l in 0..ok.len() {
+                        if ok[l] {
+                            let (q, i, j) = (block.load(l), li[l] as usize - o, lj[l] as usize - o);
+                            f[i] += q.force_i;
+                            t[i] += q.torque_i;
+                            if j < n {
                                 f[j] -= q.force_i;
                                 t[j] += q.torque_j;
                             }
-                        } else {
-                            if intact[b] {
-                                let q = &load[e];
-                                fi += q.force_i;
-                                ti += q.torque_i;
-                            }
-                            e += 1;
                         }
                     }
-                }
-                if gi != usize::MAX {
-                    (f[gi], t[gi]) = (fi, ti);
                 }
                 // The grains' loads are complete: damping, second half kick.
                 let mut work = [[0.0; 2]; CHUNK];
