@@ -32,8 +32,7 @@ pub(super) struct Block {
 
 /// What the lanes compute: the pair loads, the energy dissipated, whether the law fails.
 struct Outputs {
-    fx: [f64; LANES],
-    fy: [f64; LANES],
+    force: [Vec2; LANES],
     ti: [f64; LANES],
     tj: [f64; LANES],
     dissipated: [f64; LANES],
@@ -43,7 +42,7 @@ struct Outputs {
 impl Default for Block {
     fn default() -> Self {
         let z = [0.0; LANES];
-        Block { memory: [BondMemory::default(); LANES], out: Outputs { fx: z, fy: z, ti: z, tj: z, dissipated: z, fails: [false; LANES] } }
+        Block { memory: [BondMemory::default(); LANES], out: Outputs { force: [Vec2::ZERO; LANES], ti: z, tj: z, dissipated: z, fails: [false; LANES] } }
     }
 }
 
@@ -69,7 +68,7 @@ impl Block {
     #[inline(always)]
     pub fn load(&self, l: usize) -> PairLoad {
         let o = &self.out;
-        PairLoad { force_i: Vec2::new(o.fx[l], o.fy[l]), torque_i: o.ti[l], torque_j: o.tj[l] }
+        PairLoad { force_i: o.force[l], torque_i: o.ti[l], torque_j: o.tj[l] }
     }
 
     /// Evaluates every lane of `r`; the memory, failure and dissipation of
@@ -130,7 +129,7 @@ fn lanes<B: BondLaw, K: RuptureCriterion>(out: &mut Outputs, bi: &[u32], bj: &[u
         let (loads, dissipated) = law.loads(&kin, &mut memory[l], criterion);
         let fails = law.fails(&memory[l], criterion.zeta(&criterion.terms(&loads)));
         let q = bond_pair_load(&kin, &loads, a.centre, c.centre);
-        (out.fx[l], out.fy[l], out.ti[l], out.tj[l], out.dissipated[l], out.fails[l]) = (q.force_i.x, q.force_i.y, q.torque_i, q.torque_j, dissipated, fails);
+        (out.force[l], out.ti[l], out.tj[l], out.dissipated[l], out.fails[l]) = (q.force_i, q.torque_i, q.torque_j, dissipated, fails);
         any |= fails;
     }
     any

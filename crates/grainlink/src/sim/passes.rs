@@ -196,6 +196,7 @@ impl Simulation {
                 let mut block = Block::default();
                 let (b_start, b_end) = (first_bond[o] as usize, first_bond[end] as usize);
                 let n = f.len();
+                let t = &mut t[..n];
                 for b0 in (b_start..b_end).step_by(LANES) {
                     let b1 = b_end.min(b0 + LANES);
                     let lanes = Lanes { bi: &bi[b0..b1], bj: &bj[b0..b1], d0: &d0[b0..b1], bond: |l| b0 + l };
@@ -204,8 +205,12 @@ impl Simulation {
                     for l in 0..ok.len() {
                         if ok[l] {
                             let (q, i, j) = (block.load(l), li[l] as usize - o, lj[l] as usize - o);
-                            f[i] += q.force_i;
-                            t[i] += q.torque_i;
+                            debug_assert!(i < n);
+                            // SAFETY: the chunk's bonds have grain i in the chunk (bonds sorted by i, first_bond).
+                            unsafe {
+                                *f.get_unchecked_mut(i) += q.force_i;
+                                *t.get_unchecked_mut(i) += q.torque_i;
+                            }
                             if j < n {
                                 f[j] -= q.force_i;
                                 t[j] += q.torque_j;
