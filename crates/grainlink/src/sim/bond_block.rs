@@ -80,7 +80,7 @@ impl Block {
     /// The lanes' bonds exist, and no other task touches the counted ones during the pass.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub unsafe fn evaluate<B: BondLaw, K: RuptureCriterion, F: Fn(usize) -> usize>(&mut self, s: &BondSource<'_>, r: Lanes<'_, F>, counts: impl Fn(usize) -> bool, law: &B, criterion: &K, isa: InstructionSet, p: &mut Partial) {
+    pub unsafe fn evaluate<B: BondLaw + Copy, K: RuptureCriterion + Copy, F: Fn(usize) -> usize>(&mut self, s: &BondSource<'_>, r: Lanes<'_, F>, counts: impl Fn(usize) -> bool, law: &B, criterion: &K, isa: InstructionSet, p: &mut Partial) {
         let n = r.bi.len();
         assert!(n <= LANES && r.bj.len() == n && r.d0.len() == n);
         if B::DAMAGES {
@@ -115,10 +115,14 @@ impl Block {
 /// lane fails.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn lanes<B: BondLaw, K: RuptureCriterion>(out: &mut Outputs, bi: &[u32], bj: &[u32], d0: &[f64], memory: &mut [BondMemory; LANES], g: Poses<'_>, law: &B, criterion: &K) -> bool {
+fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy>(out: &mut Outputs, bi: &[u32], bj: &[u32], d0: &[f64], memory: &mut [BondMemory; LANES], g: Poses<'_>, law: &B, criterion: &K) -> bool {
     let n = bi.len().min(LANES);
     let (bi, bj, d0) = (&bi[..n], &bj[..n], &d0[..n]);
     let (n_grains, mut any) = (g.position.len(), false);
+    // Values, not references: the compiler keeps the parameters in vector
+    // registers and picks between two of them by a blend (through a
+    // reference it would gather the chosen field from memory).
+    let (law, criterion) = (*law, *criterion);
     assert!(g.radius.len() == n_grains && g.angle.len() == n_grains && g.rotation.len() == n_grains && g.reference_position.len() == n_grains);
     for l in 0..n {
         let (i, j) = (bi[l] as usize, bj[l] as usize);
@@ -126,7 +130,7 @@ fn lanes<B: BondLaw, K: RuptureCriterion>(out: &mut Outputs, bi: &[u32], bj: &[u
         // SAFETY: bond slots are below the number of grains (an invariant of Bonds, checked when they are built).
         let (a, c) = unsafe { bond_ends_unchecked(g, i, j, d0[l]) };
         let kin = bond_kinematics(&a, &c, d0[l]);
-        let (loads, dissipated) = law.loads(&kin, &mut memory[l], criterion);
+        let (loads, dissipated) = law.loads(&kin, &mut memory[l], &criterion);
         let fails = law.fails(&memory[l], criterion.zeta(&criterion.terms(&loads)));
         let q = bond_pair_load(&kin, &loads, a.centre, c.centre);
         (out.force[l], out.ti[l], out.tj[l], out.dissipated[l], out.fails[l]) = (q.force_i, q.torque_i, q.torque_j, dissipated, fails);
