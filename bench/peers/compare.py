@@ -69,15 +69,25 @@ def run_esys(discs: int, steps: int, dt: float) -> dict:
     return result_line(out)
 
 
-def header(stamp: str, steps: int, rows: list[dict], repeat, repeat_large) -> str:
+def header(stamp: str, steps: int, rows: list[dict], repeat, repeat_large, repeat_grainlink="?", commit="?") -> str:
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
-    return (f"Measured {stamp} on {os.cpu_count()} cores ({cpu}), {steps} steps, dt = {rows[0]['dt_s']:.3e} s, "
-            f"median of {repeat} runs each below 100 000 discs, of {repeat_large} from there.\n\n")
+    return (f"Measured {stamp} on {os.cpu_count()} cores ({cpu}), grainlink at commit {commit}, {steps} steps, "
+            f"dt = {rows[0]['dt_s']:.3e} s; each row the median of its runs: the peers {repeat} runs below 100 000 discs "
+            f"and {repeat_large} from there, grainlink {repeat_grainlink} at every size (a few seconds each); "
+            f"the spread is the slowest and the fastest run.\n\n")
+
+
+def commit() -> str:
+    """The checked-out commit of this tree, marked + when it has uncommitted changes."""
+    def git(*args: str) -> str:
+        return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    head = git("rev-parse", "--short", "HEAD") or "?"
+    return head + ("+" if git("status", "--porcelain", "--untracked-files=no") else "")
 
 
 def table(rows: list[dict]) -> str:
-    head = "| code | version | model | N | bonds | steps | threads | wall s | particle-steps/s | peak RSS MiB | grainlink (1 thread) ÷ code |\n"
-    head += "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n"
+    head = "| code | version | model | N | bonds | steps | threads | wall s | particle-steps/s | spread | peak RSS MiB | grainlink (1 thread) ÷ code |\n"
+    head += "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
     ours = {r["discs"]: r["particle_steps_per_s"] for r in rows if r["code"] == "grainlink" and r["threads"] == 1}
     lines = []
     for r in rows:
@@ -86,8 +96,10 @@ def table(rows: list[dict]) -> str:
             ratio = "—" if r["threads"] == 1 else f"({gain:.2f}× from the 2nd thread)"
         else:
             ratio = f"{ours.get(r['discs'], float('nan')) / r['particle_steps_per_s']:.1f}"
+        runs = r.get("runs_particle_steps_per_s") or [r["particle_steps_per_s"]]
+        spread = f"{min(runs) / 1e6:.2f}–{max(runs) / 1e6:.2f} M" if len(runs) > 1 else "—"
         lines.append(f"| {r['code']} | {r['version']} | {r['model']} | {r['discs']} | {r['bonds']} | {r['steps']} | {r['threads']} | "
-                     f"{r['wall_s']:.2f} | {r['particle_steps_per_s'] / 1e6:.2f} M | {r['peak_rss_bytes'] / 2**20:.0f} | {ratio} |")
+                     f"{r['wall_s']:.2f} | {r['particle_steps_per_s'] / 1e6:.2f} M | {spread} | {r['peak_rss_bytes'] / 2**20:.0f} | {ratio} |")
     return head + "\n".join(lines) + "\n"
 
 
@@ -98,12 +110,14 @@ def main() -> None:
     ap.add_argument("--codes", nargs="+", default=["grainlink", "lammps", "yade", "esys"], help="codes to run (grainlink on 1 and 2 threads)")
     ap.add_argument("--repeat", type=int, default=3, help="runs of each case; the table keeps the median (timings on a VM vary by 15-30%%)")
     ap.add_argument("--repeat-large", type=int, default=1, help="runs of each case from 100 000 discs (the peers take minutes there)")
+    ap.add_argument("--repeat-grainlink", type=int, default=5, help="runs of grainlink's cases, at every size")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "compare.json")
     ap.add_argument("--render", action="store_true", help="only print the table of the results already in --out")
     a = ap.parse_args()
     if a.render:
         saved = json.loads(a.out.read_text())
-        print(header(saved["measured"], saved["steps"], saved["rows"], saved.get("repeat", "?"), saved.get("repeat_large", "?")) + table(saved["rows"]))
+        print(header(saved["measured"], saved["steps"], saved["rows"], saved.get("repeat", "?"), saved.get("repeat_large", "?"),
+                     saved.get("repeat_grainlink", "?"), saved.get("commit", "?")) + table(saved["rows"]))
         return
     rows = []
     for n in a.sizes:
@@ -112,7 +126,7 @@ def main() -> None:
             cases = [("grainlink", 1), ("grainlink", 2)] if code == "grainlink" else [(code, 1)]
             for name, threads in cases:
                 runs = []
-                for _ in range(a.repeat if n < 100_000 else a.repeat_large):
+                for _ in range(a.repeat_grainlink if name == "grainlink" else a.repeat if n < 100_000 else a.repeat_large):
                     r = run_grainlink(n, a.steps, threads) if name == "grainlink" else {"lammps": run_lammps, "yade": run_yade, "esys": run_esys}[name](n, a.steps, dt)
                     runs.append(r)
                     print(f"{r['code']} N={n} threads={r['threads']}: {r['particle_steps_per_s'] / 1e6:.2f} M p-s/s", file=sys.stderr)
@@ -121,10 +135,12 @@ def main() -> None:
                 median["runs_particle_steps_per_s"] = [r["particle_steps_per_s"] for r in runs]
                 rows.append(median)
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    md = header(stamp, a.steps, rows, a.repeat, a.repeat_large) + table(rows)
+    at = commit()
+    md = header(stamp, a.steps, rows, a.repeat, a.repeat_large, a.repeat_grainlink, at) + table(rows)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_suffix(".tmp")
-    tmp.write_text(json.dumps({"measured": stamp, "steps": a.steps, "repeat": a.repeat, "repeat_large": a.repeat_large, "rows": rows}, indent=2) + "\n")
+    tmp.write_text(json.dumps({"measured": stamp, "commit": at, "steps": a.steps, "repeat": a.repeat, "repeat_large": a.repeat_large,
+                               "repeat_grainlink": a.repeat_grainlink, "rows": rows}, indent=2) + "\n")
     tmp.replace(a.out)
     a.out.with_suffix(".md").write_text(md)
     print(md)
