@@ -48,8 +48,8 @@ macro_rules! for_chunks {
     }};
 }
 
-/// Per-chunk partial results of one pass: four sums (added in chunk order)
-/// and a maximum.
+/// Per-chunk partial results of one pass: four sums (added in chunk order),
+/// a maximum, and a flag of the chunk's own (read per chunk, not reduced).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Partial {
     pub a: f64,
@@ -57,6 +57,7 @@ pub struct Partial {
     pub c: f64,
     pub d: f64,
     pub max: f64,
+    pub flag: bool,
 }
 
 /// The reduction of the partials, in chunk order.

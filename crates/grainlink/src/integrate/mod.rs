@@ -13,30 +13,44 @@ use crate::state::{inverse_inertia, Grains, Masses};
 /// cached (cos θ, sin θ); then the loads are reset to the weight m g for the
 /// next evaluation. `moved` sums each grain's displacement (in f32, for the
 /// Verlet lists); returns the largest squared sum (m²). Partials by fixed
-/// chunks; each chunk's loop runs in vector lanes (`isa`), turns beyond
-/// `SERIES_TURN` (rare: ω dt > 0.01 rad) fixed after it.
+/// chunks; chunk c is skipped when `due` is given and due[c] is false (its
+/// grains had this kick and drift at the end of the last bond pass). Each
+/// chunk's loop runs in vector lanes (`isa`).
 #[allow(clippy::too_many_arguments)]
-pub fn kick_drift(g: &mut Grains, dt: f64, gravity: Vec2, moved: &mut [[f32; 2]], partial: &mut Vec<Partial>, parallel: bool, isa: InstructionSet) -> f64 {
+pub fn kick_drift(g: &mut Grains, dt: f64, gravity: Vec2, moved: &mut [[f32; 2]], due: &[bool], partial: &mut Vec<Partial>, parallel: bool, isa: InstructionSet) -> f64 {
     let masses = Masses { inv_mass: &g.inv_mass, rotates: &g.rotates, radius: &g.radius, material: &g.material, density: &g.density, length: g.length };
     crate::for_chunks!(
         parallel,
         partial,
         [g.velocity, g.angular_velocity, g.position, g.angle, g.rotation, g.force, g.torque, moved],
         |o: usize, (((((((v, w), x), a), r), f), t), s): (((((((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Rotation]), &mut [Vec2]), &mut [f64]), &mut [[f32; 2]])| {
-            let g = masses.range(o, v.len());
-            let (max_bits, large) = simd::run(isa, #[inline(always)] || kick_drift_lanes(v, w, x, a, r, f, t, s, &g, dt, gravity));
-            if large {
-                for l in 0..w.len() {
-                    let turn = w[l] * dt;
-                    if !(turn.abs() <= SERIES_TURN) {
-                        r[l] = r[l].turned(turn);
-                    }
-                }
+            if due.get(o / crate::par::CHUNK) == Some(&false) {
+                return Partial::default();
             }
-            Partial { max: f64::from_bits(max_bits), ..Partial::default() }
+            Partial { max: kick_drift_chunk(&masses, o, v, w, x, a, r, f, t, s, dt, gravity, isa), ..Partial::default() }
         }
     );
     reduce(partial).max
+}
+
+/// `kick_drift` for the grains of slots o..o+n (`v`, `w`, `x`, `a`, `r`,
+/// `f`, `t`, `s` their slices): the loop in vector lanes, then the turns
+/// beyond `SERIES_TURN` (rare: ω dt > 0.01 rad) finished by
+/// `Rotation::turned`. Returns the largest squared displacement sum (m²).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn kick_drift_chunk(masses: &Masses<'_>, o: usize, v: &mut [Vec2], w: &mut [f64], x: &mut [Vec2], a: &mut [f64], r: &mut [Rotation], f: &mut [Vec2], t: &mut [f64], s: &mut [[f32; 2]], dt: f64, gravity: Vec2, isa: InstructionSet) -> f64 {
+    let g = masses.range(o, v.len());
+    let (max_bits, large) = simd::run(isa, #[inline(always)] || kick_drift_lanes(v, w, x, a, r, f, t, s, &g, dt, gravity));
+    if large {
+        for l in 0..w.len() {
+            let turn = w[l] * dt;
+            if !(turn.abs() <= SERIES_TURN) {
+                r[l] = r[l].turned(turn);
+            }
+        }
+    }
+    f64::from_bits(max_bits)
 }
 
 /// `kick_drift` for one run of grains, straight-line code for vector
@@ -194,7 +208,7 @@ mod tests {
             }
             let before = g.clone();
             let (mut moved, mut partial) = (vec![[0.0f32; 2]; g.len()], Vec::new());
-            let max = kick_drift(&mut g, dt, Vec2::new(0.0, -9.81), &mut moved, &mut partial, false, isa);
+            let max = kick_drift(&mut g, dt, Vec2::new(0.0, -9.81), &mut moved, &[], &mut partial, false, isa);
             (before, g, max, moved)
         };
         let (before, reference, max, moved) = run(InstructionSet::Baseline);

@@ -55,11 +55,15 @@ pub(super) struct BondSource<'a> {
 
 /// A run of up to `LANES` bonds: lane l is bond `bond(l)`, between grain
 /// slots bi[l] and bj[l] at reference distance d0[l] (slices of the bond
-/// arrays, or of the table of outgoing bonds).
+/// arrays, or of the table of outgoing bonds), read in poses that begin at
+/// slot `base` (a chunk's own grains, or all of them). A lane whose grain j
+/// lies beyond the poses reads grain i for it, and its result is not to be
+/// used (a chunk-crossing bond, whose loads the outgoing pass gives).
 pub(super) struct Lanes<'a, F: Fn(usize) -> usize> {
     pub bi: &'a [u32],
     pub bj: &'a [u32],
     pub d0: &'a [f64],
+    pub base: u32,
     pub bond: F,
 }
 
@@ -89,7 +93,7 @@ impl Block {
             }
         }
         let (out, memory, g) = (&mut self.out, &mut self.memory, s.poses);
-        let any = simd::run(isa, #[inline(always)] || lanes(out, r.bi, r.bj, r.d0, memory, g, law, criterion));
+        let any = simd::run(isa, #[inline(always)] || lanes(out, r.bi, r.bj, r.d0, r.base, memory, g, law, criterion));
         if B::DAMAGES || any {
             for l in 0..n {
                 let b = (r.bond)(l);
@@ -109,13 +113,13 @@ impl Block {
     }
 }
 
-/// The loop over the lanes: one bond per lane (grain slots bi[l], bj[l],
-/// reference distance d0[l]), straight-line code (Eqs. 1, 4 and §3; the
-/// law's memory and dissipation; whether it fails). Returns whether any
-/// lane fails.
+/// The loop over the lanes: one bond per lane (grain slots bi[l], bj[l]
+/// less `base` in the poses, reference distance d0[l]), straight-line code
+/// (Eqs. 1, 4 and §3; the law's memory and dissipation; whether it fails).
+/// Returns whether any lane fails.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy>(out: &mut Outputs, bi: &[u32], bj: &[u32], d0: &[f64], memory: &mut [BondMemory; LANES], g: Poses<'_>, law: &B, criterion: &K) -> bool {
+fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy>(out: &mut Outputs, bi: &[u32], bj: &[u32], d0: &[f64], base: u32, memory: &mut [BondMemory; LANES], g: Poses<'_>, law: &B, criterion: &K) -> bool {
     let n = bi.len().min(LANES);
     let (bi, bj, d0) = (&bi[..n], &bj[..n], &d0[..n]);
     let (n_grains, mut any) = (g.position.len(), false);
@@ -125,9 +129,12 @@ fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy>(out: &mut Outputs, bi: &
     let (law, criterion) = (*law, *criterion);
     assert!(g.radius.len() == n_grains && g.angle.len() == n_grains && g.rotation.len() == n_grains && g.reference_position.len() == n_grains);
     for l in 0..n {
-        let (i, j) = (bi[l] as usize, bj[l] as usize);
-        debug_assert!(i < n_grains && j < n_grains);
-        // SAFETY: bond slots are below the number of grains (an invariant of Bonds, checked when they are built).
+        let (i, j) = (bi[l].wrapping_sub(base) as usize, bj[l].wrapping_sub(base) as usize);
+        let j = if j < n_grains { j } else { i };
+        debug_assert!(i < n_grains);
+        // SAFETY: a bond's slot i is in its poses (bonds are built, restored
+        // and renumbered against their grains; a chunk's poses hold the i of
+        // its bonds), and j is, or is replaced by i.
         let (a, c) = unsafe { bond_ends_unchecked(g, i, j, d0[l]) };
         let kin = bond_kinematics(&a, &c, d0[l]);
         let (loads, dissipated) = law.loads(&kin, &mut memory[l], &criterion);

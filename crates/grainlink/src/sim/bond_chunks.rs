@@ -5,14 +5,14 @@
 //! whose grain j lies in the same chunk is *internal*: the chunk's task adds
 //! its loads to both grains. A bond whose j lies in a later chunk is
 //! *outgoing*: it is evaluated first, in a pass of its own, its loads kept
-//! in a slot that the task of j's chunk adds to j before anything else
-//! (they come before every bond of that chunk in bond order, having a
-//! smaller i); the task of i's chunk evaluates it again with its other
-//! bonds — the same loads, a law being a function of the state and of its
-//! memory, which gives the same loads again once updated — and adds them to
-//! i in bond order. So every grain
+//! in a slot; the task of i's chunk adds them to i in bond order, the task of
+//! j's chunk adds them to j before anything else (they come before every
+//! bond of that chunk in bond order, having a smaller i). So every grain
 //! sums its bonds in bond order, as one thread adding bond after bond does,
-//! on any number of threads; and each task writes its own grains only.
+//! on any number of threads; and each task reads and writes its own grains
+//! only (its vector lanes give a chunk-crossing bond j = i, and do not use
+//! the result), so that it may also kick and drift them at the end of the
+//! pass.
 
 use crate::bond::{Bonds, PairLoad};
 use crate::par::CHUNK;
@@ -28,6 +28,8 @@ pub(crate) struct BondChunks {
     pub out_d0: Vec<f64>,
     /// Their loads, once evaluated this step.
     pub load: Vec<PairLoad>,
+    /// outgoing[out_start[c]..out_start[c+1]] have i in chunk c.
+    pub out_start: Vec<u32>,
     /// Indices into `outgoing` of the bonds whose j is in chunk c, in bond
     /// order: incoming[in_start[c]..in_start[c+1]].
     pub incoming: Vec<u32>,
@@ -42,11 +44,17 @@ impl BondChunks {
         let chunks = n.div_ceil(CHUNK);
         let chunk = |slot: u32| slot as usize / CHUNK;
         self.outgoing.clear();
+        self.out_start.clear();
+        self.out_start.resize(chunks + 1, 0);
         for b in 0..bonds.len() {
             let (ci, cj) = (chunk(bonds.i[b]), chunk(bonds.j[b]));
             if ci != cj {
                 self.outgoing.push(b as u32);
+                self.out_start[ci + 1] += 1;
             }
+        }
+        for c in 0..chunks {
+            self.out_start[c + 1] += self.out_start[c];
         }
         self.in_start.clear();
         self.in_start.resize(chunks + 1, 0);

@@ -66,6 +66,11 @@ pub struct Simulation {
     partial: Vec<Partial>,
     /// Whether the last bond pass flagged a bond for the rupture pass.
     any_fails: bool,
+    /// Per chunk of grains, whether the next `kick_drift` must still kick and
+    /// drift it (false: the last bond pass did); empty: every chunk.
+    drift_due: Vec<bool>,
+    /// The largest squared displacement sum among the chunks the last bond pass drifted (m²).
+    drifted_moved2: f64,
     pub(crate) loads_ready: bool,
     /// Slot of each grain in the order they were given (empty until the
     /// first spatial sort: then the identity no longer holds).
@@ -193,29 +198,37 @@ impl Simulation {
         self.find_driven(); // driven degrees of freedom may have been set between runs
         if !self.loads_ready {
             self.reset_loads();
-            self.compute_loads(b, c, k, false, f64::INFINITY);
+            self.compute_loads(b, c, k, false, f64::INFINITY, false);
             self.loads_ready = true;
         }
         for s in 0..n {
-            self.step_with(b, c, k);
-            if self.sorts() && self.step % self.config.sort_interval == 0 {
+            // The next step's kick and drift may start in this step's bond
+            // pass, unless the state must be whole after it: the last step,
+            // before a spatial sort or a check, or with driven grains (their
+            // loads, which the drift resets, give the drivers' power).
+            let sort_after = self.sorts() && (self.step + 1).is_multiple_of(self.config.sort_interval);
+            let check_after = (s + 1).is_multiple_of(FINITE_CHECK_EVERY);
+            let drift_ahead = s + 1 < n && !sort_after && !check_after && self.driven.is_empty();
+            self.step_with(b, c, k, drift_ahead);
+            if sort_after {
                 self.spatial_sort();
             }
-            if (s + 1) % FINITE_CHECK_EVERY == 0 {
+            if check_after {
                 self.check_finite()?;
             }
         }
         self.check_finite()
     }
 
-    /// One step of velocity Verlet (MODEL.md §6), in the library's order.
-    fn step_with<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(&mut self, b: &B, c: &C, k: &K) {
+    /// One step of velocity Verlet (MODEL.md §6), in the library's order;
+    /// `drift_ahead`: the bond pass may begin the next step (`bond_pass`).
+    fn step_with<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(&mut self, b: &B, c: &C, k: &K, drift_ahead: bool) {
         let dt = self.dt;
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // work of drivers, first half
         self.ledger.damping += std::mem::take(&mut self.pending_damping); // damping, first half
         self.move_platens(dt);
         let moved2 = self.kick_drift(); // half kick, drift; loads reset to the weight
-        self.compute_loads(b, c, k, true, moved2); // contacts, platens, bonds; damping; half kick
+        self.compute_loads(b, c, k, true, moved2, drift_ahead); // contacts, platens, bonds; damping; half kick
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // second half
         self.time += dt;
         self.step += 1;
@@ -228,12 +241,12 @@ impl Simulation {
     /// already in place: contacts (detected first), platens, bonds; then the
     /// damping and, within a step (`kick`), the second half kick.
     /// `moved2` is the largest squared displacement of a grain in the drift.
-    fn compute_loads<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(&mut self, b: &B, c: &C, k: &K, kick: bool, moved2: f64) {
+    fn compute_loads<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(&mut self, b: &B, c: &C, k: &K, kick: bool, moved2: f64, drift_ahead: bool) {
         self.detect_contacts(c, moved2);
         self.clear_platen_loads();
         self.contact_loads(c);
         self.platen_loads(c);
-        self.bond_pass(b, k, kick); // with the damping and the second half kick
+        self.bond_pass(b, k, kick, drift_ahead); // with the damping and the second half kick (and the next kick-drift)
     }
 
     fn find_driven(&mut self) {
@@ -306,6 +319,8 @@ impl Simulation {
             driven: Vec::new(),
             partial: Vec::new(),
             any_fails: false,
+            drift_due: Vec::new(),
+            drifted_moved2: 0.0,
             loads_ready: false,
             input_slot: Vec::new(),
             bond_slots_by_id: Default::default(),

@@ -10,23 +10,26 @@ use crate::bond::{BondLaw, BondLoads, PairLoad, Poses};
 use crate::boundary::{platen_contact_kinematics, platen_grain_load};
 use crate::contact::{contact_pair_load, grain_contact_kinematics, ContactLaw};
 use crate::events::BondBroken;
-use crate::integrate::{damp_and_kick, kick_drift};
-use crate::math::Vec2;
+use crate::integrate::{damp_and_kick, kick_drift, kick_drift_chunk};
+use crate::math::{Rotation, Vec2};
 use crate::par::{reduce, Partial, CHUNK};
 use crate::rupture::RuptureCriterion;
 use crate::state::{Grains, Masses};
 
 impl Simulation {
     /// The first half kick and the drift (MODEL.md §6); the loads are reset to
-    /// the weight. Returns the largest squared displacement since the
-    /// neighbour lists were built (m²).
+    /// the weight. The chunks the last bond pass already kicked and drifted
+    /// (`drift_due` false) are left alone. Returns the largest squared
+    /// displacement since the neighbour lists were built (m²).
     pub(super) fn kick_drift(&mut self) -> f64 {
         let par = self.parallel();
         let gravity = Vec2::new(self.config.gravity[0], self.config.gravity[1]);
         let nb = &mut self.neighbours;
         nb.moved.resize(self.grains.len(), [0.0; 2]);
         nb.steps += 1;
-        kick_drift(&mut self.grains, self.dt, gravity, &mut nb.moved, &mut self.partial, par, self.isa)
+        let max = kick_drift(&mut self.grains, self.dt, gravity, &mut nb.moved, &self.drift_due, &mut self.partial, par, self.isa);
+        self.drift_due.clear();
+        max.max(std::mem::take(&mut self.drifted_moved2))
     }
 
     /// Sets every grain's load to its weight (before the first evaluation).
@@ -130,17 +133,23 @@ impl Simulation {
     /// damping work are summed by fixed chunks. The damping's work over this
     /// kick goes to the ledger, over the next step's first kick (the same
     /// loads) to `pending_damping`.
-    pub(super) fn bond_pass<B: BondLaw + Copy, K: RuptureCriterion + Copy>(&mut self, law: &B, criterion: &K, kick: bool) {
+    ///
+    /// With `drift_ahead`, a chunk's task goes on with the next step's first
+    /// half kick and drift of its grains while their data are in the cache
+    /// (the same operations on the same values as `kick_drift`, so the same
+    /// bits), unless a bond of the step was flagged to break in that chunk or
+    /// by the outgoing pass (the rupture pass reads the grains of those bonds
+    /// as they are now); the next `kick_drift` does the chunks left.
+    pub(super) fn bond_pass<B: BondLaw + Copy, K: RuptureCriterion + Copy>(&mut self, law: &B, criterion: &K, kick: bool, drift_ahead: bool) {
         let (par, alpha, dt) = (self.parallel(), self.config.local_damping, self.dt);
+        let gravity = Vec2::new(self.config.gravity[0], self.config.gravity[1]);
         if self.chunks.grains != self.grains.len() {
             self.chunks.build(&self.bonds, self.grains.len());
         }
         let g = &mut self.grains;
-        let poses = Poses { position: &g.position, radius: &g.radius, angle: &g.angle, rotation: &g.rotation, reference_position: &g.reference_position };
         let bonds = &mut self.bonds;
         let (bi, bj, d0, intact) = (&bonds.i, &bonds.j, &bonds.reference_distance, &bonds.intact);
         let (fails, memory) = (Disjoint::new(&mut bonds.fails), Disjoint::new(&mut bonds.memory));
-        let source = BondSource { poses, fails: &fails, memory: &memory };
         let isa = self.isa;
         // Each task evaluates bonds with its own copies of the law and the
         // criterion: locals the compiler keeps in registers (it cannot see
@@ -152,12 +161,13 @@ impl Simulation {
         // Outgoing bonds, by blocks (the loads of broken ones are not used).
         let ch = &mut self.chunks;
         let (outgoing, out_i, out_j, out_d0) = (&ch.outgoing, &ch.out_i, &ch.out_j, &ch.out_d0);
+        let source = BondSource { poses: g.poses(), fails: &fails, memory: &memory };
         crate::for_chunks!(par, self.partial, [ch.load], |o: usize, load: &mut [PairLoad]| {
             let (law, criterion, mut p) = (*law, *criterion, Partial::default());
             let mut block = Block::default();
             for (s0, slots) in load.chunks_mut(LANES).enumerate() {
                 let (e0, e1) = (o + s0 * LANES, o + s0 * LANES + slots.len());
-                let lanes = Lanes { bi: &out_i[e0..e1], bj: &out_j[e0..e1], d0: &out_d0[e0..e1], bond: |l| outgoing[e0 + l] as usize };
+                let lanes = Lanes { bi: &out_i[e0..e1], bj: &out_j[e0..e1], d0: &out_d0[e0..e1], base: 0, bond: |l| outgoing[e0 + l] as usize };
                 unsafe { block.evaluate(&source, lanes, |b| intact[b], &law, &criterion, isa, &mut p) };
                 for (l, slot) in slots.iter_mut().enumerate() {
                     *slot = block.load(l);
@@ -166,16 +176,23 @@ impl Simulation {
             p
         });
         let first = reduce(&self.partial);
-        // One task per chunk of grains.
+        let drift_ahead = drift_ahead && kick && first.b == 0.0;
+        if drift_ahead {
+            self.neighbours.moved.resize(g.len(), [0.0; 2]);
+        }
+        // One task per chunk of grains; it reads and writes its own grains only.
         let first_bond = &self.first_bond;
         let masses = Masses { inv_mass: &g.inv_mass, rotates: &g.rotates, radius: &g.radius, material: &g.material, density: &g.density, length: g.length };
-        let (load, incoming, in_start) = (&ch.load, &ch.incoming, &ch.in_start);
+        let (radius, reference) = (&g.radius, &g.reference_position);
+        let (load, out_start, incoming, in_start) = (&ch.load, &ch.out_start, &ch.incoming, &ch.in_start);
         crate::for_chunks!(
             par,
             self.partial,
-            [g.force, g.torque, g.velocity, g.angular_velocity],
-            |o: usize, (((f, t), v), w): (((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64])| {
-                let (c, end) = (o / CHUNK, o + f.len());
+            [g.force, g.torque, g.velocity, g.angular_velocity, g.position, g.angle, g.rotation, self.neighbours.moved],
+            |o: usize,
+             (((((((f, t), v), w), x), a), r), s): (((((((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Rotation]), &mut [[f32; 2]])| {
+                let (c, n) = (o / CHUNK, f.len());
+                let end = o + n;
                 let (law, criterion, mut p) = (*law, *criterion, Partial::default());
                 // Bonds from earlier chunks: first in bond order.
                 for &e in &incoming[in_start[c] as usize..in_start[c + 1] as usize] {
@@ -186,35 +203,45 @@ impl Simulation {
                         t[j] += q.torque_j;
                     }
                 }
-                // This chunk's bonds, by blocks of LANES: all evaluated
-                // together (vector lanes; the results of the broken ones are
-                // not used), then added in bond order. A chunk-crossing bond
-                // is evaluated here too, for its grain i: the outgoing pass
-                // gave the same loads (the same function of the same state;
-                // a law with damage gives the same loads again on the memory
-                // that pass updated), and its j side was added by j's task.
+                // This chunk's bonds, by blocks of LANES, in the chunk's own
+                // poses (a chunk-crossing bond's lane reads grain i for j:
+                // its result is not used, grain i gets the outgoing pass's
+                // loads): all evaluated together in vector lanes (the
+                // results of the broken ones not used either), then added in
+                // bond order.
+                let poses = Poses { position: &*x, radius: &radius[o..end], angle: &*a, rotation: &*r, reference_position: &reference[o..end] };
+                let source = BondSource { poses, fails: &fails, memory: &memory };
                 let mut block = Block::default();
                 let (b_start, b_end) = (first_bond[o] as usize, first_bond[end] as usize);
-                let n = f.len();
+                let mut e = out_start[c] as usize;
                 let t = &mut t[..n];
                 for b0 in (b_start..b_end).step_by(LANES) {
-                    let b1 = b_end.min(b0 + LANES);
-                    let lanes = Lanes { bi: &bi[b0..b1], bj: &bj[b0..b1], d0: &d0[b0..b1], bond: |l| b0 + l };
+                    let m = b_end.min(b0 + LANES) - b0;
+                    let (gi, gj, ok) = (&bi[b0..b0 + m], &bj[b0..b0 + m], &intact[b0..b0 + m]);
+                    let lanes = Lanes { bi: gi, bj: gj, d0: &d0[b0..b0 + m], base: o as u32, bond: |l| b0 + l };
                     unsafe { block.evaluate(&source, lanes, |b| intact[b] && (bj[b] as usize) < end, &law, &criterion, isa, &mut p) };
-                    let (li, lj, ok) = (&bi[b0..b1], &bj[b0..b1], &intact[b0..b1]);
-                    for l in 0..ok.len() {
-                        if ok[l] {
-                            let (q, i, j) = (block.load(l), li[l] as usize - o, lj[l] as usize - o);
-                            debug_assert!(i < n);
-                            // SAFETY: the chunk's bonds have grain i in the chunk (bonds sorted by i, first_bond).
-                            unsafe {
-                                *f.get_unchecked_mut(i) += q.force_i;
-                                *t.get_unchecked_mut(i) += q.torque_i;
+                    for l in 0..m {
+                        let (i, j) = (gi[l] as usize - o, gj[l] as usize - o);
+                        debug_assert!(i < n);
+                        let q = if j < n {
+                            if !ok[l] {
+                                continue;
                             }
-                            if j < n {
-                                f[j] -= q.force_i;
-                                t[j] += q.torque_j;
+                            let q = block.load(l);
+                            f[j] -= q.force_i;
+                            t[j] += q.torque_j;
+                            q
+                        } else {
+                            e += 1;
+                            if !ok[l] {
+                                continue;
                             }
+                            load[e - 1]
+                        };
+                        // SAFETY: the chunk's bonds have grain i in the chunk (bonds sorted by i, first_bond).
+                        unsafe {
+                            *f.get_unchecked_mut(i) += q.force_i;
+                            *t.get_unchecked_mut(i) += q.torque_i;
                         }
                     }
                 }
@@ -222,6 +249,11 @@ impl Simulation {
                 let mut work = [[0.0; 2]; CHUNK];
                 let (now, next) = damp_and_kick(&masses, o, f, t, v, w, alpha, dt, kick, isa, &mut work);
                 (p.c, p.d) = (p.c + now, p.d + next);
+                // The next step's first half kick and drift, unless a bond of this chunk breaks.
+                if drift_ahead && p.b == 0.0 {
+                    p.max = kick_drift_chunk(&masses, o, v, w, x, a, r, f, t, s, dt, gravity, isa);
+                    p.flag = true;
+                }
                 p
             }
         );
@@ -230,6 +262,11 @@ impl Simulation {
         self.any_fails |= first.b + second.b > 0.0;
         self.ledger.damping += second.c;
         self.pending_damping = second.d;
+        self.drift_due.clear();
+        if drift_ahead {
+            self.drift_due.extend(self.partial.iter().map(|p| !p.flag));
+            self.drifted_moved2 = second.max;
+        }
     }
 
     /// The rupture pass (MODEL.md §4, §6): every bond the bond pass flagged
