@@ -119,6 +119,7 @@ def main() -> None:
         print(header(saved["measured"], saved["steps"], saved["rows"], saved.get("repeat", "?"), saved.get("repeat_large", "?"),
                      saved.get("repeat_grainlink", "?"), saved.get("commit", "?")) + table(saved["rows"]))
         return
+    at = commit()  # before the runs: the tree they measure
     rows = []
     for n in a.sizes:
         dt = run_grainlink(n, 1, 1)["dt_s"]  # the peers run at grainlink's time step
@@ -135,7 +136,6 @@ def main() -> None:
                 median["runs_particle_steps_per_s"] = [r["particle_steps_per_s"] for r in runs]
                 rows.append(median)
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    at = commit()
     md = header(stamp, a.steps, rows, a.repeat, a.repeat_large, a.repeat_grainlink, at) + table(rows)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_suffix(".tmp")
