@@ -27,7 +27,8 @@ impl Simulation {
         let nb = &mut self.neighbours;
         nb.moved.resize(self.grains.len(), [0.0; 2]);
         nb.steps += 1;
-        let max = kick_drift(&mut self.grains, self.dt, gravity, &mut nb.moved, &self.drift_due, &mut self.partial, par, self.isa);
+        let all_done = !self.drift_due.is_empty() && !self.drift_due.contains(&true);
+        let max = if all_done { 0.0 } else { kick_drift(&mut self.grains, self.dt, gravity, &mut nb.moved, &self.drift_due, &mut self.partial, par, self.isa) };
         self.drift_due.clear();
         max.max(std::mem::take(&mut self.drifted_moved2))
     }
