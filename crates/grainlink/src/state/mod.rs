@@ -134,26 +134,26 @@ impl Grains {
         g.reserve_exact(n);
         let mut seen = std::collections::HashSet::with_capacity(n);
         for s in specs {
-            let who = format!("grain id {}", s.id);
+            let who = || format!("grain id {}", s.id); // only for an error: one format per grain costs 0.1 s a million
             if !seen.insert(s.id) {
                 return Err(Error::invalid("grain id", s.id, "ids unique among grains"));
             }
             if !(s.radius > 0.0 && s.radius.is_finite()) {
-                return Err(Error::invalid(format!("radius of {who}"), s.radius, "a finite radius > 0 (m)"));
+                return Err(Error::invalid(format!("radius of {}", who()), s.radius, "a finite radius > 0 (m)"));
             }
             if !s.position.is_finite() {
                 return Err(Error::invalid(
-                    format!("position of {who}"),
+                    format!("position of {}", who()),
                     format!("({}, {})", s.position.x, s.position.y),
                     "finite coordinates (m)",
                 ));
             }
             if !s.velocity.is_finite() || !s.angular_velocity.is_finite() {
-                return Err(Error::invalid(format!("velocity of {who}"), format!("{:?}", s.velocity), "finite values"));
+                return Err(Error::invalid(format!("velocity of {}", who()), format!("{:?}", s.velocity), "finite values"));
             }
             if s.material >= densities.len() {
                 return Err(Error::invalid(
-                    format!("material of {who}"),
+                    format!("material of {}", who()),
                     s.material,
                     format!("an index below the number of materials ({})", densities.len()),
                 ));
