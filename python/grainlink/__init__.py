@@ -3,34 +3,45 @@
 Discs glued by bonds that carry force and moment (Delenne, El Youssoufi &
 Bénet, C. R. Mécanique 330, 2002), broken by a rupture criterion, then
 touching and rubbing as frictional contacts. All quantities are SI.
+
+The names below are imported on first use (PEP 562), so that a command that
+needs only the engine (`grainlink bench`) does not load numpy, pydantic or
+matplotlib: at 1e6 discs that is ~25 MB of the process's peak memory.
 """
 
-from grainlink._core import InputError, SimulationError, __version__
-from grainlink import laws
-from grainlink.sample import Material, Platen, Sample
-from grainlink.simulation import BondBroken, Energy, Simulation
-from grainlink import samples
-from grainlink import compression
-from grainlink import materials
-from grainlink import lab
-from grainlink.scenario import Scenario
-from grainlink.results import Results
+import importlib
 
-__all__ = [
-    "BondBroken",
-    "Energy",
-    "InputError",
-    "Material",
-    "Platen",
-    "Results",
-    "Scenario",
-    "Sample",
-    "Simulation",
-    "SimulationError",
-    "laws",
-    "samples",
-    "compression",
-    "lab",
-    "materials",
-    "__version__",
-]
+from grainlink._core import InputError, SimulationError, __version__
+
+# Where each public name is defined.
+_LAZY = {
+    "laws": "grainlink.laws",
+    "samples": "grainlink.samples",
+    "compression": "grainlink.compression",
+    "materials": "grainlink.materials",
+    "lab": "grainlink.lab",
+    "Material": "grainlink.sample",
+    "Platen": "grainlink.sample",
+    "Sample": "grainlink.sample",
+    "BondBroken": "grainlink.simulation",
+    "Energy": "grainlink.simulation",
+    "Simulation": "grainlink.simulation",
+    "Scenario": "grainlink.scenario",
+    "Results": "grainlink.results",
+}
+
+__all__ = sorted(["InputError", "SimulationError", "__version__", *_LAZY])
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'grainlink' has no attribute {name!r}")
+    loaded = importlib.import_module(module)
+    value = loaded if module == f"grainlink.{name}" else getattr(loaded, name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return __all__
