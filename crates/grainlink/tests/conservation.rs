@@ -41,12 +41,11 @@ fn momentum_and_angular_momentum_are_kept_to_round_off() {
 #[test]
 fn a_damaging_law_keeps_momentum_across_the_chunks_the_step_cuts_the_grains_into() {
     // 3 600 grains, sorted in space, cut into four chunks of 1 024 slots: a
-    // bond across two chunks has its loads computed twice, in the outgoing
-    // pass (for grain j) and with its chunk's other bonds (for grain i), and
-    // the two must be the same bits, damage included (a softening law called
-    // again on the memory it updated gives the same loads), or the pair
-    // loads would not be opposite (MODEL.md §3) and momentum would drift by
-    // ~ΔD × 1e3 N × dt per step. Random velocities (±15 m/s) damage bonds
+    // bond across two chunks is evaluated by a pass of its own and its loads
+    // added by two tasks (one per end), its damage written once; the pair
+    // loads must stay opposite (MODEL.md §3), or momentum would drift by
+    // ~ΔD × 1e3 N × dt per step (it did, by 1e2 kg·m/s, when the i side was
+    // given undamaged loads). Random velocities (±15 m/s) damage bonds
     // everywhere; no external load, damping off.
     let (mut g, b) = hex_patch(60, 60);
     let mut seed = 5u64;
