@@ -78,11 +78,11 @@ def header(stamp: str, steps: int, rows: list[dict], repeat, repeat_large, repea
 
 
 def commit() -> str:
-    """The checked-out commit of this tree, marked + when it has uncommitted changes."""
+    """The checked-out commit of this tree, marked + when it has uncommitted changes (results aside)."""
     def git(*args: str) -> str:
         return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True).stdout.strip()
     head = git("rev-parse", "--short", "HEAD") or "?"
-    return head + ("+" if git("status", "--porcelain", "--untracked-files=no") else "")
+    return head + ("+" if git("status", "--porcelain", "--untracked-files=no", "--", ".", ":!bench/results") else "")
 
 
 def table(rows: list[dict]) -> str:
