@@ -12,8 +12,7 @@ fn momentum_and_angular_momentum_are_kept_to_round_off() {
     let (mut g, b) = hex_patch(3, 4);
     let mut seed = 1u64;
     for s in g.iter_mut() {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        let u = (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5;
+        let u = next_uniform(&mut seed);
         s.velocity = Vec2::new(0.3 * u, -0.2 * u);
         s.angular_velocity = 40.0 * u;
     }
@@ -50,10 +49,7 @@ fn a_damaging_law_keeps_momentum_across_the_chunks_the_step_cuts_the_grains_into
     let (mut g, b) = hex_patch(60, 60);
     let mut seed = 5u64;
     for s in g.iter_mut() {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        let u = (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5;
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        let w = (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5;
+        let (u, w) = (next_uniform(&mut seed), next_uniform(&mut seed));
         (s.velocity, s.angular_velocity) = (Vec2::new(30.0 * u, 30.0 * w), 400.0 * (u - w));
     }
     let config = Config { bond_law: BondLawKind::LinearSoftening(LinearSoftening::default()), ..Config::default() };
@@ -140,10 +136,7 @@ fn one_and_two_threads_give_bitwise_identical_runs() {
         let (mut g, b) = hex_patch(70, 70);
         let mut seed = 11u64;
         for s in g.iter_mut() {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            let u = (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5;
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            let w = (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5;
+            let (u, w) = (next_uniform(&mut seed), next_uniform(&mut seed));
             s.velocity = Vec2::new(30.0 * u, 30.0 * w);
         }
         let plat = platens_around(&g, 0.2);

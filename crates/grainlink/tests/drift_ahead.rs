@@ -16,10 +16,7 @@ fn shaken(threads: usize) -> Simulation {
     let (mut g, b) = hex_patch(70, 70);
     let mut seed = 3u64;
     for s in g.iter_mut() {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        let u = (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5;
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        let w = (seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5;
+        let (u, w) = (next_uniform(&mut seed), next_uniform(&mut seed));
         s.velocity = Vec2::new(24.0 * u, 24.0 * w);
     }
     let plat = platens_around(&g, 0.5);

@@ -20,6 +20,13 @@ pub fn doublet(config: Config, hold_1: (bool, bool), hold_2: (bool, bool)) -> Si
     Simulation::new(config, &[a, b], &[BondSpec { id: 1, grain_i: 1, grain_j: 2 }], &[], 1).unwrap()
 }
 
+/// The next number of a linear congruential sequence (Knuth's MMIX
+/// constants), uniform in [−0.5, 0.5): random but repeatable test inputs.
+pub fn next_uniform(seed: &mut u64) -> f64 {
+    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    (*seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5
+}
+
 /// A hexagonal patch of `rows` rows of `cols` tangent discs, every tangent pair bonded.
 pub fn hex_patch(rows: usize, cols: usize) -> (Vec<GrainSpec>, Vec<BondSpec>) {
     let mut g = Vec::new();
