@@ -52,6 +52,7 @@ impl Default for LinearSoftening {
 }
 
 impl LinearSoftening {
+    #[inline]
     fn elastic(&self) -> LinearElasticBrittle {
         LinearElasticBrittle {
             tensile_stiffness: self.tensile_stiffness,
@@ -87,20 +88,23 @@ impl LinearSoftening {
 impl BondLaw for LinearSoftening {
     const DAMAGES: bool = true;
 
+    /// Written with selects, no branch and one store of the memory, so that
+    /// the bond loop runs in vector lanes (the values are those of the
+    /// branches: the onset's κ_f is computed for every bond, kept at the onset).
+    #[inline]
     fn loads<K: RuptureCriterion + ?Sized>(&self, k: &BondKinematics, m: &mut BondMemory, criterion: &K) -> (BondLoads, f64) {
         let elastic = self.elastic().elastic_loads(k);
         let s = criterion.load_factor(&elastic);
-        if s > m.max_load_factor {
-            if m.max_load_factor <= 1.0 && s > 1.0 {
-                // Onset: fix κ_f so the work to failure is G_f along this direction.
-                let onset_energy = self.elastic().potential(k) / (s * s);
-                m.final_load_factor = (self.fracture_energy / onset_energy).max(1.0);
-            }
-            m.max_load_factor = s;
-        }
-        let d = if m.max_load_factor > 1.0 { Self::damage(m.max_load_factor, m.final_load_factor) } else { 0.0 };
-        let dissipated = (d - m.damage) * self.damageable_energy(k);
-        m.damage = d;
+        let old = *m;
+        let grows = s > old.max_load_factor;
+        // Onset: fix κ_f so the work to failure is G_f along this direction.
+        let onset = grows && old.max_load_factor <= 1.0 && s > 1.0;
+        let onset_energy = self.elastic().potential(k) / (s * s);
+        let final_load_factor = if onset { (self.fracture_energy / onset_energy).max(1.0) } else { old.final_load_factor };
+        let max_load_factor = if grows { s } else { old.max_load_factor };
+        let d = if max_load_factor > 1.0 { Self::damage(max_load_factor, final_load_factor) } else { 0.0 };
+        let dissipated = (d - old.damage) * self.damageable_energy(k);
+        *m = BondMemory { damage: d, max_load_factor, final_load_factor };
         let keep = 1.0 - d;
         let loads = BondLoads {
             normal_force: if elastic.normal_force > 0.0 { keep * elastic.normal_force } else { elastic.normal_force },
@@ -115,6 +119,7 @@ impl BondLaw for LinearSoftening {
     }
 
     /// Ductile: breaks once fully damaged.
+    #[inline]
     fn fails(&self, m: &BondMemory, _zeta: f64) -> bool {
         m.damage >= 1.0
     }

@@ -25,9 +25,29 @@ pub(super) const LANES: usize = 64;
 
 /// The outputs of up to `LANES` bonds and their laws' memory.
 pub(super) struct Block {
-    /// The laws' memory (in and out; only for laws with damage).
-    memory: [BondMemory; LANES],
+    /// The laws' memory (in and out; only for laws with damage), a field
+    /// an array (lanes read and write them with whole vectors).
+    memory: LaneMemory,
     out: Outputs,
+}
+
+/// `BondMemory` of each lane, by field.
+#[derive(Clone, Copy)]
+struct LaneMemory {
+    damage: [f64; LANES],
+    max_load_factor: [f64; LANES],
+    final_load_factor: [f64; LANES],
+}
+
+impl LaneMemory {
+    #[inline(always)]
+    fn get(&self, l: usize) -> BondMemory {
+        BondMemory { damage: self.damage[l], max_load_factor: self.max_load_factor[l], final_load_factor: self.final_load_factor[l] }
+    }
+    #[inline(always)]
+    fn set(&mut self, l: usize, m: BondMemory) {
+        (self.damage[l], self.max_load_factor[l], self.final_load_factor[l]) = (m.damage, m.max_load_factor, m.final_load_factor);
+    }
 }
 
 /// What the lanes compute: the pair loads, the energy dissipated, whether the law fails.
@@ -42,7 +62,7 @@ struct Outputs {
 impl Default for Block {
     fn default() -> Self {
         let z = [0.0; LANES];
-        Block { memory: [BondMemory::default(); LANES], out: Outputs { force: [Vec2::ZERO; LANES], ti: z, tj: z, dissipated: z, fails: [false; LANES] } }
+        Block { memory: LaneMemory { damage: z, max_load_factor: z, final_load_factor: z }, out: Outputs { force: [Vec2::ZERO; LANES], ti: z, tj: z, dissipated: z, fails: [false; LANES] } }
     }
 }
 
@@ -89,7 +109,7 @@ impl Block {
         assert!(n <= LANES && r.bj.len() == n && r.d0.len() == n);
         if B::DAMAGES {
             for l in 0..n {
-                self.memory[l] = *s.memory.get((r.bond)(l));
+                self.memory.set(l, *s.memory.get((r.bond)(l)));
             }
         }
         let (out, memory, g) = (&mut self.out, &mut self.memory, s.poses);
@@ -101,7 +121,7 @@ impl Block {
                     continue;
                 }
                 if B::DAMAGES {
-                    *s.memory.get(b) = self.memory[l];
+                    *s.memory.get(b) = self.memory.get(l);
                     p.a += self.out.dissipated[l];
                 }
                 if self.out.fails[l] {
@@ -119,7 +139,7 @@ impl Block {
 /// Returns whether any lane fails.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy>(out: &mut Outputs, bi: &[u32], bj: &[u32], d0: &[f64], base: u32, memory: &mut [BondMemory; LANES], g: Poses<'_>, law: &B, criterion: &K) -> bool {
+fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy>(out: &mut Outputs, bi: &[u32], bj: &[u32], d0: &[f64], base: u32, memory: &mut LaneMemory, g: Poses<'_>, law: &B, criterion: &K) -> bool {
     let n = bi.len().min(LANES);
     let (bi, bj, d0) = (&bi[..n], &bj[..n], &d0[..n]);
     let (n_grains, mut any) = (g.position.len(), false);
@@ -137,8 +157,10 @@ fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy>(out: &mut Outputs, bi: &
         // its bonds), and j is, or is replaced by i.
         let (a, c) = unsafe { bond_ends_unchecked(g, i, j, d0[l]) };
         let kin = bond_kinematics(&a, &c, d0[l]);
-        let (loads, dissipated) = law.loads(&kin, &mut memory[l], &criterion);
-        let fails = law.fails(&memory[l], criterion.zeta(&criterion.terms(&loads)));
+        let mut m = memory.get(l);
+        let (loads, dissipated) = law.loads(&kin, &mut m, &criterion);
+        let fails = law.fails(&m, criterion.zeta(&criterion.terms(&loads)));
+        memory.set(l, m);
         let q = bond_pair_load(&kin, &loads, a.centre, c.centre);
         (out.force[l], out.ti[l], out.tj[l], out.dissipated[l], out.fails[l]) = (q.force_i, q.torque_i, q.torque_j, dissipated, fails);
         any |= fails;
