@@ -5,6 +5,7 @@
 use crate::bond::BondLawKind;
 use crate::contact::ContactLawKind;
 use crate::error::{Error, Result};
+use crate::math::Vec2;
 use crate::rupture::CriterionKind;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -111,6 +112,11 @@ impl Default for Config {
 }
 
 impl Config {
+    /// Gravity as a vector (m/s²).
+    pub fn gravity_vector(&self) -> Vec2 {
+        Vec2::new(self.gravity[0], self.gravity[1])
+    }
+
     /// Reads a config from JSON, naming the key at fault on error.
     pub fn from_json(s: &str) -> Result<Self> {
         let c: Config = serde_json::from_str(s).map_err(|e| Error::invalid("config", e.to_string(), "a valid grainlink config (see the schema)"))?;

@@ -71,7 +71,7 @@ impl Simulation {
         for c in 0..pc.len() {
             elastic_contacts += cl.elastic_energy(pc.kinematics[c].overlap, pc.memory[c]);
         }
-        let gvec = Vec2::new(self.config.gravity[0], self.config.gravity[1]);
+        let gvec = self.config.gravity_vector();
         let mut gravity = 0.0;
         for k in 0..self.grains.len() {
             gravity -= self.grains.mass(k) * gvec.dot(self.grains.position[k]);

@@ -23,7 +23,7 @@ impl Simulation {
     /// displacement since the neighbour lists were built (m²).
     pub(super) fn kick_drift(&mut self) -> f64 {
         let par = self.parallel();
-        let gravity = Vec2::new(self.config.gravity[0], self.config.gravity[1]);
+        let gravity = self.config.gravity_vector();
         let nb = &mut self.neighbours;
         nb.moved.resize(self.grains.len(), [0.0; 2]);
         nb.steps += 1;
@@ -36,7 +36,7 @@ impl Simulation {
     /// Sets every grain's load to its weight (before the first evaluation).
     pub(super) fn reset_loads(&mut self) {
         let g = &mut self.grains;
-        let gravity = Vec2::new(self.config.gravity[0], self.config.gravity[1]);
+        let gravity = self.config.gravity_vector();
         for k in 0..g.len() {
             g.force[k] = gravity * g.mass(k);
             g.torque[k] = 0.0;
@@ -143,7 +143,7 @@ impl Simulation {
     /// as they are now); the next `kick_drift` does the chunks left.
     pub(super) fn bond_pass<B: BondLaw + Copy, K: RuptureCriterion + Copy>(&mut self, law: &B, criterion: &K, kick: bool, drift_ahead: bool) {
         let (par, alpha, dt) = (self.parallel(), self.config.local_damping, self.dt);
-        let gravity = Vec2::new(self.config.gravity[0], self.config.gravity[1]);
+        let gravity = self.config.gravity_vector();
         if self.chunks.grains != self.grains.len() {
             self.chunks.build(&self.bonds, self.grains.len());
         }
@@ -178,9 +178,9 @@ impl Simulation {
         });
         let first = reduce(&self.partial);
         let drift_ahead = drift_ahead && kick && first.b == 0.0;
-        if drift_ahead {
-            self.neighbours.moved.resize(g.len(), [0.0; 2]);
-        }
+        // The chunk pass cuts this array with the grains' (a zip of unequal
+        // slices would leave chunks out).
+        self.neighbours.moved.resize(g.len(), [0.0; 2]);
         // One task per chunk of grains; it reads and writes its own grains only.
         let first_bond = &self.first_bond;
         let masses = Masses { inv_mass: &g.inv_mass, rotates: &g.rotates, radius: &g.radius, material: &g.material, density: &g.density, length: g.length };
