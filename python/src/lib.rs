@@ -360,10 +360,7 @@ fn evaluate_criterion<'py>(py: Python<'py>, criterion_json: &str, loads: PyReado
 fn bench_lattice(py: Python<'_>, discs: usize, steps: u64, threads: usize, instruction_set: &str) -> PyResult<String> {
     let isa = match instruction_set {
         "auto" => None,
-        name => Some(
-            serde_json::from_value(serde_json::Value::String(name.to_string()))
-                .map_err(|_| InputError::new_err(format!("invalid --instruction-set: got {name:?}, expected auto, baseline, avx2 or avx512")))?,
-        ),
+        name => Some(name.parse::<grainlink::sim::InstructionSet>().map_err(|_| InputError::new_err(format!("invalid --instruction-set: got {name:?}, expected auto, baseline, avx2 or avx512")))?),
     };
     let r = py.detach(|| grainlink::bench::lattice_benchmark(discs, steps, threads, isa)).map_err(to_py)?;
     Ok(serde_json::to_string(&r).expect("report serialises"))

@@ -11,9 +11,7 @@ fn main() {
     let discs = *args.first().unwrap_or(&10_000);
     let steps = *args.get(1).unwrap_or(&2000) as u64;
     let threads = *args.get(2).unwrap_or(&1);
-    let isa = std::env::args().skip(1).find(|a| a.parse::<usize>().is_err()).map(|a| {
-        serde_json::from_value(serde_json::Value::String(a.clone())).unwrap_or_else(|_| panic!("unknown instruction set {a:?}: expected baseline, avx2 or avx512"))
-    });
+    let isa = std::env::args().skip(1).find(|a| a.parse::<usize>().is_err()).map(|a| a.parse::<grainlink::sim::InstructionSet>().unwrap_or_else(|e| panic!("{e}")));
     let report = grainlink::bench::lattice_benchmark(discs, steps, threads, isa).expect("valid lattice");
     println!("{}", serde_json::to_string(&report).expect("report serialises"));
 }

@@ -25,6 +25,14 @@ pub enum InstructionSet {
     Avx512,
 }
 
+impl std::str::FromStr for InstructionSet {
+    type Err = crate::Error;
+    /// By its name: "baseline", "avx2" or "avx512" (as in JSON).
+    fn from_str(name: &str) -> crate::Result<Self> {
+        serde_json::from_value(serde_json::Value::String(name.to_string())).map_err(|_| crate::Error::invalid("instruction set", format!("{name:?}"), "baseline, avx2 or avx512"))
+    }
+}
+
 impl InstructionSet {
     /// The widest this processor runs.
     pub fn detect() -> Self {
