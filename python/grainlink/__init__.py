@@ -6,7 +6,7 @@ touching and rubbing as frictional contacts. All quantities are SI.
 
 The names below are imported on first use (PEP 562), so that a command that
 needs only the engine (`grainlink bench`) does not load numpy, pydantic or
-matplotlib: at 1e6 discs that is ~25 MB of the process's peak memory.
+matplotlib: 14 MB less peak memory (33 MB against 47 at 100 discs).
 """
 
 import importlib
