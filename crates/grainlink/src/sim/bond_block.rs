@@ -13,7 +13,7 @@
 //! tests/instruction_sets.rs). The block keeps the lanes' outputs until
 //! they are added to the grains in bond order.
 
-use super::bond_chunks::Disjoint;
+use crate::par::Disjoint;
 use crate::bond::{bond_ends_unchecked, bond_kinematics, bond_pair_load, BondLaw, BondMemory, PairLoad, Poses};
 use crate::math::Vec2;
 use crate::par::Partial;

@@ -84,32 +84,3 @@ impl BondChunks {
         self.grains = n;
     }
 }
-
-/// Mutable access to disjoint parts of a slice from several tasks at once.
-/// Each task must touch only indices no other task touches in the same pass
-/// (here: the bonds of its own chunk); that is the caller's promise.
-pub(crate) struct Disjoint<T> {
-    ptr: *mut T,
-    len: usize,
-}
-
-// SAFETY: tasks use disjoint indices (see `get`), so sharing the pointer is sound.
-unsafe impl<T: Send> Sync for Disjoint<T> {}
-unsafe impl<T: Send> Send for Disjoint<T> {}
-
-impl<T> Disjoint<T> {
-    pub fn new(s: &mut [T]) -> Self {
-        Disjoint { ptr: s.as_mut_ptr(), len: s.len() }
-    }
-
-    /// Item `k`.
-    ///
-    /// # Safety
-    /// No other task reads or writes item `k` during the pass.
-    #[allow(clippy::mut_from_ref)]
-    #[inline(always)]
-    pub unsafe fn get(&self, k: usize) -> &mut T {
-        assert!(k < self.len);
-        &mut *self.ptr.add(k)
-    }
-}

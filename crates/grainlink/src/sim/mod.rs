@@ -139,7 +139,7 @@ impl Simulation {
     pub fn run(&mut self, n: u64) -> Result<()> {
         let pool = self.pool.take();
         let r = match &pool {
-            Some(p) if self.parallel() => p.install(|| self.dispatch_bond(n)),
+            Some(p) if self.parallel() => p.install(|| crate::par::with_team(|| self.dispatch_bond(n))),
             _ => self.dispatch_bond(n),
         };
         self.pool = pool;
@@ -186,7 +186,7 @@ impl Simulation {
     /// Whether the loops go parallel: more than one thread and enough grains
     /// to share out (below that, rayon's hand-off costs more than it gives).
     fn parallel(&self) -> bool {
-        self.threads != 1 && self.grains.len() >= PARALLEL_FROM
+        self.threads > 1 && self.grains.len() >= PARALLEL_FROM
     }
 
     /// Whether grains are sorted in space from time to time.
@@ -288,11 +288,13 @@ impl Simulation {
     /// A simulation of these parts at time 0, with its derived tables.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn assemble(config: Config, grains: Grains, bonds: Bonds, platens: Vec<Platen>, dt: f64, critical_dt: f64, threads: usize) -> Result<Self> {
-        let pool = if threads > 1 {
+        // threads = 0: rayon's default (RAYON_NUM_THREADS, else one per core).
+        let pool = if threads != 1 {
             Some(rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::invalid("threads", threads, e.to_string()))?)
         } else {
             None
         };
+        let threads = pool.as_ref().map_or(1, |p| p.current_num_threads());
         let mut first_bond = Vec::new();
         neighbours::first_bond_of(&bonds, grains.len(), &mut first_bond);
         Ok(Simulation {

@@ -5,7 +5,7 @@
 
 use super::Simulation;
 use super::bond_block::{Block, BondSource, Lanes, LANES};
-use super::bond_chunks::Disjoint;
+use crate::par::Disjoint;
 use crate::bond::{BondLaw, BondLoads, PairLoad, Poses};
 use crate::boundary::{platen_contact_kinematics, platen_grain_load};
 use crate::contact::{contact_pair_load, grain_contact_kinematics, ContactLaw};
