@@ -9,6 +9,10 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
+/// Large arrays on transparent huge pages (see `grainlink::huge_pages`).
+#[global_allocator]
+static ALLOCATOR: grainlink::huge_pages::HugePages = grainlink::huge_pages::HugePages;
+
 create_exception!(_core, InputError, PyValueError, "Bad input: the message names the field or grain, the value and what was expected.");
 create_exception!(_core, SimulationError, PyRuntimeError, "The run became unphysical (non-finite state); the message names the grain.");
 

@@ -6,6 +6,9 @@
 //! Defaults: 10 000 discs, 2 000 steps, 1 thread, the widest vector
 //! instructions the processor has. `grainlink bench` runs the same.
 
+#[global_allocator]
+static ALLOCATOR: grainlink::huge_pages::HugePages = grainlink::huge_pages::HugePages;
+
 fn main() {
     let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let discs = *args.first().unwrap_or(&10_000);

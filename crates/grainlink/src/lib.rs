@@ -16,6 +16,7 @@ pub mod energy;
 pub mod error;
 pub mod events;
 pub mod generate;
+pub mod huge_pages;
 pub mod integrate;
 pub mod math;
 pub mod par;
