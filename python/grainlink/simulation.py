@@ -65,7 +65,7 @@ class Simulation:
     ``{(a, b): μ}`` over a default of 0.3; ``platens``: list of
     :class:`Platen`; ``length``: out-of-plane length L of the cylinders (m);
     ``dt`` (s) or ``dt_fraction`` of the critical step; ``local_damping`` α
-    in [0, 1); ``gravity`` (m/s²); ``threads``.
+    in [0, 1); ``gravity`` (m/s²); ``threads`` (0: one per core; the same bits for any number).
     """
 
     def __init__(
@@ -92,6 +92,8 @@ class Simulation:
         if _engine is not None:
             self._engine = _engine
             return
+        if isinstance(threads, bool) or not isinstance(threads, int) or threads < 0:
+            raise InputError(f"invalid threads: got {threads!r}, expected an integer ≥ 1 (0: one per core)")
         config: dict = {
             "length": length,
             "dt": dt,

@@ -64,6 +64,20 @@ def test_a_time_step_above_the_limit_is_refused():
         gl.Simulation(gl.Sample.from_arrays([[0, 0]], [R]), dt=1e-4)
 
 
+def test_a_negative_thread_count_is_refused_and_zero_means_one_per_core():
+    with pytest.raises(gl.InputError, match=r"invalid threads: got -1, expected an integer ≥ 1 \(0: one per core\)"):
+        gl.Simulation(gl.Sample.from_arrays([[0, 0]], [R]), threads=-1)
+    # 0 builds rayon's default pool: the run gives the same bits as one thread.
+    sample = gl.samples.hexagonal_lattice(70, 70, R)
+    runs = []
+    for threads in (1, 0):
+        sim = gl.Simulation(sample, threads=threads)
+        sim.set_grain_velocity(int(sample.ids[0]), (0.5, 0.0))
+        sim.run(50)
+        runs.append(sim.positions.copy())
+    assert np.array_equal(runs[0], runs[1])
+
+
 def test_a_non_finite_velocity_is_refused_naming_the_grain():
     sim = gl.Simulation(gl.Sample.from_arrays([[0.0, 0.0], [2 * R, 0.0]], [R, R]))
     with pytest.raises(gl.InputError, match=r"velocity of grain id 1: got \(NaN, 0, 0\), expected finite values"):

@@ -10,9 +10,9 @@
 //! `Simulation::run`, the pool's other threads each run a *poller* (a rayon
 //! task) that spins on this team's next job, and every parallel loop of the
 //! step hands its chunks to the team: each thread, the caller too, claims
-//! the next chunk index with one atomic operation until none is left, and
-//! the caller spins until every chunk is done. No allocation, no sleep: a
-//! thread waiting spins for `SPIN`, then yields its core between looks
+//! chunk indices (one compare-and-swap each) until none is left, and
+//! the caller spins until every chunk is done. No allocation in a step
+//! (the team is made once a run), no sleep: a thread waiting spins for `SPIN`, then yields its core between looks
 //! (`Waiting`: with more threads than cores, or another busy process, the
 //! thread that has work gets the core; with none, a yield returns at once
 //! and the vCPU does not halt). Yielding from the first look cost ~10 % at
