@@ -6,6 +6,7 @@
 
 mod bond_block;
 mod bond_chunks;
+mod hints;
 mod inspect;
 mod neighbours;
 mod passes;

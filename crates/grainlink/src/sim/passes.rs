@@ -5,6 +5,7 @@
 
 use super::Simulation;
 use super::bond_block::{Block, BondSource, Lanes, LANES};
+use super::hints::{grain_streams, Stream, AHEAD, HINTS_FROM};
 use crate::par::Disjoint;
 use crate::bond::{BondLaw, BondLoads, PairLoad, Poses};
 use crate::boundary::{platen_contact_kinematics, platen_grain_load};
@@ -189,20 +190,7 @@ impl Simulation {
         // What the chunk tasks stream, for cache hints (`Stream`) on samples
         // too large for the caches.
         let hints = g.len() >= HINTS_FROM;
-        let streams = [
-            Stream::of(&g.force),
-            Stream::of(&g.torque),
-            Stream::of(&g.velocity),
-            Stream::of(&g.angular_velocity),
-            Stream::of(&g.position),
-            Stream::of(&g.angle),
-            Stream::of(&g.rotation),
-            Stream::of(&self.neighbours.moved),
-            Stream::of(radius),
-            Stream::of(reference),
-            Stream::of(&g.inv_mass),
-        ];
-        let bond_streams = [Stream::of(bi), Stream::of(bj), Stream::of(d0), Stream::of(intact)];
+        let (streams, bond_streams) = (grain_streams(g, &self.neighbours.moved), [Stream::of(bi), Stream::of(bj), Stream::of(d0), Stream::of(intact)]);
         crate::for_chunks!(
             par,
             self.partial,
@@ -340,45 +328,6 @@ impl Simulation {
         (0..self.bonds.len())
             .map(|b| if self.bonds.intact[b] { law.loads_now(&self.bonds.kinematics_of(b, &self.grains), &self.bonds.memory_of(b), c) } else { BondLoads::default() })
             .collect()
-    }
-}
-
-/// Blocks ahead whose bonds and grains i a chunk task asks the cache for
-/// (the hardware's prefetchers alone left the lanes waiting for memory at
-/// 1e6 discs: +14 % particle-steps/s with the hints at 8 blocks, +11 % at 4;
-/// docs/performance.md).
-const AHEAD: usize = 8;
-
-/// Grains from which the chunk tasks give cache hints (at 1e5 discs, whose
-/// ~30 MB the caches hold, the hints cost 2–3 %).
-const HINTS_FROM: usize = 1 << 18;
-
-/// An array by its address, for cache hints only (no reference to it is
-/// made, so that it may be written through chunks meanwhile).
-#[derive(Clone, Copy)]
-struct Stream {
-    start: usize,
-    item: usize,
-    len: usize,
-}
-
-impl Stream {
-    fn of<T>(s: &[T]) -> Self {
-        Stream { start: s.as_ptr() as usize, item: std::mem::size_of::<T>(), len: s.len() }
-    }
-
-    /// Asks the cache for items a..b (clipped to the array).
-    #[inline]
-    fn fetch(&self, a: usize, b: usize) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            let b = b.min(self.len);
-            let (from, to) = (self.start + a * self.item, self.start + b * self.item);
-            for line in (from & !63..to).step_by(64) {
-                // SAFETY: a prefetch reads nothing and cannot fault.
-                unsafe { std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(line as *const i8) };
-            }
-        }
     }
 }
 
