@@ -9,10 +9,11 @@
 //! rounded up to whole 2 MiB pages when that adds at most half its size
 //! (the 1.6 MB arrays of 1e5 discs get one huge page each); a larger one
 //! keeps its tail on small pages (a huge page is backed whole once touched:
-//! rounding would raise the memory a disc costs at 1e6 discs). Smaller blocks, and every block on other systems, are the
-//! system allocator's. Measured with glibc's equivalent switch
-//! (`GLIBC_TUNABLES=glibc.malloc.hugetlb=1`) before: +10–18 % particle-
-//! steps/s at 1e5 and 1e6 discs on one thread (docs/performance.md).
+//! rounding would raise the memory a disc costs at 1e6 discs). Smaller
+//! blocks, and every block on other systems, are the system allocator's.
+//! Measured (alternating runs, docs/performance.md): +7–9 % particle-steps/s
+//! at 1e6 discs, +3 % at 1e5 (glibc's own switch,
+//! `GLIBC_TUNABLES=glibc.malloc.hugetlb=1`, had shown +11 % at 1e6 first).
 //!
 //! Programs opt in (a library does not choose the allocator):
 //! `#[global_allocator] static A: grainlink::huge_pages::HugePages = grainlink::huge_pages::HugePages;`

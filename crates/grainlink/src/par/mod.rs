@@ -1,6 +1,7 @@
 //! Loops that run in parallel on large problems and serially otherwise
-//! (the threads of a rayon pool, led as a team during a run: `team.rs`). Work is cut into fixed chunks of `CHUNK` items whatever the
-//! number of threads, and each chunk's partial result is kept in its own
+//! (the threads of a rayon pool, led as a team during a run: `team.rs`).
+//! Work is cut into fixed chunks of `CHUNK` items whatever the number of
+//! threads, and each chunk's partial result is kept in its own
 //! slot and summed in chunk order afterwards: both ways, and any number of
 //! threads, give the same bits.
 
