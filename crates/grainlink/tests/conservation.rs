@@ -134,11 +134,7 @@ fn one_and_two_threads_give_bitwise_identical_runs() {
     // break bonds and make contacts.
     let run = |threads: usize| {
         let (mut g, b) = hex_patch(70, 70);
-        let mut seed = 11u64;
-        for s in g.iter_mut() {
-            let (u, w) = (next_uniform(&mut seed), next_uniform(&mut seed));
-            s.velocity = Vec2::new(30.0 * u, 30.0 * w);
-        }
+        shake(&mut g, 11, 30.0);
         let plat = platens_around(&g, 0.2);
         let config = Config { local_damping: 0.2, ..Config::default() };
         let mut sim = Simulation::new(config, &g, &b, &plat, threads).unwrap();

@@ -6,7 +6,7 @@
 
 mod common;
 use common::*;
-use grainlink::{Config, Simulation, Vec2};
+use grainlink::{Config, Simulation};
 
 /// A 4 900-grain bonded patch (five chunks of 1 024, beyond the 4 096 from
 /// which the step goes parallel on two threads) between platens, thrown
@@ -14,11 +14,7 @@ use grainlink::{Config, Simulation, Vec2};
 /// across chunks, grains touch; sorted in space every 100 steps.
 fn shaken(threads: usize) -> Simulation {
     let (mut g, b) = hex_patch(70, 70);
-    let mut seed = 3u64;
-    for s in g.iter_mut() {
-        let (u, w) = (next_uniform(&mut seed), next_uniform(&mut seed));
-        s.velocity = Vec2::new(24.0 * u, 24.0 * w);
-    }
+    shake(&mut g, 3, 24.0);
     let plat = platens_around(&g, 0.5);
     let config = Config { local_damping: 0.2, sort_interval: 100, ..Config::default() };
     Simulation::new(config, &g, &b, &plat, threads).unwrap()

@@ -27,6 +27,16 @@ pub fn next_uniform(seed: &mut u64) -> f64 {
     (*seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5
 }
 
+/// Gives every grain a random velocity (speed·u, speed·w), u and w from
+/// `next_uniform` in turn from `seed` (so components in ±speed/2, m/s).
+pub fn shake(grains: &mut [GrainSpec], seed: u64, speed: f64) {
+    let mut seed = seed;
+    for s in grains.iter_mut() {
+        let (u, w) = (next_uniform(&mut seed), next_uniform(&mut seed));
+        s.velocity = Vec2::new(speed * u, speed * w);
+    }
+}
+
 /// A hexagonal patch of `rows` rows of `cols` tangent discs, every tangent pair bonded.
 pub fn hex_patch(rows: usize, cols: usize) -> (Vec<GrainSpec>, Vec<BondSpec>) {
     let mut g = Vec::new();
