@@ -69,11 +69,12 @@ def run_esys(discs: int, steps: int, dt: float) -> dict:
     return result_line(out)
 
 
-def header(stamp: str, steps: int, rows: list[dict], repeat, repeat_large, repeat_grainlink="?", commit="?") -> str:
+def header(stamp: str, steps: int, rows: list[dict], repeat, repeat_large, repeat_grainlink="?", commit="?", by_turns=True) -> str:
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
     return (f"Measured {stamp} on {os.cpu_count()} cores ({cpu}), grainlink at commit {commit}, {steps} steps, "
             f"dt = {rows[0]['dt_s']:.3e} s; each row the median of its runs: the peers {repeat} runs below 100 000 discs "
-            f"and {repeat_large} from there, grainlink {repeat_grainlink} at every size (a few seconds each); "
+            f"and {repeat_large} from there, grainlink {repeat_grainlink} at every size (a few seconds each)"
+            f"{', on 1 and 2 threads by turns (a pair: a 1-thread run and the 2-thread run after it)' if by_turns else ''}; "
             f"the spread is the slowest and the fastest run.\n\n")
 
 
@@ -93,7 +94,9 @@ def table(rows: list[dict]) -> str:
     for r in rows:
         if r["code"] == "grainlink":
             gain = r["particle_steps_per_s"] / ours.get(r["discs"], float("nan"))
-            ratio = "—" if r["threads"] == 1 else f"({gain:.2f}× from the 2nd thread)"
+            pairs = r.get("pair_gains")
+            paired = f"; pairs: median {pairs[len(pairs) // 2]:.2f}×, {pairs[0]:.2f}–{pairs[-1]:.2f}" if pairs else ""
+            ratio = "—" if r["threads"] == 1 else f"({gain:.2f}× from the 2nd thread{paired})"
         else:
             ratio = f"{ours.get(r['discs'], float('nan')) / r['particle_steps_per_s']:.1f}"
         runs = r.get("runs_particle_steps_per_s") or [r["particle_steps_per_s"]]
@@ -101,6 +104,29 @@ def table(rows: list[dict]) -> str:
         lines.append(f"| {r['code']} | {r['version']} | {r['model']} | {r['discs']} | {r['bonds']} | {r['steps']} | {r['threads']} | "
                      f"{r['wall_s']:.2f} | {r['particle_steps_per_s'] / 1e6:.2f} M | {spread} | {r['peak_rss_bytes'] / 2**20:.0f} | {ratio} |")
     return head + "\n".join(lines) + "\n"
+
+
+def report(r: dict) -> None:
+    print(f"{r['code']} N={r['discs']} threads={r['threads']}: {r['particle_steps_per_s'] / 1e6:.2f} M p-s/s", file=sys.stderr)
+
+
+def median_row(runs: list[dict]) -> dict:
+    """The median run, with every run's particle-steps/s beside it."""
+    runs = sorted(runs, key=lambda r: r["particle_steps_per_s"])
+    return {**runs[len(runs) // 2], "runs_particle_steps_per_s": [r["particle_steps_per_s"] for r in runs]}
+
+
+def grainlink_rows(discs: int, steps: int, repeat: int) -> list[dict]:
+    """grainlink on 1 and on 2 threads, run by turns (1, 2, 1, 2, ...) so
+    that the host's drift over minutes (±30 % on a VM) falls on both alike;
+    the 2-thread row also keeps the median of each pair's ratio."""
+    one, two = [], []
+    for _ in range(repeat):
+        for runs, threads in ((one, 1), (two, 2)):
+            runs.append(run_grainlink(discs, steps, threads))
+            report(runs[-1])
+    pairs = sorted(b["particle_steps_per_s"] / a["particle_steps_per_s"] for a, b in zip(one, two))
+    return [median_row(one), {**median_row(two), "pair_gains": pairs}]
 
 
 def main() -> None:
@@ -117,30 +143,27 @@ def main() -> None:
     if a.render:
         saved = json.loads(a.out.read_text())
         print(header(saved["measured"], saved["steps"], saved["rows"], saved.get("repeat", "?"), saved.get("repeat_large", "?"),
-                     saved.get("repeat_grainlink", "?"), saved.get("commit", "?")) + table(saved["rows"]))
+                     saved.get("repeat_grainlink", "?"), saved.get("commit", "?"), saved.get("grainlink_by_turns", False)) + table(saved["rows"]))
         return
     at = commit()  # before the runs: the tree they measure
     rows = []
     for n in a.sizes:
         dt = run_grainlink(n, 1, 1)["dt_s"]  # the peers run at grainlink's time step
         for code in a.codes:
-            cases = [("grainlink", 1), ("grainlink", 2)] if code == "grainlink" else [(code, 1)]
-            for name, threads in cases:
-                runs = []
-                for _ in range(a.repeat_grainlink if name == "grainlink" else a.repeat if n < 100_000 else a.repeat_large):
-                    r = run_grainlink(n, a.steps, threads) if name == "grainlink" else {"lammps": run_lammps, "yade": run_yade, "esys": run_esys}[name](n, a.steps, dt)
-                    runs.append(r)
-                    print(f"{r['code']} N={n} threads={r['threads']}: {r['particle_steps_per_s'] / 1e6:.2f} M p-s/s", file=sys.stderr)
-                runs.sort(key=lambda r: r["particle_steps_per_s"])
-                median = runs[len(runs) // 2]
-                median["runs_particle_steps_per_s"] = [r["particle_steps_per_s"] for r in runs]
-                rows.append(median)
+            if code == "grainlink":
+                rows += grainlink_rows(n, a.steps, a.repeat_grainlink)
+                continue
+            runs = []
+            for _ in range(a.repeat if n < 100_000 else a.repeat_large):
+                runs.append({"lammps": run_lammps, "yade": run_yade, "esys": run_esys}[code](n, a.steps, dt))
+                report(runs[-1])
+            rows.append(median_row(runs))
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     md = header(stamp, a.steps, rows, a.repeat, a.repeat_large, a.repeat_grainlink, at) + table(rows)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = a.out.with_suffix(".tmp")
     tmp.write_text(json.dumps({"measured": stamp, "commit": at, "steps": a.steps, "repeat": a.repeat, "repeat_large": a.repeat_large,
-                               "repeat_grainlink": a.repeat_grainlink, "rows": rows}, indent=2) + "\n")
+                               "repeat_grainlink": a.repeat_grainlink, "grainlink_by_turns": True, "rows": rows}, indent=2) + "\n")
     tmp.replace(a.out)
     a.out.with_suffix(".md").write_text(md)
     print(md)
