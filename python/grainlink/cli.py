@@ -268,6 +268,9 @@ def bench(
     instruction_set: InstructionSetName = typer.Option(
         "auto", "--instruction-set", help="Vector instructions of the bond loop: auto (the widest the processor has), baseline, avx2, avx512. Same bits on each."
     ),
+    bond_law: str = typer.Option(
+        "linear_elastic_brittle", "--bond-law", help="The bonds' law, by its type, with its default parameters: linear_elastic_brittle (the paper's Eq. 4) or linear_softening."
+    ),
 ) -> None:
     """Throughput: compress a bonded lattice between platens, contact
     detection live, and report particle-steps per second, peak memory and a
@@ -281,7 +284,7 @@ def bench(
         if v < low:
             _fail(InputError(f"invalid {name}: got {v}, expected at least {low}"))
     try:
-        report = json.loads(_core.bench_lattice(discs, steps, threads, instruction_set.value))
+        report = json.loads(_core.bench_lattice(discs, steps, threads, instruction_set.value, bond_law))
     except InputError as e:
         _fail(e)
     report["peak_rss_bytes"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
@@ -290,7 +293,7 @@ def bench(
     else:
         typer.echo(f"{report['discs']} discs, {report['bonds']} bonds, {report['steps']} steps on {threads} thread(s): "
                    f"{report['wall_s']:.3f} s, {report['particle_steps_per_s'] / 1e6:.2f} M particle-steps/s, "
-                   f"peak RSS {report['peak_rss_bytes'] / 2**20:.0f} MiB, {report['instruction_set']}, digest {report['state_digest']}")
+                   f"peak RSS {report['peak_rss_bytes'] / 2**20:.0f} MiB, {report['instruction_set']}, {report['bond_law']}, digest {report['state_digest']}")
 
 
 class Study(str, Enum):

@@ -358,15 +358,17 @@ fn evaluate_criterion<'py>(py: Python<'py>, criterion_json: &str, loads: PyReado
 }
 
 /// Runs the lattice throughput benchmark (see `grainlink bench`); returns its
-/// report as JSON. `instruction_set`: "auto" (the widest), "baseline", "avx2" or "avx512".
+/// report as JSON. `instruction_set`: "auto" (the widest), "baseline", "avx2" or "avx512";
+/// `bond_law`: a bond law's `type`, with its default parameters.
 #[pyfunction]
-#[pyo3(signature = (discs, steps, threads, instruction_set = "auto"))]
-fn bench_lattice(py: Python<'_>, discs: usize, steps: u64, threads: usize, instruction_set: &str) -> PyResult<String> {
+#[pyo3(signature = (discs, steps, threads, instruction_set = "auto", bond_law = "linear_elastic_brittle"))]
+fn bench_lattice(py: Python<'_>, discs: usize, steps: u64, threads: usize, instruction_set: &str, bond_law: &str) -> PyResult<String> {
     let isa = match instruction_set {
         "auto" => None,
         name => Some(name.parse::<grainlink::sim::InstructionSet>().map_err(|_| InputError::new_err(format!("invalid --instruction-set: got {name:?}, expected auto, baseline, avx2 or avx512")))?),
     };
-    let r = py.detach(|| grainlink::bench::lattice_benchmark(discs, steps, threads, isa)).map_err(to_py)?;
+    let law = grainlink::bond::BondLawKind::by_name(bond_law).map_err(to_py)?;
+    let r = py.detach(|| grainlink::bench::lattice_benchmark(discs, steps, threads, isa, law)).map_err(to_py)?;
     Ok(serde_json::to_string(&r).expect("report serialises"))
 }
 

@@ -93,6 +93,27 @@ def test_bench_prints_one_json_object_and_its_digest_depends_neither_on_threads_
     assert runs[0]["state_digest"] == runs[1]["state_digest"] == runs[2]["state_digest"]
 
 
+def test_bench_runs_the_softening_law_which_below_its_onset_gives_the_brittle_laws_bits():
+    import json as _json
+
+    runs = {}
+    for law in ("linear_elastic_brittle", "linear_softening"):
+        r = grainlink("bench", "--discs", "5000", "--steps", "100", "--threads", "2", "--bond-law", law, "--json")
+        assert r.returncode == 0, r.stderr
+        runs[law] = _json.loads(r.stdout)
+        assert runs[law]["bond_law"] == law and runs[law]["broken_bonds"] == 0
+    # Expected from the law (MODEL.md §3, softening): no bond passes the
+    # criterion in these 100 steps, so D = 0 and (1 − D) × Eq. (4) is Eq. (4)
+    # to the bit; only the memory the softening lanes carry differs.
+    assert runs["linear_softening"]["state_digest"] == runs["linear_elastic_brittle"]["state_digest"]
+
+
+def test_bench_refuses_an_unknown_bond_law_naming_the_laws():
+    r = grainlink("bench", "--discs", "100", "--steps", "5", "--bond-law", "brittle")
+    assert r.returncode == 2
+    assert "bond law" in r.stderr and '"brittle"' in r.stderr and "linear_softening" in r.stderr
+
+
 def test_bench_refuses_an_unknown_instruction_set():
     r = grainlink("bench", "--discs", "100", "--steps", "5", "--instruction-set", "avx9")
     assert r.returncode == 2

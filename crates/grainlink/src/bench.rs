@@ -4,7 +4,7 @@
 
 use crate::boundary::PlatenSpec;
 use crate::config::Config;
-use crate::bond::Bonds;
+use crate::bond::{BondLawKind, Bonds};
 use crate::generate::{hexagonal_lattice_grains, hexagonal_lattice_pairs};
 use crate::state::Grains;
 use crate::math::Vec2;
@@ -22,6 +22,8 @@ pub struct BenchReport {
     pub threads: usize,
     /// The vector instructions of the bond loop.
     pub instruction_set: InstructionSet,
+    /// The bond law's `type` (its parameters the defaults: the paper's bond).
+    pub bond_law: String,
     /// The time step (s).
     pub dt_s: f64,
     /// Building the sample and the engine (s).
@@ -59,12 +61,14 @@ pub fn state_digest(sim: &Simulation) -> String {
 /// Compresses a square-ish bonded lattice of about `discs` discs of the
 /// paper's size between two platens (upper one at 0.05 m/s, local damping
 /// 0.7) for `steps` steps after 10 warm-up steps. The bond loop runs with
-/// the widest vector instructions the processor has, or `isa`.
-pub fn lattice_benchmark(discs: usize, steps: u64, threads: usize, isa: Option<InstructionSet>) -> Result<BenchReport> {
+/// the widest vector instructions the processor has, or `isa`; bonds follow `bond_law`
+/// (the paper's Eq. 4, or linear softening: its lanes also carry the
+/// damage memory).
+pub fn lattice_benchmark(discs: usize, steps: u64, threads: usize, isa: Option<InstructionSet>, bond_law: BondLawKind) -> Result<BenchReport> {
     let side = ((discs as f64).sqrt().round() as usize).max(2);
     let r = 0.004;
     let t0 = Instant::now();
-    let config = Config { local_damping: 0.7, ..Config::default() };
+    let config = Config { local_damping: 0.7, bond_law, ..Config::default() };
     // Built in stages, each list dropped once used: the peak memory is the engine's.
     let specs = hexagonal_lattice_grains(side, side, r);
     let grains = Grains::from_specs(&specs, &config.densities(), config.length)?;
@@ -92,6 +96,7 @@ pub fn lattice_benchmark(discs: usize, steps: u64, threads: usize, isa: Option<I
         steps,
         threads,
         instruction_set: sim.instruction_set(),
+        bond_law: bond_law.name().to_string(),
         dt_s: sim.dt,
         setup_s,
         wall_s,

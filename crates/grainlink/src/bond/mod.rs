@@ -190,6 +190,20 @@ fn damages<B: BondLaw>(_: &B) -> bool {
 }
 
 impl BondLawKind {
+    /// The law's `type` tag, as in scenario files.
+    pub fn name(&self) -> String {
+        serde_json::to_value(self).ok().and_then(|v| v["type"].as_str().map(str::to_string)).unwrap_or_default()
+    }
+
+    /// The law of `type` `name`, with its default parameters.
+    pub fn by_name(name: &str) -> Result<Self> {
+        serde_json::from_value(serde_json::json!({ "type": name })).map_err(|e| {
+            let expected = e.to_string();
+            let expected = expected.split_once("expected ").map_or(expected.as_str(), |(_, rest)| rest);
+            Error::invalid("bond law", format!("{name:?}"), expected.replace('`', ""))
+        })
+    }
+
     /// Whether the law has damage (a memory per bond).
     pub fn damages(&self) -> bool {
         each_bond_law!(self, l => damages(l))
@@ -441,6 +455,16 @@ mod tests {
         assert!(err(vec![1, 0], vec![2, 1]).contains("sorted"));
         assert!(err(vec![2], vec![1]).contains("i < j"));
         assert!(err(vec![0], vec![99]).contains("below 20"));
+    }
+
+    #[test]
+    fn a_law_is_found_by_its_type_with_its_defaults_and_an_unknown_name_is_refused_naming_the_laws() {
+        for law in [BondLawKind::LinearElasticBrittle(LinearElasticBrittle::default()), BondLawKind::LinearSoftening(LinearSoftening::default())] {
+            assert_eq!(BondLawKind::by_name(&law.name()).unwrap(), law);
+        }
+        assert_eq!(BondLawKind::default().name(), "linear_elastic_brittle");
+        let e = BondLawKind::by_name("brittle").unwrap_err().to_string();
+        assert!(e.contains("bond law") && e.contains("\"brittle\"") && e.contains("linear_elastic_brittle") && e.contains("linear_softening"), "{e}");
     }
 
     #[test]
