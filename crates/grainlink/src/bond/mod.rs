@@ -145,6 +145,15 @@ pub trait BondLaw: Sync + Send {
     /// Loads carried by an intact bond, and the energy dissipated this step
     /// by damage (J).
     fn loads<K: crate::rupture::RuptureCriterion + ?Sized>(&self, k: &BondKinematics, memory: &mut BondMemory, criterion: &K) -> (BondLoads, f64);
+    /// `loads` by a shorter way that holds while a bond stays below the
+    /// onset of damage, and whether it held: if so, the same values and
+    /// memory as `loads` to the bit; if not, they are not to be used (the
+    /// bond loop then runs `loads`). The default is `loads`, which always holds.
+    #[inline]
+    fn loads_below_onset<K: crate::rupture::RuptureCriterion + ?Sized>(&self, k: &BondKinematics, memory: &mut BondMemory, criterion: &K) -> (BondLoads, f64, bool) {
+        let (loads, dissipated) = self.loads(k, memory, criterion);
+        (loads, dissipated, true)
+    }
     /// Elastic energy the bond holds (J).
     fn elastic_energy(&self, k: &BondKinematics, memory: &BondMemory) -> f64;
     /// Whether the bond breaks now, given its memory and the criterion's ζ

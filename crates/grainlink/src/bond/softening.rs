@@ -114,6 +114,18 @@ impl BondLaw for LinearSoftening {
         (loads, dissipated)
     }
 
+    /// Below the onset (the largest load factor κ ≤ 1, before and after
+    /// this step) there is no damage: the loads are Eq. (4)'s, nothing is
+    /// dissipated, and the memory only follows κ; no division, no onset.
+    #[inline]
+    fn loads_below_onset<K: RuptureCriterion + ?Sized>(&self, k: &BondKinematics, m: &mut BondMemory, criterion: &K) -> (BondLoads, f64, bool) {
+        let elastic = self.elastic().elastic_loads(k);
+        let s = criterion.load_factor(&elastic);
+        let max_load_factor = if s > m.max_load_factor { s } else { m.max_load_factor };
+        *m = BondMemory { damage: 0.0, max_load_factor, final_load_factor: m.final_load_factor };
+        (elastic, 0.0, max_load_factor <= 1.0)
+    }
+
     fn elastic_energy(&self, k: &BondKinematics, m: &BondMemory) -> f64 {
         self.elastic().potential(k) - m.damage * self.damageable_energy(k)
     }
@@ -176,6 +188,45 @@ mod tests {
         assert_eq!(m.damage, 1.0);
         assert!((work - 0.5).abs() < 1e-3 * 0.5, "work {work} J");
         assert!((dissipated - 0.5).abs() < 1e-3 * 0.5, "dissipated {dissipated} J");
+    }
+
+    #[test]
+    fn below_the_onset_the_short_form_gives_the_laws_bits_and_says_when_it_does_not_hold() {
+        // Expected: `loads_below_onset` holds exactly when the largest load
+        // factor stays ≤ 1, and then gives the loads, dissipation and memory
+        // of `loads` bit for bit (the bond loop relies on it, trait doc).
+        use crate::rupture::CriterionKind;
+        let law = LinearSoftening { fracture_energy: 0.3, ..Default::default() };
+        let mut state = 0x9e3779b97f4a7c15u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut held, mut not_held) = (0, 0);
+        for criterion in [CriterionKind::default(), CriterionKind::LinearSum(Default::default()), CriterionKind::SeparateThresholds(Default::default()), CriterionKind::MohrCoulomb(Default::default())] {
+            let c = criterion.as_dyn();
+            for _ in 0..20_000 {
+                // Up to 1.5× the threshold in each mode (f_n^r / Ψ_n = 139 µm, …).
+                let k = BondKinematics { normal_displacement: uniform(-3e-5, 2.1e-4), tangential_displacement: uniform(-3.2e-4, 3.2e-4), rotation: uniform(-0.04, 0.04), ..Default::default() };
+                let below = uniform(0.0, 1.0) < 0.7;
+                let max = if below { uniform(0.0, 1.0) } else { uniform(1.0, 3.0) };
+                let m0 = if below { BondMemory { damage: 0.0, max_load_factor: max, final_load_factor: 0.0 } } else { BondMemory { damage: LinearSoftening::damage(max, 4.0), max_load_factor: max, final_load_factor: 4.0 } };
+                let (mut full, mut short) = (m0, m0);
+                let (loads, dissipated) = law.loads(&k, &mut full, c);
+                let (short_loads, short_dissipated, holds) = law.loads_below_onset(&k, &mut short, c);
+                assert_eq!(holds, full.max_load_factor <= 1.0, "{k:?} {m0:?}");
+                if holds {
+                    held += 1;
+                    assert_eq!([loads.normal_force, loads.tangential_force, loads.moment, dissipated].map(f64::to_bits), [short_loads.normal_force, short_loads.tangential_force, short_loads.moment, short_dissipated].map(f64::to_bits));
+                    assert_eq!([full.damage, full.max_load_factor, full.final_load_factor].map(f64::to_bits), [short.damage, short.max_load_factor, short.final_load_factor].map(f64::to_bits));
+                } else {
+                    not_held += 1;
+                }
+            }
+        }
+        assert!(held > 10_000 && not_held > 10_000, "both cases drawn: {held} held, {not_held} not");
     }
 
     #[test]

@@ -107,13 +107,25 @@ impl Block {
     pub unsafe fn evaluate<B: BondLaw + Copy, K: RuptureCriterion + Copy, F: Fn(usize) -> usize>(&mut self, s: &BondSource<'_>, r: Lanes<'_, F>, counts: impl Fn(usize) -> bool, law: &B, criterion: &K, isa: InstructionSet, p: &mut Partial) {
         let n = r.bi.len();
         assert!(n <= LANES && r.bj.len() == n && r.d0.len() == n);
-        if B::DAMAGES {
-            for l in 0..n {
-                self.memory.set(l, *s.memory.get((r.bond)(l)));
+        let read_memory = |memory: &mut LaneMemory| (0..n).for_each(|l| memory.set(l, *s.memory.get((r.bond)(l))));
+        let (out, g) = (&mut self.out, s.poses);
+        let (law, criterion) = (*law, *criterion);
+        // A law with damage runs its shorter form below the onset first, and
+        // the whole block again in full (from the memory as it was) if a lane
+        // went past it.
+        let mut any = false;
+        let full = !B::DAMAGES || {
+            read_memory(&mut self.memory);
+            let (fails, held) = simd::run(isa, #[inline(always)] || lanes::<B, K, true>(out, r.bi, r.bj, r.d0, r.base, &mut self.memory, g, &law, &criterion));
+            any = fails;
+            if !held {
+                read_memory(&mut self.memory);
             }
+            !held
+        };
+        if full {
+            any = simd::run(isa, #[inline(always)] || lanes::<B, K, false>(out, r.bi, r.bj, r.d0, r.base, &mut self.memory, g, &law, &criterion)).0;
         }
-        let (out, memory, g) = (&mut self.out, &mut self.memory, s.poses);
-        let any = simd::run(isa, #[inline(always)] || lanes(out, r.bi, r.bj, r.d0, r.base, memory, g, law, criterion));
         if B::DAMAGES || any {
             for l in 0..n {
                 let b = (r.bond)(l);
@@ -135,14 +147,26 @@ impl Block {
 
 /// The loop over the lanes: one bond per lane (grain slots bi[l], bj[l]
 /// less `base` in the poses, reference distance d0[l]), straight-line code
-/// (Eqs. 1, 4 and §3; the law's memory and dissipation; whether it fails).
-/// Returns whether any lane fails.
+/// (Eqs. 1, 4 and §3; the law's loads, memory and dissipation — with
+/// `BELOW_ONSET`, by the law's shorter form below the onset of damage —;
+/// whether the bond fails). Returns whether any lane fails, and whether
+/// every lane's values held (always, without `BELOW_ONSET`).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy>(out: &mut Outputs, bi: &[u32], bj: &[u32], d0: &[f64], base: u32, memory: &mut LaneMemory, g: Poses<'_>, law: &B, criterion: &K) -> bool {
+fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy, const BELOW_ONSET: bool>(
+    out: &mut Outputs,
+    bi: &[u32],
+    bj: &[u32],
+    d0: &[f64],
+    base: u32,
+    memory: &mut LaneMemory,
+    g: Poses<'_>,
+    law: &B,
+    criterion: &K,
+) -> (bool, bool) {
     let n = bi.len().min(LANES);
     let (bi, bj, d0) = (&bi[..n], &bj[..n], &d0[..n]);
-    let (n_grains, mut any) = (g.position.len(), false);
+    let (n_grains, mut any, mut held) = (g.position.len(), false, true);
     // Values, not references: the compiler keeps the parameters in vector
     // registers and picks between two of them by a blend (through a
     // reference it would gather the chosen field from memory).
@@ -158,12 +182,18 @@ fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy>(out: &mut Outputs, bi: &
         let (a, c) = unsafe { bond_ends_unchecked(g, i, j, d0[l]) };
         let kin = bond_kinematics(&a, &c, d0[l]);
         let mut m = memory.get(l);
-        let (loads, dissipated) = law.loads(&kin, &mut m, &criterion);
-        let fails = law.fails(&m, criterion.zeta(&criterion.terms(&loads)));
+        let (bond_loads, dissipated, holds) = if BELOW_ONSET {
+            law.loads_below_onset(&kin, &mut m, &criterion)
+        } else {
+            let (bond_loads, dissipated) = law.loads(&kin, &mut m, &criterion);
+            (bond_loads, dissipated, true)
+        };
+        let fails = law.fails(&m, criterion.zeta(&criterion.terms(&bond_loads)));
         memory.set(l, m);
-        let q = bond_pair_load(&kin, &loads, a.centre, c.centre);
+        let q = bond_pair_load(&kin, &bond_loads, a.centre, c.centre);
         (out.force[l], out.ti[l], out.tj[l], out.dissipated[l], out.fails[l]) = (q.force_i, q.torque_i, q.torque_j, dissipated, fails);
         any |= fails;
+        held &= holds;
     }
-    any
+    (any, held)
 }
