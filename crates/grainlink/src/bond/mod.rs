@@ -388,7 +388,7 @@ impl Bonds {
         })
     }
 
-    /// Bonds of ids 0, 1, … joining the grain slots i[k] < j[k], the pairs
+    /// Bonds of ids 0, 1, … joining the grain slots `i[k] < j[k]`, the pairs
     /// sorted and unique, as a generator makes them (no spec list, no
     /// scratch: 26 bytes a bond). Checked like `from_specs`.
     pub fn from_sorted_pairs(i: Vec<u32>, j: Vec<u32>, grains: &Grains, with_memory: bool) -> Result<Self> {

@@ -13,7 +13,7 @@ use crate::state::{inverse_inertia, Grains, Masses};
 /// cached (cos θ, sin θ); then the loads are reset to the weight m g for the
 /// next evaluation. `moved` sums each grain's displacement (in f32, for the
 /// Verlet lists); returns the largest squared sum (m²). Partials by fixed
-/// chunks; chunk c is skipped when `due` is given and due[c] is false (its
+/// chunks; chunk c is skipped when `due` is given and `due[c]` is false (its
 /// grains had this kick and drift at the end of the last bond pass). Each
 /// chunk's loop runs in vector lanes (`isa`).
 #[allow(clippy::too_many_arguments)]
