@@ -113,18 +113,18 @@ impl Block {
         // A law with damage runs its shorter form below the onset first, and
         // the whole block again in full (from the memory as it was) if a lane
         // went past it.
-        let mut any = false;
-        let full = !B::DAMAGES || {
+        let (mut any, mut full) = (false, true);
+        if B::DAMAGES {
             read_memory(&mut self.memory);
-            let (fails, held) = simd::run(isa, #[inline(always)] || lanes::<B, K, true>(out, r.bi, r.bj, r.d0, r.base, &mut self.memory, g, &law, &criterion));
-            any = fails;
-            if !held {
+            let held;
+            (any, held) = simd::run(isa, #[inline(always)] || lanes::<B, K, true>(out, r.bi, r.bj, r.d0, r.base, &mut self.memory, g, &law, &criterion));
+            full = !held;
+            if full {
                 read_memory(&mut self.memory);
             }
-            !held
-        };
+        }
         if full {
-            any = simd::run(isa, #[inline(always)] || lanes::<B, K, false>(out, r.bi, r.bj, r.d0, r.base, &mut self.memory, g, &law, &criterion)).0;
+            (any, _) = simd::run(isa, #[inline(always)] || lanes::<B, K, false>(out, r.bi, r.bj, r.d0, r.base, &mut self.memory, g, &law, &criterion));
         }
         if B::DAMAGES || any {
             for l in 0..n {
