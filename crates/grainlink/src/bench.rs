@@ -96,7 +96,7 @@ pub fn lattice_benchmark(discs: usize, steps: u64, threads: usize, isa: Option<I
         steps,
         threads,
         instruction_set: sim.instruction_set(),
-        bond_law: bond_law.name().to_string(),
+        bond_law: bond_law.name(),
         dt_s: sim.dt,
         setup_s,
         wall_s,
