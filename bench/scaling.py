@@ -1,0 +1,68 @@
+"""How the time per particle-step of `grainlink bench` goes with the size of
+the sample (issue 6: O(N), flat from 1e3 to 1e6 discs). Each size runs
+`--steps` steps (the compression's first steps, as `bench/compare`), fewer
+for the largest so that a run does at most `--work` particle-steps (at least
+30 steps), on 1 and 2 threads by turns; the table gives the median, the
+spread, the time per disc-step and the peak memory per disc (the whole
+process: ≈ 33 MB of it is Python and the library, whatever the size).
+
+    .venv/bin/python bench/scaling.py [--sizes 1000 10000 100000 250000 1000000] [--steps 1000]
+                                      [--repeat 5] [--work 1e8] [--threads 1 2] [--out FILE.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+
+def run(discs: int, steps: int, threads: int) -> dict:
+    exe = str(Path(sys.executable).with_name("grainlink"))
+    out = subprocess.run([exe, "bench", "--discs", str(discs), "--steps", str(steps), "--threads", str(threads), "--json"],
+                         capture_output=True, text=True, check=True).stdout
+    return json.loads(out)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10_000, 100_000, 250_000, 1_000_000], help="about how many discs")
+    ap.add_argument("--steps", type=int, default=1000, help="steps of a run (fewer from work / discs)")
+    ap.add_argument("--repeat", type=int, default=5, help="runs of each case (the table keeps the median)")
+    ap.add_argument("--work", type=float, default=1e8, help="particle-steps a run does at most (but at least 30 steps)")
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2], help="thread counts, run by turns")
+    ap.add_argument("--out", type=Path, help="also write the table to this file (markdown)")
+    a = ap.parse_args()
+    lines = ["| discs | steps | threads | M particle-steps/s | spread | ns a disc-step | peak B a disc | digest |",
+             "|---:|---:|---:|---:|---:|---:|---:|---|"]
+    for n in a.sizes:
+        steps = min(a.steps, max(30, round(a.work / n)))
+        runs: dict[int, list[dict]] = {t: [] for t in a.threads}
+        for _ in range(a.repeat):
+            for t in a.threads:
+                r = run(n, steps, t)
+                runs[t].append(r)
+                print(f"N={r['discs']} threads={t}: {r['particle_steps_per_s'] / 1e6:.2f} M p-s/s", file=sys.stderr)
+        for t in a.threads:
+            rs = sorted(runs[t], key=lambda r: r["particle_steps_per_s"])
+            m = rs[len(rs) // 2]
+            rate = m["particle_steps_per_s"]
+            lines.append(f"| {m['discs']} | {steps} | {t} | {rate / 1e6:.2f} M | {rs[0]['particle_steps_per_s'] / 1e6:.2f}–"
+                         f"{rs[-1]['particle_steps_per_s'] / 1e6:.2f} M | {1e9 / rate:.1f} | "
+                         f"{max(r['peak_rss_bytes'] for r in rs) / m['discs']:.0f} | {m['state_digest']} |")
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    md = (f"Measured {stamp}, `bench/scaling.py`: {a.steps} steps (at most {a.work:.0e} particle-steps a run), "
+          f"{a.repeat} runs a case by turns, medians.\n\n") + "\n".join(lines) + "\n"
+    if a.out:
+        a.out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = a.out.with_suffix(".tmp")
+        tmp.write_text(md)
+        tmp.replace(a.out)
+    print(md)
+
+
+if __name__ == "__main__":
+    main()
