@@ -3,8 +3,8 @@ the sample (issue 6: O(N), flat from 1e3 to 1e6 discs). Each size runs
 `--steps` steps (the compression's first steps, as `bench/compare`), fewer
 for the largest so that a run does at most `--work` particle-steps (at least
 30 steps), on 1 and 2 threads by turns; the table gives the median, the
-spread, the time per disc-step and the peak memory per disc (the whole
-process: ≈ 33 MB of it is Python and the library, whatever the size).
+spread, the time per disc-step and the median run's peak memory per disc
+(the whole process: ≈ 33 MB of it is Python and the library, whatever the size).
 
     .venv/bin/python bench/scaling.py [--sizes 1000 10000 100000 250000 1000000] [--steps 1000]
                                       [--repeat 5] [--work 1e8] [--threads 1 2] [--out FILE.md]
@@ -14,17 +14,11 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import json
-import subprocess
 import sys
 from pathlib import Path
 
-
-def run(discs: int, steps: int, threads: int) -> dict:
-    exe = str(Path(sys.executable).with_name("grainlink"))
-    out = subprocess.run([exe, "bench", "--discs", str(discs), "--steps", str(steps), "--threads", str(threads), "--json"],
-                         capture_output=True, text=True, check=True).stdout
-    return json.loads(out)
+sys.path.insert(0, str(Path(__file__).resolve().parent / "peers"))
+from compare import grainlink_rows  # noqa: E402  (the same runs by turns as bench/compare)
 
 
 def main() -> None:
@@ -40,19 +34,11 @@ def main() -> None:
              "|---:|---:|---:|---:|---:|---:|---:|---|"]
     for n in a.sizes:
         steps = min(a.steps, max(30, round(a.work / n)))
-        runs: dict[int, list[dict]] = {t: [] for t in a.threads}
-        for _ in range(a.repeat):
-            for t in a.threads:
-                r = run(n, steps, t)
-                runs[t].append(r)
-                print(f"N={r['discs']} threads={t}: {r['particle_steps_per_s'] / 1e6:.2f} M p-s/s", file=sys.stderr)
-        for t in a.threads:
-            rs = sorted(runs[t], key=lambda r: r["particle_steps_per_s"])
-            m = rs[len(rs) // 2]
+        for m in grainlink_rows(n, steps, a.repeat, tuple(a.threads)):
+            rates = m["runs_particle_steps_per_s"]
             rate = m["particle_steps_per_s"]
-            lines.append(f"| {m['discs']} | {steps} | {t} | {rate / 1e6:.2f} M | {rs[0]['particle_steps_per_s'] / 1e6:.2f}–"
-                         f"{rs[-1]['particle_steps_per_s'] / 1e6:.2f} M | {1e9 / rate:.1f} | "
-                         f"{max(r['peak_rss_bytes'] for r in rs) / m['discs']:.0f} | {m['state_digest']} |")
+            lines.append(f"| {m['discs']} | {steps} | {m['threads']} | {rate / 1e6:.2f} M | {rates[0] / 1e6:.2f}–"
+                         f"{rates[-1] / 1e6:.2f} M | {1e9 / rate:.1f} | {m['peak_rss_bytes'] / m['discs']:.0f} | {m['state_digest']} |")
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     md = (f"Measured {stamp}, `bench/scaling.py`: {a.steps} steps (at most {a.work:.0e} particle-steps a run), "
           f"{a.repeat} runs a case by turns, medians.\n\n") + "\n".join(lines) + "\n"

@@ -116,17 +116,22 @@ def median_row(runs: list[dict]) -> dict:
     return {**runs[len(runs) // 2], "runs_particle_steps_per_s": [r["particle_steps_per_s"] for r in runs]}
 
 
-def grainlink_rows(discs: int, steps: int, repeat: int) -> list[dict]:
-    """grainlink on 1 and on 2 threads, run by turns (1, 2, 1, 2, ...) so
-    that the host's drift over minutes (±30 % on a VM) falls on both alike;
-    the 2-thread row also keeps the median of each pair's ratio."""
-    one, two = [], []
+def grainlink_rows(discs: int, steps: int, repeat: int, threads: tuple[int, ...] = (1, 2)) -> list[dict]:
+    """grainlink on each thread count, run by turns (1, 2, 1, 2, ...) so
+    that the host's drift over minutes (±30 % on a VM) falls on all alike;
+    a row per thread count, the later ones also keeping the median of each
+    turn's ratio to the first count's run (`pair_gains`)."""
+    runs: dict[int, list[dict]] = {t: [] for t in threads}
     for _ in range(repeat):
-        for runs, threads in ((one, 1), (two, 2)):
-            runs.append(run_grainlink(discs, steps, threads))
-            report(runs[-1])
-    pairs = sorted(b["particle_steps_per_s"] / a["particle_steps_per_s"] for a, b in zip(one, two))
-    return [median_row(one), {**median_row(two), "pair_gains": pairs}]
+        for t in threads:
+            runs[t].append(run_grainlink(discs, steps, t))
+            report(runs[t][-1])
+    first = runs[threads[0]]
+    rows = [median_row(first)]
+    for t in threads[1:]:
+        pairs = sorted(b["particle_steps_per_s"] / a["particle_steps_per_s"] for a, b in zip(first, runs[t]))
+        rows.append({**median_row(runs[t]), "pair_gains": pairs})
+    return rows
 
 
 def main() -> None:
