@@ -12,8 +12,9 @@
 //! step hands its chunks to the team: each thread, the caller too, claims
 //! chunk indices (one compare-and-swap each) until none is left, and
 //! the caller spins until every chunk is done. No allocation in a step
-//! (the team is made once a run), no sleep: a thread waiting spins for `SPIN`, then yields its core between looks
-//! (`Waiting`: with more threads than cores, or another busy process, the
+//! (the team is made once a run), no sleep: a thread waiting spins for
+//! `SPIN`, then yields its core between looks (`Waiting`: with more
+//! threads than cores, or another busy process, the
 //! thread that has work gets the core; with none, a yield returns at once
 //! and the vCPU does not halt). Yielding from the first look cost ~10 % at
 //! 1e5 discs on two threads here (a yield is a system call: the next job is
