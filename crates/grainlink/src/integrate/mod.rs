@@ -11,37 +11,37 @@ use crate::state::{inverse_inertia, Grains, Masses};
 /// Half kick then drift of velocity Verlet (MODEL.md §6), in one pass over
 /// the grains: v += (dt/2) F/m, ω += (dt/2) T/I; x += dt v, θ += dt ω; the
 /// cached (cos θ, sin θ); then the loads are reset to the weight m g for the
-/// next evaluation. `moved` sums each grain's displacement (in f32, for the
-/// Verlet lists); returns the largest squared sum (m²). Partials by fixed
+/// next evaluation. Returns the largest squared step |Δx|² of a grain (m²,
+/// for the Verlet lists' bound on displacements). Partials by fixed
 /// chunks; chunk c is skipped when `due` is given and `due[c]` is false (its
 /// grains had this kick and drift at the end of the last bond pass). Each
 /// chunk's loop runs in vector lanes (`isa`).
 #[allow(clippy::too_many_arguments)]
-pub fn kick_drift(g: &mut Grains, dt: f64, gravity: Vec2, moved: &mut [[f32; 2]], due: &[bool], partial: &mut Vec<Partial>, parallel: bool, isa: InstructionSet) -> f64 {
+pub fn kick_drift(g: &mut Grains, dt: f64, gravity: Vec2, due: &[bool], partial: &mut Vec<Partial>, parallel: bool, isa: InstructionSet) -> f64 {
     let masses = Masses { inv_mass: &g.inv_mass, rotates: &g.rotates, radius: &g.radius, material: &g.material, density: &g.density, length: g.length };
     crate::for_chunks!(
         parallel,
         partial,
-        [g.velocity, g.angular_velocity, g.position, g.angle, g.rotation, g.force, g.torque, moved],
-        |o: usize, (((((((v, w), x), a), r), f), t), s): (((((((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Rotation]), &mut [Vec2]), &mut [f64]), &mut [[f32; 2]])| {
+        [g.velocity, g.angular_velocity, g.position, g.angle, g.rotation, g.force, g.torque],
+        |o: usize, ((((((v, w), x), a), r), f), t): ((((((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Rotation]), &mut [Vec2]), &mut [f64])| {
             if due.get(o / crate::par::CHUNK) == Some(&false) {
                 return Partial::default();
             }
-            Partial { max: kick_drift_chunk(&masses, o, v, w, x, a, r, f, t, s, dt, gravity, isa), ..Partial::default() }
+            Partial { max: kick_drift_chunk(&masses, o, v, w, x, a, r, f, t, dt, gravity, isa), ..Partial::default() }
         }
     );
     reduce(partial).max
 }
 
 /// `kick_drift` for the grains of slots o..o+n (`v`, `w`, `x`, `a`, `r`,
-/// `f`, `t`, `s` their slices): the loop in vector lanes, then the turns
+/// `f`, `t` their slices): the loop in vector lanes, then the turns
 /// beyond `SERIES_TURN` (rare: ω dt > 0.01 rad) finished by
-/// `Rotation::turned`. Returns the largest squared displacement sum (m²).
+/// `Rotation::turned`. Returns the largest squared step |Δx|² (m²).
 #[allow(clippy::too_many_arguments)]
 #[inline]
-pub fn kick_drift_chunk(masses: &Masses<'_>, o: usize, v: &mut [Vec2], w: &mut [f64], x: &mut [Vec2], a: &mut [f64], r: &mut [Rotation], f: &mut [Vec2], t: &mut [f64], s: &mut [[f32; 2]], dt: f64, gravity: Vec2, isa: InstructionSet) -> f64 {
+pub fn kick_drift_chunk(masses: &Masses<'_>, o: usize, v: &mut [Vec2], w: &mut [f64], x: &mut [Vec2], a: &mut [f64], r: &mut [Rotation], f: &mut [Vec2], t: &mut [f64], dt: f64, gravity: Vec2, isa: InstructionSet) -> f64 {
     let g = masses.range(o, v.len());
-    let (max_bits, large) = simd::run(isa, #[inline(always)] || kick_drift_lanes(v, w, x, a, r, f, t, s, &g, dt, gravity));
+    let (max_bits, large) = simd::run(isa, #[inline(always)] || kick_drift_lanes(v, w, x, a, r, f, t, &g, dt, gravity));
     if large {
         for l in 0..w.len() {
             let turn = w[l] * dt;
@@ -55,14 +55,14 @@ pub fn kick_drift_chunk(masses: &Masses<'_>, o: usize, v: &mut [Vec2], w: &mut [
 
 /// `kick_drift` for one run of grains, straight-line code for vector
 /// lanes (every slice a parameter, so the compiler knows they do not
-/// overlap). Returns the bits of the largest squared displacement sum (≥ 0,
+/// overlap). Returns the bits of the largest squared step |Δx|² (≥ 0,
 /// so its bits order as it does) and whether a turn exceeded `SERIES_TURN`
 /// (those grains keep their rotation, for `Rotation::turned` to finish).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn kick_drift_lanes(v: &mut [Vec2], w: &mut [f64], x: &mut [Vec2], a: &mut [f64], r: &mut [Rotation], f: &mut [Vec2], t: &mut [f64], s: &mut [[f32; 2]], g: &Masses<'_>, dt: f64, gravity: Vec2) -> (u64, bool) {
+fn kick_drift_lanes(v: &mut [Vec2], w: &mut [f64], x: &mut [Vec2], a: &mut [f64], r: &mut [Rotation], f: &mut [Vec2], t: &mut [f64], g: &Masses<'_>, dt: f64, gravity: Vec2) -> (u64, bool) {
     let (n, h) = (v.len(), 0.5 * dt);
-    let (w, x, a, r, f, t, s) = (&mut w[..n], &mut x[..n], &mut a[..n], &mut r[..n], &mut f[..n], &mut t[..n], &mut s[..n]);
+    let (w, x, a, r, f, t) = (&mut w[..n], &mut x[..n], &mut a[..n], &mut r[..n], &mut f[..n], &mut t[..n]);
     let g = g.range(0, n); // slices of length n: no bounds checks in the loop
     let (im, rotates, radius) = (g.inv_mass, g.rotates, g.radius);
     let (mut max_bits, mut large) = (0u64, false);
@@ -70,7 +70,8 @@ fn kick_drift_lanes(v: &mut [Vec2], w: &mut [f64], x: &mut [Vec2], a: &mut [f64]
         let m = g.mass(l);
         v[l] += f[l] * (h * im[l]);
         w[l] += t[l] * h * inverse_inertia(rotates[l], m, radius[l]);
-        x[l] += v[l] * dt;
+        let step = v[l] * dt;
+        x[l] += step;
         let turn = w[l] * dt;
         a[l] += turn;
         let by_series = turn.abs() <= SERIES_TURN;
@@ -79,9 +80,7 @@ fn kick_drift_lanes(v: &mut [Vec2], w: &mut [f64], x: &mut [Vec2], a: &mut [f64]
         large |= !by_series;
         f[l] = gravity * m;
         t[l] = 0.0;
-        let step = v[l] * dt;
-        s[l] = [s[l][0] + step.x as f32, s[l][1] + step.y as f32];
-        max_bits = max_bits.max((s[l][0] as f64 * s[l][0] as f64 + s[l][1] as f64 * s[l][1] as f64).to_bits());
+        max_bits = max_bits.max(step.norm2().to_bits());
     }
     (max_bits, large)
 }
@@ -207,22 +206,23 @@ mod tests {
                 g.torque[k] = 1e-4 * (k % 9) as f64 - 4e-4;
             }
             let before = g.clone();
-            let (mut moved, mut partial) = (vec![[0.0f32; 2]; g.len()], Vec::new());
-            let max = kick_drift(&mut g, dt, Vec2::new(0.0, -9.81), &mut moved, &[], &mut partial, false, isa);
-            (before, g, max, moved)
+            let mut partial = Vec::new();
+            let max = kick_drift(&mut g, dt, Vec2::new(0.0, -9.81), &[], &mut partial, false, isa);
+            (before, g, max)
         };
-        let (before, reference, max, moved) = run(InstructionSet::Baseline);
+        let (before, reference, max) = run(InstructionSet::Baseline);
         let large = (0..reference.len()).filter(|&k| (reference.angular_velocity[k] * dt).abs() > SERIES_TURN).count();
         assert!(large > 300, "{large} grains turn beyond the series");
         for k in 0..reference.len() {
             assert_eq!(reference.rotation[k], before.rotation[k].turned(reference.angular_velocity[k] * dt), "grain {k}");
         }
-        let largest = moved.iter().map(|s| s[0] as f64 * s[0] as f64 + s[1] as f64 * s[1] as f64).fold(0.0, f64::max);
+        // The largest step: |v dt|² with v after the kick (the step each centre made).
+        let largest = (0..reference.len()).map(|k| (reference.velocity[k] * dt).norm2()).fold(0.0, f64::max);
         assert_eq!(max, largest);
+        assert!(max > 0.0);
         for isa in [InstructionSet::Avx2, InstructionSet::Avx512].into_iter().filter(|s| s.available()) {
-            let (_, other, other_max, other_moved) = run(isa);
+            let (_, other, other_max) = run(isa);
             assert_eq!(other_max.to_bits(), max.to_bits(), "{isa:?}");
-            assert_eq!(other_moved, moved, "{isa:?}");
             for k in 0..reference.len() {
                 let bits = |g: &Grains| [g.position[k].x, g.position[k].y, g.velocity[k].x, g.velocity[k].y, g.angle[k], g.angular_velocity[k], g.rotation[k].cos, g.rotation[k].sin, g.force[k].y].map(f64::to_bits);
                 assert_eq!(bits(&reference), bits(&other), "{isa:?}, grain {k}");

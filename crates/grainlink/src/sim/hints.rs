@@ -15,8 +15,8 @@ pub(super) const AHEAD: usize = 8;
 /// ~30 MB the caches hold, the hints cost 2–3 %).
 pub(super) const HINTS_FROM: usize = 1 << 18;
 
-/// The grain arrays a chunk task streams (`moved`: the Verlet displacement sums).
-pub(super) fn grain_streams(g: &Grains, moved: &[[f32; 2]]) -> [Stream; 11] {
+/// The grain arrays a chunk task streams.
+pub(super) fn grain_streams(g: &Grains) -> [Stream; 10] {
     [
         Stream::of(&g.force),
         Stream::of(&g.torque),
@@ -25,7 +25,6 @@ pub(super) fn grain_streams(g: &Grains, moved: &[[f32; 2]]) -> [Stream; 11] {
         Stream::of(&g.position),
         Stream::of(&g.angle),
         Stream::of(&g.rotation),
-        Stream::of(moved),
         Stream::of(&g.radius),
         Stream::of(&g.reference_position),
         Stream::of(&g.inv_mass),

@@ -70,8 +70,8 @@ pub struct Simulation {
     /// Per chunk of grains, whether the next `kick_drift` must still kick and
     /// drift it (false: the last bond pass did); empty: every chunk.
     drift_due: Vec<bool>,
-    /// The largest squared displacement sum among the chunks the last bond pass drifted (m²).
-    drifted_moved2: f64,
+    /// The largest squared step of a grain among the chunks the last bond pass drifted (m²).
+    drifted_step2: f64,
     pub(crate) loads_ready: bool,
     /// Slot of each grain in the order they were given (empty until the
     /// first spatial sort: then the identity no longer holds).
@@ -228,8 +228,8 @@ impl Simulation {
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // work of drivers, first half
         self.ledger.damping += std::mem::take(&mut self.pending_damping); // damping, first half
         self.move_platens(dt);
-        let moved2 = self.kick_drift(); // half kick, drift; loads reset to the weight
-        self.compute_loads(b, c, k, true, moved2, drift_ahead); // contacts, platens, bonds; damping; half kick
+        let step2 = self.kick_drift(); // half kick, drift; loads reset to the weight
+        self.compute_loads(b, c, k, true, step2, drift_ahead); // contacts, platens, bonds; damping; half kick
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // second half
         self.time += dt;
         self.step += 1;
@@ -241,9 +241,10 @@ impl Simulation {
     /// Forces and torques at the current positions, added to the weight
     /// already in place: contacts (detected first), platens, bonds; then the
     /// damping and, within a step (`kick`), the second half kick.
-    /// `moved2` is the largest squared displacement of a grain in the drift.
-    fn compute_loads<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(&mut self, b: &B, c: &C, k: &K, kick: bool, moved2: f64, drift_ahead: bool) {
-        self.detect_contacts(c, moved2);
+    /// `step2` is the largest squared step of a grain in the drift (m²; ∞:
+    /// grains may have been moved by other means since the last loads).
+    fn compute_loads<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(&mut self, b: &B, c: &C, k: &K, kick: bool, step2: f64, drift_ahead: bool) {
+        self.detect_contacts(c, step2);
         self.clear_platen_loads();
         self.contact_loads(c);
         self.platen_loads(c);
@@ -323,7 +324,7 @@ impl Simulation {
             partial: Vec::new(),
             any_fails: false,
             drift_due: Vec::new(),
-            drifted_moved2: 0.0,
+            drifted_step2: 0.0,
             loads_ready: false,
             input_slot: Vec::new(),
             bond_slots_by_id: Default::default(),

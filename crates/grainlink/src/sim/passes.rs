@@ -20,18 +20,15 @@ use crate::state::{Grains, Masses};
 impl Simulation {
     /// The first half kick and the drift (MODEL.md §6); the loads are reset to
     /// the weight. The chunks the last bond pass already kicked and drifted
-    /// (`drift_due` false) are left alone. Returns the largest squared
-    /// displacement since the neighbour lists were built (m²).
+    /// (`drift_due` false) are left alone. Returns the largest squared step
+    /// of a grain in this drift, by either (m²).
     pub(super) fn kick_drift(&mut self) -> f64 {
         let par = self.parallel();
         let gravity = self.config.gravity_vector();
-        let nb = &mut self.neighbours;
-        nb.moved.resize(self.grains.len(), [0.0; 2]);
-        nb.steps += 1;
         let all_done = !self.drift_due.is_empty() && !self.drift_due.contains(&true);
-        let max = if all_done { 0.0 } else { kick_drift(&mut self.grains, self.dt, gravity, &mut nb.moved, &self.drift_due, &mut self.partial, par, self.isa) };
+        let max = if all_done { 0.0 } else { kick_drift(&mut self.grains, self.dt, gravity, &self.drift_due, &mut self.partial, par, self.isa) };
         self.drift_due.clear();
-        max.max(std::mem::take(&mut self.drifted_moved2))
+        max.max(std::mem::take(&mut self.drifted_step2))
     }
 
     /// Sets every grain's load to its weight (before the first evaluation).
@@ -48,8 +45,10 @@ impl Simulation {
     /// stale). The tangential spring a contact still held when it opened is
     /// counted as dissipated by friction (in continuous time it would have
     /// slipped away as f_n → 0).
-    pub(super) fn detect_contacts<C: ContactLaw>(&mut self, law: &C, moved2: f64) {
-        if self.neighbours.stale(moved2, &self.platens) {
+    /// `step2`: the largest squared step of a grain since the last call (m²).
+    pub(super) fn detect_contacts<C: ContactLaw>(&mut self, law: &C, step2: f64) {
+        self.neighbours.advance(step2);
+        if self.neighbours.stale(&self.grains.position, &self.platens) {
             self.neighbours.rebuild(&self.grains, &self.bonds, &self.first_bond, &self.platens, self.config.skin_fraction);
         }
         let g = &self.grains;
@@ -179,9 +178,6 @@ impl Simulation {
         });
         let first = reduce(&self.partial);
         let drift_ahead = drift_ahead && kick && first.b == 0.0;
-        // The chunk pass cuts this array with the grains' (a zip of unequal
-        // slices would leave chunks out).
-        self.neighbours.moved.resize(g.len(), [0.0; 2]);
         // One task per chunk of grains; it reads and writes its own grains only.
         let first_bond = &self.first_bond;
         let masses = Masses { inv_mass: &g.inv_mass, rotates: &g.rotates, radius: &g.radius, material: &g.material, density: &g.density, length: g.length };
@@ -190,13 +186,12 @@ impl Simulation {
         // What the chunk tasks stream, for cache hints (`Stream`) on samples
         // too large for the caches.
         let hints = g.len() >= HINTS_FROM;
-        let (streams, bond_streams) = (grain_streams(g, &self.neighbours.moved), [Stream::of(bi), Stream::of(bj), Stream::of(d0), Stream::of(intact)]);
+        let (streams, bond_streams) = (grain_streams(g), [Stream::of(bi), Stream::of(bj), Stream::of(d0), Stream::of(intact)]);
         crate::for_chunks!(
             par,
             self.partial,
-            [g.force, g.torque, g.velocity, g.angular_velocity, g.position, g.angle, g.rotation, self.neighbours.moved],
-            |o: usize,
-             (((((((f, t), v), w), x), a), r), s): (((((((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Rotation]), &mut [[f32; 2]])| {
+            [g.force, g.torque, g.velocity, g.angular_velocity, g.position, g.angle, g.rotation],
+            |o: usize, ((((((f, t), v), w), x), a), r): ((((((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Rotation])| {
                 let (c, n) = (o / CHUNK, f.len());
                 let end = o + n;
                 let (law, criterion, mut p) = (*law, *criterion, Partial::default());
@@ -264,7 +259,7 @@ impl Simulation {
                 (p.c, p.d) = (p.c + now, p.d + next);
                 // The next step's first half kick and drift, unless a bond of this chunk breaks.
                 if drift_ahead && p.b == 0.0 {
-                    p.max = kick_drift_chunk(&masses, o, v, w, x, a, r, f, t, s, dt, gravity, isa);
+                    p.max = kick_drift_chunk(&masses, o, v, w, x, a, r, f, t, dt, gravity, isa);
                     p.flag = true;
                 }
                 p
@@ -278,7 +273,7 @@ impl Simulation {
         self.drift_due.clear();
         if drift_ahead {
             self.drift_due.extend(self.partial.iter().map(|p| !p.flag));
-            self.drifted_moved2 = second.max;
+            self.drifted_step2 = second.max;
         }
     }
 
