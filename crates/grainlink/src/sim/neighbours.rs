@@ -146,8 +146,8 @@ mod tests {
     use crate::state::GrainSpec;
 
     /// A row of 10 discs of radius 1 mm, 2.5 mm apart, far from the origin
-    /// (centres near x = 100 m, where an f32 is 7.6 µm coarse), lists built
-    /// with a skin of 0.3 mm.
+    /// (at x = 100 m an f32 is 7.6 µm coarse: the centres are kept from the
+    /// row's corner), lists built with a skin of 0.3 mm.
     fn built() -> (Grains, Neighbours) {
         let specs: Vec<GrainSpec> = (0..10).map(|k| GrainSpec::new(k, Vec2::new(100.0 + 0.0025 * k as f64, 50.0), 0.001)).collect();
         let g = Grains::from_specs(&specs, &[1500.0], 0.01).unwrap();
