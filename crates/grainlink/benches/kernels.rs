@@ -45,8 +45,8 @@ fn kernels(c: &mut Criterion) {
     });
     let mut state = grainlink::state::Grains::from_specs(&grains, &[2700.0], 0.06).unwrap();
     c.bench_function("integrate: kick + drift + rotation cache, 10 000 discs", |b| {
-        let (mut moved, mut partial) = (vec![[0.0f32; 2]; state.len()], Vec::new());
-        b.iter(|| black_box(grainlink::integrate::kick_drift(&mut state, 1e-7, Vec2::ZERO, &mut moved, &[], &mut partial, false, grainlink::simd::InstructionSet::detect())))
+        let mut partial = Vec::new();
+        b.iter(|| black_box(grainlink::integrate::kick_drift(&mut state, 1e-7, Vec2::ZERO, &[], &mut partial, false, grainlink::simd::InstructionSet::detect())))
     });
     let config = grainlink::Config::default();
     let (g, bonds) = grainlink::generate::hexagonal_lattice(100, 100, r);
