@@ -34,7 +34,7 @@ pub(crate) struct Neighbours {
     /// A bound on every grain's displacement since the build (m): the sum
     /// of each step's largest step, or since `stale` last looked, the
     /// largest displacement it found plus the steps after.
-    pub travelled: f64,
+    travelled: f64,
     /// Platen points at the build (m).
     platen_reference: Vec<Vec2>,
     /// Skin (m).
