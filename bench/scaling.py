@@ -21,6 +21,18 @@ sys.path.insert(0, str(Path(__file__).resolve().parent / "peers"))
 from compare import grainlink_rows  # noqa: E402  (the same runs by turns as bench/compare)
 
 
+def flatness(ns: dict[int, dict[int, float]]) -> list[str]:
+    """For each thread count, the slowest ns a disc-step over the fastest
+    among the sizes (1.00×: flat), as lines of text; `ns[threads][discs]`."""
+    out = []
+    for threads, by_size in ns.items():
+        slow, fast = max(by_size, key=by_size.get), min(by_size, key=by_size.get)
+        out.append(f"{threads} thread{'s' if threads > 1 else ''}: slowest over fastest "
+                   f"{by_size[slow] / by_size[fast]:.2f}× ({by_size[slow]:.1f} ns at {slow} discs, "
+                   f"{by_size[fast]:.1f} ns at {fast}).")
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10_000, 100_000, 250_000, 1_000_000], help="about how many discs")
@@ -32,16 +44,18 @@ def main() -> None:
     a = ap.parse_args()
     lines = ["| discs | steps | threads | M particle-steps/s | spread | ns a disc-step | peak B a disc | digest |",
              "|---:|---:|---:|---:|---:|---:|---:|---|"]
+    ns: dict[int, dict[int, float]] = {t: {} for t in a.threads}
     for n in a.sizes:
         steps = min(a.steps, max(30, round(a.work / n)))
         for m in grainlink_rows(n, steps, a.repeat, tuple(a.threads)):
             rates = m["runs_particle_steps_per_s"]
             rate = m["particle_steps_per_s"]
+            ns[m["threads"]][m["discs"]] = 1e9 / rate
             lines.append(f"| {m['discs']} | {steps} | {m['threads']} | {rate / 1e6:.2f} M | {rates[0] / 1e6:.2f}–"
                          f"{rates[-1] / 1e6:.2f} M | {1e9 / rate:.1f} | {m['peak_rss_bytes'] / m['discs']:.0f} | {m['state_digest']} |")
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     md = (f"Measured {stamp}, `bench/scaling.py`: {a.steps} steps (at most {a.work:.0e} particle-steps a run), "
-          f"{a.repeat} runs a case by turns, medians.\n\n") + "\n".join(lines) + "\n"
+          f"{a.repeat} runs a case by turns, medians.\n\n") + "\n".join(lines) + "\n\n" + "\n".join(flatness(ns)) + "\n"
     if a.out:
         a.out.parent.mkdir(parents=True, exist_ok=True)
         tmp = a.out.with_suffix(".tmp")

@@ -32,6 +32,19 @@ def test_scaling_gives_a_row_per_size_and_thread_count_and_the_same_bits_on_one_
     # 5 041 discs: every loop split on 2 threads, and the same digest as on 1.
     assert rows[2][7] == rows[3][7] and rows[0][7] == rows[1][7]
     assert out.read_text() in r.stdout
+    # How far from flat, per thread count: the slower size's ns over the faster's.
+    for threads in (1, 2):
+        ns = {int(c[0]): float(c[5]) for c in rows if int(c[2]) == threads}
+        line = next(x for x in out.read_text().splitlines() if x.startswith(f"{threads} thread"))
+        ratio = float(re.search(r"fastest (\d+\.\d+)×", line).group(1))
+        assert abs(ratio - max(ns.values()) / min(ns.values())) <= 0.01 + 0.002 * ratio, line
+
+
+def test_flatness_names_the_slowest_and_fastest_sizes():
+    scaling = load(ROOT / "bench" / "scaling.py")
+    lines = scaling.flatness({1: {1000: 26.0, 10_000: 28.6, 1_000_000: 42.4}, 2: {10_000: 20.8, 1_000_000: 22.2}})
+    assert lines == ["1 thread: slowest over fastest 1.63× (42.4 ns at 1000000 discs, 26.0 ns at 1000).",
+                     "2 threads: slowest over fastest 1.07× (22.2 ns at 1000000 discs, 20.8 ns at 10000)."]
 
 
 def test_compare_runs_grainlink_on_one_and_two_threads_by_turns_and_keeps_each_pairs_ratio(monkeypatch):
