@@ -8,16 +8,9 @@ mod common;
 use common::*;
 use grainlink::{Config, Simulation};
 
-/// A 4 900-grain bonded patch (five chunks of 1 024, beyond the 4 096 from
-/// which the step goes parallel on two threads) between platens, thrown
-/// apart by random velocities: bonds break at many steps, in every chunk and
-/// across chunks, grains touch; sorted in space every 100 steps.
+/// The shaken patch of `common::shaken_patch` at the default skin.
 fn shaken(threads: usize) -> Simulation {
-    let (mut g, b) = hex_patch(70, 70);
-    shake(&mut g, 3, 24.0);
-    let plat = platens_around(&g, 0.5);
-    let config = Config { local_damping: 0.2, sort_interval: 100, ..Config::default() };
-    Simulation::new(config, &g, &b, &plat, threads).unwrap()
+    shaken_patch(Config::default().skin_fraction, threads)
 }
 
 /// Every bit of the grains' state, the events and the energy ledger.

@@ -8,17 +8,11 @@
 
 mod common;
 use common::*;
-use grainlink::{Config, Simulation};
+use grainlink::Simulation;
 
-/// The 4 900-grain patch of drift_ahead.rs, thrown apart between platens
-/// (bonds break, grains touch and fly), with this skin (fraction of the
-/// smallest radius), on two threads.
+/// `common::shaken_patch` with this skin on two threads, after 400 steps.
 fn shaken(skin_fraction: f64) -> Simulation {
-    let (mut g, b) = hex_patch(70, 70);
-    shake(&mut g, 3, 24.0);
-    let plat = platens_around(&g, 0.5);
-    let config = Config { local_damping: 0.2, sort_interval: 100, skin_fraction, ..Config::default() };
-    let mut sim = Simulation::new(config, &g, &b, &plat, 2).unwrap();
+    let mut sim = shaken_patch(skin_fraction, 2);
     sim.run(400).unwrap();
     sim
 }

@@ -67,3 +67,17 @@ pub fn platens_around(g: &[GrainSpec], top_velocity: f64) -> Vec<PlatenSpec> {
         PlatenSpec { point: Vec2::new(0.0, ymax), normal: Vec2::new(0.0, -1.0), velocity: Vec2::new(0.0, -top_velocity), material: 0, control: Default::default() },
     ]
 }
+
+/// A 4 900-grain bonded patch (five chunks of 1 024, beyond the 4 096 from
+/// which the step goes parallel on two threads) between platens, thrown
+/// apart by random velocities (`shake`, seed 3, 24 m/s): bonds break at many
+/// steps, in every chunk and across chunks, grains touch; local damping
+/// 0.2, sorted in space every 100 steps, this Verlet skin (fraction of the
+/// smallest radius), on `threads` threads.
+pub fn shaken_patch(skin_fraction: f64, threads: usize) -> Simulation {
+    let (mut g, b) = hex_patch(70, 70);
+    shake(&mut g, 3, 24.0);
+    let plat = platens_around(&g, 0.5);
+    let config = Config { local_damping: 0.2, sort_interval: 100, skin_fraction, ..Config::default() };
+    Simulation::new(config, &g, &b, &plat, threads).unwrap()
+}
