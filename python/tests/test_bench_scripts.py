@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -45,6 +47,15 @@ def test_flatness_names_the_slowest_and_fastest_sizes():
     lines = scaling.flatness({1: {1000: 26.0, 10_000: 28.6, 1_000_000: 42.4}, 2: {10_000: 20.8, 1_000_000: 22.2}})
     assert lines == ["1 thread: slowest over fastest 1.63× (42.4 ns at 1000000 discs, 26.0 ns at 1000).",
                      "2 threads: slowest over fastest 1.07× (22.2 ns at 1000000 discs, 20.8 ns at 10000)."]
+
+
+def test_the_memory_probes_result_line_is_found_in_its_output_and_its_absence_is_an_error():
+    scaling = load(ROOT / "bench" / "scaling.py")
+    out = ("288 bytes an item (12 arrays read, 12 read and written), blocks of 64, software prefetch 0 blocks ahead\n"
+           "work 24 square roots an item, ns an item at 1000: 25.4, 1000000: 36.7; slowest over fastest 1.44x\n")
+    assert scaling.probe_line(out) == "work 24 square roots an item, ns an item at 1000: 25.4, 1000000: 36.7; slowest over fastest 1.44x"
+    with pytest.raises(ValueError, match="no result line"):
+        scaling.probe_line("error: could not compile\n")
 
 
 def test_compare_runs_grainlink_on_one_and_two_threads_by_turns_and_keeps_each_pairs_ratio(monkeypatch):
