@@ -52,8 +52,8 @@ def test_flatness_names_the_slowest_and_fastest_sizes():
 def test_the_memory_probes_result_line_is_found_in_its_output_and_its_absence_is_an_error():
     scaling = load(ROOT / "bench" / "scaling.py")
     out = ("288 bytes an item (12 arrays read, 12 read and written), blocks of 64, software prefetch 0 blocks ahead\n"
-           "work 24 square roots an item, ns an item at 1000: 25.4, 1000000: 36.7; slowest over fastest 1.44x\n")
-    assert scaling.probe_line(out) == "work 24 square roots an item, ns an item at 1000: 25.4, 1000000: 36.7; slowest over fastest 1.44x"
+           "work 24 square roots an item, ns an item-step at 1000: 25.4, 1000000: 36.7; slowest over fastest 1.44x\n")
+    assert scaling.probe_line(out) == "work 24 square roots an item, ns an item-step at 1000: 25.4, 1000000: 36.7; slowest over fastest 1.44x"
     with pytest.raises(ValueError, match="no result line"):
         scaling.probe_line("error: could not compile\n")
 

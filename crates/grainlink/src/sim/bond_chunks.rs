@@ -36,13 +36,36 @@ pub(crate) struct BondChunks {
     pub in_start: Vec<u32>,
     /// For how many grains the tables were built.
     pub grains: usize,
+    /// Scratch of `build` (kept: no allocation when the tables are rebuilt).
+    cursor: Vec<u32>,
 }
 
 impl BondChunks {
+    /// Room for `crossing` outgoing bonds in every table, and a quarter more
+    /// when it must grow: each spatial sort rebuilds the tables, their
+    /// number changes a little from sort to sort, and the steps between
+    /// allocate nothing (tests/no_allocation.rs).
+    fn reserve(&mut self, crossing: usize) {
+        if self.load.capacity() >= crossing {
+            return;
+        }
+        let room = crossing + crossing / 4;
+        for v in [&mut self.outgoing, &mut self.out_i, &mut self.out_j, &mut self.incoming] {
+            v.clear();
+            v.reserve_exact(room);
+        }
+        self.out_d0.clear();
+        self.out_d0.reserve_exact(room);
+        self.load.clear();
+        self.load.reserve_exact(room);
+    }
+
     /// The tables for bonds sorted by (i, j) over `n` grains.
     pub fn build(&mut self, bonds: &Bonds, n: usize) {
         let chunks = n.div_ceil(CHUNK);
         let chunk = |slot: u32| slot as usize / CHUNK;
+        let crossing = (0..bonds.len()).filter(|&b| chunk(bonds.i[b]) != chunk(bonds.j[b])).count();
+        self.reserve(crossing);
         self.outgoing.clear();
         self.out_start.clear();
         self.out_start.resize(chunks + 1, 0);
@@ -64,7 +87,9 @@ impl BondChunks {
         for c in 0..chunks {
             self.in_start[c + 1] += self.in_start[c];
         }
-        let mut cursor = self.in_start.clone();
+        let cursor = &mut self.cursor;
+        cursor.clear();
+        cursor.extend_from_slice(&self.in_start);
         self.incoming.clear();
         self.incoming.resize(self.outgoing.len(), 0);
         for (e, &b) in self.outgoing.iter().enumerate() {

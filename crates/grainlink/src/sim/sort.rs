@@ -163,7 +163,7 @@ fn renumber_contacts(c: &mut Contacts, grains: bool, map: impl Fn((u32, u32)) ->
             (pair, c.memory[k], kin, c.loads[k], pl)
         })
         .collect();
-    rows.sort_by_key(|r| r.0);
+    rows.sort_unstable_by_key(|r| r.0); // pairs are unique: no order among equals to keep
     for (k, r) in rows.into_iter().enumerate() {
         (c.pairs[k], c.memory[k], c.kinematics[k], c.loads[k], c.pair_load[k]) = r;
     }
