@@ -8,6 +8,7 @@
 pub mod bench;
 pub mod bond;
 pub mod boundary;
+mod buffers;
 pub mod config;
 pub mod contact;
 pub mod deposit;

@@ -43,11 +43,8 @@ impl CellList {
         let ncell = nx * ny;
         self.cell_of.resize(n, 0);
         self.cell_start.clear();
-        if self.cell_start.capacity() < ncell + 1 {
-            // A quarter more than asked: a sample that widens under load
-            // adds a column of cells now and then, and would reallocate.
-            self.cell_start.reserve_exact(ncell + 1 + ncell / 4);
-        }
+        // A sample that widens under load adds a column of cells now and then.
+        crate::buffers::reserve_with_room(&mut self.cell_start, ncell + 1);
         self.cell_start.resize(ncell + 1, 0);
         self.entries.resize(n, 0);
         let cell_xy = |p: Vec2| -> (usize, usize) {

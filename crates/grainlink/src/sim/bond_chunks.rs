@@ -15,6 +15,7 @@
 //! pass.
 
 use crate::bond::{Bonds, PairLoad};
+use crate::buffers::reserve_with_room;
 use crate::par::CHUNK;
 
 #[derive(Clone, Debug, Default)]
@@ -41,31 +42,18 @@ pub(crate) struct BondChunks {
 }
 
 impl BondChunks {
-    /// Room for `crossing` outgoing bonds in every table, and a quarter more
-    /// when it must grow: each spatial sort rebuilds the tables, their
-    /// number changes a little from sort to sort, and the steps between
-    /// allocate nothing (tests/no_allocation.rs).
-    fn reserve(&mut self, crossing: usize) {
-        if self.load.capacity() >= crossing {
-            return;
-        }
-        let room = crossing + crossing / 4;
-        for v in [&mut self.outgoing, &mut self.out_i, &mut self.out_j, &mut self.incoming] {
-            v.clear();
-            v.reserve_exact(room);
-        }
-        self.out_d0.clear();
-        self.out_d0.reserve_exact(room);
-        self.load.clear();
-        self.load.reserve_exact(room);
-    }
-
     /// The tables for bonds sorted by (i, j) over `n` grains.
     pub fn build(&mut self, bonds: &Bonds, n: usize) {
         let chunks = n.div_ceil(CHUNK);
         let chunk = |slot: u32| slot as usize / CHUNK;
+        // Each spatial sort rebuilds the tables, and their length changes a
+        // little from sort to sort: room to spare in each (`buffers.rs`).
         let crossing = (0..bonds.len()).filter(|&b| chunk(bonds.i[b]) != chunk(bonds.j[b])).count();
-        self.reserve(crossing);
+        for v in [&mut self.outgoing, &mut self.out_i, &mut self.out_j, &mut self.incoming] {
+            reserve_with_room(v, crossing);
+        }
+        reserve_with_room(&mut self.out_d0, crossing);
+        reserve_with_room(&mut self.load, crossing);
         self.outgoing.clear();
         self.out_start.clear();
         self.out_start.resize(chunks + 1, 0);

@@ -99,10 +99,14 @@ impl Neighbours {
                 }
             }
         }
-        self.origin = g.position.iter().fold(Vec2::new(f64::INFINITY, f64::INFINITY), |o, c| Vec2::new(o.x.min(c.x), o.y.min(c.y)));
+        let (lo, hi) = g.position.iter().fold((Vec2::new(f64::INFINITY, f64::INFINITY), Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY)), |(lo, hi), c| {
+            (Vec2::new(lo.x.min(c.x), lo.y.min(c.y)), Vec2::new(hi.x.max(c.x), hi.y.max(c.y)))
+        });
+        self.origin = lo;
         self.built_at.clear();
         self.built_at.extend(g.position.iter().map(|&c| from_origin(c, self.origin)));
-        let extent = g.position.iter().fold(0.0f64, |e, &c| e.max((c.x - self.origin.x).abs()).max((c.y - self.origin.y).abs()));
+        // The largest coordinate less the origin (the centres' x and y are ≥ it).
+        let extent = (hi.x - lo.x).max(hi.y - lo.y).max(0.0);
         self.rounding = std::f64::consts::SQRT_2 * extent * f64::from(f32::EPSILON);
         self.travelled = 0.0;
         self.platen_reference.clear();
