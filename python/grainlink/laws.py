@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import difflib
 import json
+import math
 from typing import Any
 
 from grainlink import _core
@@ -42,11 +43,11 @@ class Law:
                 )
         for name, spec in self._fields.items():
             value = params.get(name, spec.get("default"))
-            try:
-                value = float(value)
-            except (TypeError, ValueError):
-                raise InputError(f"invalid {self.family}.{name}: got {value!r}, expected a number") from None
-            setattr(self, name, value)
+            # Strict: a string is not a number, nor a boolean; NaN and infinities are refused.
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                unit = " ".join(spec.get("description", "").split())
+                raise InputError(f"invalid {self.family}.{name}: got {value!r}, expected a finite number ({unit})")
+            setattr(self, name, float(value))
 
     def to_dict(self) -> dict[str, Any]:
         """The tagged dict the engine and scenario files use."""

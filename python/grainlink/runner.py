@@ -43,9 +43,8 @@ class Run:
         self.restart = restart
         r = runner_state or {}
         self.peak_force = r.get("peak_force", 0.0)
-        self.watched = self.model.stop.platen if self.model.stop.platen is not None else len(sim.platens) - 1
-        if self.watched >= len(sim.platens) and (self.model.stop.platen_travel or self.model.stop.force_drop):
-            raise InputError(f"invalid scenario key stop.platen: got {self.watched}, expected a platen index below {len(sim.platens)}")
+        # Checked by the scenario: a platen index in range, or no platen and no stop condition that needs one.
+        self.watched = scenario.watched_platen
         self.rows: list[list] = []
         self.snapshots: list[tuple[float, str, str]] = []
         self.started = time.perf_counter()
@@ -67,7 +66,7 @@ class Run:
         dissipated = e.friction + e.damping + e.bond_damage + e.rupture
         row += [sim.broken_bonds, e.kinetic, e.elastic_bonds + e.elastic_contacts, dissipated, e.balance_error]
         self.rows.append(row)
-        if len(sim.platens) > self.watched:
+        if self.watched is not None:
             self.peak_force = max(self.peak_force, float(force[self.watched]))
 
     def snapshot(self) -> None:
@@ -126,7 +125,7 @@ class Run:
             return "duration"
         if st.broken_bonds is not None and sim.broken_bonds >= st.broken_bonds:
             return "broken_bonds"
-        if self.watched < len(sim.platens):
+        if self.watched is not None:
             if st.platen_travel is not None and abs(self.rows[-1][2 + 2 * self.watched]) >= st.platen_travel:
                 return "platen_travel"
             if st.force_drop is not None and sim.broken_bonds > 0 and sim.platen_normal_forces[self.watched] < st.force_drop * self.peak_force:
@@ -150,7 +149,7 @@ class Run:
         total = st.max_steps
         if st.duration is not None:
             total = min(total, int(st.duration / sim.dt) + 1)
-        if st.platen_travel is not None and self.watched < len(sim.platens):
+        if st.platen_travel is not None and self.watched is not None:
             v = float(np.linalg.norm(self.sim.platens[self.watched].velocity))
             if v > 0:
                 total = min(total, int(st.platen_travel / (v * sim.dt)) + 1)
@@ -198,7 +197,7 @@ def run_scenario(scenario, out: Path, restart: Path | None = None, progress: boo
             if bar is not None:
                 bar.update(sim.step - before)
                 f = sim.platen_normal_forces
-                bar.set_postfix_str(f"t={sim.time:.4g} s, force={f[run.watched] if len(f) else 0:.4g} N, broken={sim.broken_bonds}")
+                bar.set_postfix_str(f"t={sim.time:.4g} s, force={f[run.watched] if run.watched is not None else 0:.4g} N, broken={sim.broken_bonds}")
             if time.perf_counter() - run.last_flush > run.model.output.flush_seconds:
                 run.flush()
             reason = run.should_stop()

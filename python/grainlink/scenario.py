@@ -3,14 +3,18 @@ laws, loading, time and stop conditions, damping, outputs). Every key is
 documented in docs/scenario.md; the paper's cases are in examples/.
 
 ``Scenario.load(path)`` validates the file and the geometry before anything
-runs: errors name the key path (or the grain id), the value and what was
-expected. ``scenario.run(out)`` runs it and writes the outputs."""
+runs: errors name the key in the scenario's dotted form (``platens.1.force``,
+an element of an array of tables by its index), or the grain id, the value
+and what was expected. Types are strict: a string is not a number, nor a
+number a boolean; NaN and infinities are refused everywhere.
+``scenario.run(out)`` runs it and writes the outputs."""
 
 from __future__ import annotations
 
 import csv
 import difflib
-import json
+import io
+import os
 import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal, Optional, Union
@@ -22,37 +26,49 @@ from grainlink import laws
 from grainlink._core import InputError
 from grainlink.sample import Material, Platen, Sample
 
-Vec = tuple[float, float]
+#: A 2D vector (two finite numbers).
+Vec = Annotated[list[float], Field(min_length=2, max_length=2)]
+#: The largest count of grains a generator is asked for: 1e7 discs take about
+#: 3 GB in the engine (about 300 B a disc); more is refused before allocating.
+MAX_GRAINS = 10_000_000
+#: The largest step count accepted (a run of 1e12 steps would take years).
+MAX_STEPS = 10**12
+#: The largest absolute coordinate, radius or length accepted (m): beyond,
+#: the cell list of the neighbour search cannot be sized.
+MAX_LENGTH = 1e6
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_default=True)
+    model_config = ConfigDict(extra="forbid", validate_default=True, strict=True, allow_inf_nan=False)
+
+
+Length = Annotated[float, Field(gt=0, le=MAX_LENGTH)]
 
 
 class ScenarioInfo(Strict):
     name: str = Field("", description="A name for the outputs.")
-    seed: int = Field(0, ge=0, description="Seed of the random generators (sample.generator = 'random_packing').")
+    seed: int = Field(0, ge=0, le=2**63 - 1, description="Seed of the random generators (sample.generator = 'random_packing').")
 
 
 class SampleSection(Strict):
     generator: Literal["delenne2002", "triangular_rows", "random_packing", "file"] = Field(
         "delenne2002", description="How the grains are made: the paper's sample, rows of tangent discs, a random "
                                    "polydisperse packing by sequential deposition, or a file.")
-    count: int = Field(1000, ge=1, description="random_packing: number of discs.")
-    radius_min: float = Field(0.002, gt=0, description="random_packing: smallest radius (m); radii uniform up to radius.")
-    width: Optional[float] = Field(None, gt=0, description="random_packing: width of the deposition box (m); default about square.")
+    count: int = Field(1000, ge=1, le=MAX_GRAINS, description=f"random_packing: number of discs (at most {MAX_GRAINS:.0e}).")
+    radius_min: Length = Field(0.002, description="random_packing: smallest radius (m); radii uniform up to radius.")
+    width: Optional[Length] = Field(None, description="random_packing: width of the deposition box (m); default about square.")
     defect: Optional[Union[int, list[int]]] = Field(None, description="delenne2002: disc number(s) removed (1-33).")
-    rows: Optional[list[Annotated[int, Field(ge=1)]]] = Field(
+    rows: Optional[Annotated[list[Annotated[int, Field(ge=1, le=100_000)]], Field(min_length=1, max_length=100_000)]] = Field(
         None, description="delenne2002, triangular_rows: discs per row, bottom to top (default 6, 5, 6, 5, 6, 5).")
-    radius: float = Field(0.004, gt=0, description="delenne2002, triangular_rows: disc radius; random_packing: largest radius (m).")
+    radius: Length = Field(0.004, description="delenne2002, triangular_rows: disc radius; random_packing: largest radius (m).")
     grains: Optional[str] = Field(None, description="file: CSV of grains, columns id,x_m,y_m,radius_m[,material] "
                                                     "(path relative to the scenario file).")
     bonds: str = Field("contacts", description="'contacts' (bond every pair within gap_tolerance), 'none', or a CSV "
-                                               "of bonds with columns id,grain_i,grain_j.")
-    gap_tolerance: float = Field(1e-9, ge=0, description="Gap within which tangent discs are bonded (m).")
-    overlap_tolerance: float = Field(1e-6, ge=0, description="Largest initial overlap of two grains (m).")
-    length: float = Field(0.06, gt=0, description="Out-of-plane length L of the cylinders (m).")
-    material: int = Field(0, ge=0, description="Material index of the grains (a file's column overrides it).")
+                                               "of bonds with columns id,grain_i,grain_j (each pair within gap_tolerance).")
+    gap_tolerance: float = Field(1e-9, ge=0, le=MAX_LENGTH, description="Gap within which tangent discs are bonded (m).")
+    overlap_tolerance: float = Field(1e-6, ge=0, le=MAX_LENGTH, description="Largest initial overlap of two grains (m).")
+    length: Length = Field(0.06, description="Out-of-plane length L of the cylinders (m).")
+    material: int = Field(0, ge=0, le=2**31, description="Material index of the grains (a file's column overrides it).")
 
     @model_validator(mode="after")
     def _needs_file(self):
@@ -63,56 +79,63 @@ class SampleSection(Strict):
 
 class MaterialEntry(Strict):
     name: str = Field("aluminium", description="A name for outputs.")
-    density: float = Field(2700.0, gt=0, description="Density ρ (kg/m³).")
+    density: float = Field(2700.0, gt=0, le=1e6, description="Density ρ (kg/m³), at most 1e6.")
 
 
 class FrictionPair(Strict):
-    materials: tuple[Annotated[int, Field(ge=0)], Annotated[int, Field(ge=0)]] = Field(..., description="Two material indices.")
+    materials: Annotated[list[Annotated[int, Field(ge=0, le=2**31)]], Field(min_length=2, max_length=2)] = Field(
+        ..., description="Two material indices.")
     coefficient: float = Field(..., ge=0, description="μ for that pair.")
 
 
 class FrictionSection(Strict):
     default: float = Field(0.3, ge=0, description="μ for every pair of materials not listed.")
-    pairs: list[FrictionPair] = Field(default_factory=list, description="μ for given pairs of materials.")
+    pairs: list[FrictionPair] = Field(default_factory=list, description="μ for given pairs of materials (each pair once).")
 
 
 class PlatenEntry(Strict):
     side: Optional[Literal["bottom", "top", "left", "right"]] = Field(
-        None, description="Place the platen touching the sample on this side (or give point and normal).")
+        None, description="Place the platen touching the sample on this side (or give point and normal, not both).")
     point: Optional[Vec] = Field(None, description="A point of the platen's surface (m).")
-    normal: Optional[Vec] = Field(None, description="Normal pointing into the sample.")
-    velocity: Vec = Field((0.0, 0.0), description="Prescribed velocity (m/s), with control 'velocity'.")
-    material: int = Field(0, ge=0, description="Material index.")
+    normal: Optional[Vec] = Field(None, description="Normal pointing into the sample (any length > 0).")
+    velocity: Vec = Field([0.0, 0.0], description="Prescribed velocity (m/s), with control 'velocity'.")
+    material: int = Field(0, ge=0, le=2**31, description="Material index.")
     control: Literal["velocity", "force"] = Field("velocity", description="Velocity control, or a force servo.")
-    force: Optional[float] = Field(None, description="control 'force': target compressive force (N).")
+    force: Optional[float] = Field(None, gt=0, description="control 'force': target compressive force (N), > 0.")
     gain: float = Field(1e-6, gt=0, description="control 'force': servo gain (m/s per N).")
     max_speed: float = Field(0.05, gt=0, description="control 'force': largest platen speed (m/s).")
 
     @model_validator(mode="after")
     def _placed(self):
+        if self.side is not None and (self.point is not None or self.normal is not None):
+            raise ValueError("a platen is placed by side, or by point and normal, not both")
         if self.side is None and (self.point is None or self.normal is None):
             raise ValueError("a platen needs a side, or a point and a normal")
+        if self.normal is not None and not np.hypot(*self.normal) > 0:
+            raise ValueError("the normal must have a length > 0")
         if self.control == "force" and self.force is None:
             raise ValueError("control 'force' needs force, the target compressive force (N)")
+        if self.control == "velocity" and self.force is not None:
+            raise ValueError("force is the target of control 'force'; this platen has control 'velocity'")
         return self
 
 
 class DrivenEntry(Strict):
-    ids: list[int] = Field(..., description="Grain ids driven.")
-    velocity: Vec = Field((0.0, 0.0), description="Prescribed velocity (m/s).")
+    ids: list[Annotated[int, Field(ge=0, le=2**64 - 1)]] = Field(..., min_length=1, description="Grain ids driven.")
+    velocity: Vec = Field([0.0, 0.0], description="Prescribed velocity (m/s).")
     angular_velocity: float = Field(0.0, description="Prescribed angular velocity (rad/s).")
     translation: bool = Field(True, description="Drive the translation.")
     rotation: bool = Field(True, description="Drive the rotation.")
 
 
 class LoadingSection(Strict):
-    gravity: Vec = Field((0.0, 0.0), description="Gravity (m/s²).")
+    gravity: Vec = Field([0.0, 0.0], description="Gravity (m/s²).")
 
 
 class TimeSection(Strict):
     dt: Union[float, Literal["auto"]] = Field("auto", description="Time step (s), or 'auto' (dt_fraction × the critical step).")
     dt_fraction: float = Field(0.1, gt=0, le=0.25, description="Fraction of the critical step when dt is 'auto'.")
-    threads: int = Field(1, ge=1, description="Threads (results are bitwise the same for any number).")
+    threads: int = Field(1, ge=0, le=1024, description="Threads; 0: one per core (results are bitwise the same for any number).")
 
 
 class DampingSection(Strict):
@@ -121,18 +144,18 @@ class DampingSection(Strict):
 
 class StopSection(Strict):
     duration: Optional[float] = Field(None, gt=0, description="Stop at this simulated time (s).")
-    max_steps: int = Field(10_000_000, ge=1, description="Stop after this many steps.")
-    platen: Optional[int] = Field(None, ge=0, description="The platen watched by platen_travel and force_drop "
-                                                          "(default: the last platen).")
-    platen_travel: Optional[float] = Field(None, gt=0, description="Stop when the watched platen has travelled this far (m).")
+    max_steps: int = Field(10_000_000, ge=1, le=MAX_STEPS, description="Stop after this many steps.")
+    platen: Optional[int] = Field(None, ge=0, le=2**31, description="The platen watched by platen_travel and force_drop "
+                                                                    "(default: the last platen).")
+    platen_travel: Optional[float] = Field(None, gt=0, description="Stop when the watched platen has travelled this far (m); needs a platen.")
     force_drop: Optional[float] = Field(None, gt=0, lt=1, description="Stop when, after a rupture, the watched platen's "
-                                                                      "force falls below this fraction of its peak.")
-    broken_bonds: Optional[int] = Field(None, ge=1, description="Stop once this many bonds have broken.")
+                                                                      "force falls below this fraction of its peak; needs a platen.")
+    broken_bonds: Optional[int] = Field(None, ge=1, le=2**63 - 1, description="Stop once this many bonds have broken.")
 
 
 class OutputSection(Strict):
-    every: int = Field(1000, ge=1, description="Steps between two rows of series.csv (and checks of the stop conditions).")
-    snapshots: int = Field(0, ge=0, description="Steps between two VTK snapshots; 0 writes only the last one.")
+    every: int = Field(1000, ge=1, le=MAX_STEPS, description="Steps between two rows of series.csv (and checks of the stop conditions).")
+    snapshots: int = Field(0, ge=0, le=MAX_STEPS, description="Steps between two VTK snapshots; 0 writes only the last one.")
     vtk: bool = Field(True, description="Write VTK snapshots (grains and bonds) for ParaView.")
     events: bool = Field(True, description="Write events.csv.")
     state: bool = Field(True, description="Write the restart file state.json at the end.")
@@ -142,7 +165,7 @@ class OutputSection(Strict):
 class ScenarioModel(Strict):
     scenario: ScenarioInfo = Field(default_factory=ScenarioInfo)
     sample: SampleSection = Field(default_factory=SampleSection)
-    materials: list[MaterialEntry] = Field(default_factory=lambda: [MaterialEntry()])
+    materials: list[MaterialEntry] = Field(default_factory=lambda: [MaterialEntry()], min_length=1, max_length=1024)
     friction: FrictionSection = Field(default_factory=FrictionSection)
     bond_law: dict[str, Any] = Field(default_factory=lambda: {"type": "linear_elastic_brittle"})
     criterion: dict[str, Any] = Field(default_factory=lambda: {"type": "paraboloid"})
@@ -156,51 +179,132 @@ class ScenarioModel(Strict):
     output: OutputSection = Field(default_factory=OutputSection)
 
 
-def _model_at(loc: tuple) -> type[BaseModel] | None:
-    """The pydantic model that holds the key at ``loc`` (for suggestions)."""
+def dotted(loc: tuple) -> str:
+    """A key path in the scenario's dotted form: ``platens.1.velocity``."""
+    return ".".join(str(p) for p in loc)
+
+
+def _walk(loc: tuple) -> tuple[tuple, type[BaseModel] | None]:
+    """The part of a pydantic error location that names scenario keys (union
+    members' tags left out), and the model that holds its last key."""
     model: Any = ScenarioModel
-    for part in loc[:-1]:
+    keys: list = []
+    for part in loc:
         if isinstance(part, int):
+            keys.append(part)
             continue
-        field = model.model_fields.get(part) if isinstance(model, type) and issubclass(model, BaseModel) else None
-        if field is None:
-            return None
-        ann = field.annotation
-        args = getattr(ann, "__args__", ())
-        inner = next((a for a in (ann, *args) if isinstance(a, type) and issubclass(a, BaseModel)), None)
-        if inner is None:
-            return None
-        model = inner
-    return model
+        fields = model.model_fields if isinstance(model, type) and issubclass(model, BaseModel) else {}
+        if part not in fields:
+            if model is None or not fields:
+                continue  # a union member's tag, or inside a dict of law parameters
+            keys.append(part)  # an unknown key
+            break
+        keys.append(part)
+        ann = fields[part].annotation
+        args = [ann, *getattr(ann, "__args__", ())]
+        for a in list(args):
+            args += list(getattr(a, "__args__", ()))
+        model = next((a for a in args if isinstance(a, type) and issubclass(a, BaseModel)), None)
+    return tuple(keys), model
 
 
-def _explain(e: ValidationError, data: dict) -> str:
+def _explain(e: ValidationError) -> str:
     err = e.errors()[0]
-    loc = tuple(err["loc"])
-    path = ".".join(str(p) if not isinstance(p, int) else f"[{p}]" for p in loc).replace(".[", "[")
+    loc, model = _walk(tuple(err["loc"]))
+    path = dotted(loc) or "(the top level)"
     if err["type"] == "extra_forbidden":
-        model = _model_at(loc)
-        names = list(model.model_fields) if model is not None else []
+        parent, _ = _walk(tuple(err["loc"])[:-1])
+        holder = _walk(parent)[1] if parent else ScenarioModel
+        names = list(holder.model_fields) if holder is not None else []
         near = difflib.get_close_matches(str(loc[-1]), names, n=1)
         hint = f"; did you mean {near[0]!r}?" if near else ""
         return f"invalid scenario key {path}: unknown key{hint} (expected one of {', '.join(names)})"
     value = err.get("input")
-    return f"invalid scenario key {path}: got {value!r}, expected {err['msg'].lower()}"
+    shown = repr(value) if not isinstance(value, (dict, list)) or len(repr(value)) < 120 else type(value).__name__
+    if err["type"] == "value_error":
+        return f"invalid scenario key {path}: {err['msg'].removeprefix('Value error, ')}"
+    return f"invalid scenario key {path}: got {shown}, expected {_expected(err)}"
+
+
+def _expected(err: dict) -> str:
+    """What a pydantic error expected, in words."""
+    ctx = err.get("ctx") or {}
+    words = {
+        "less_than_equal": lambda: f"a value ≤ {ctx.get('le')}",
+        "less_than": lambda: f"a value < {ctx.get('lt')}",
+        "greater_than": lambda: f"a value > {ctx.get('gt')}",
+        "greater_than_equal": lambda: f"a value ≥ {ctx.get('ge')}",
+        "finite_number": lambda: "a finite number (NaN and infinities are refused)",
+        "int_type": lambda: "an integer (a string is not a number)",
+        "int_from_float": lambda: "an integer",
+        "float_type": lambda: "a number (a string is not a number)",
+        "bool_type": lambda: "true or false (a string or a number is not a boolean)",
+        "string_type": lambda: "a string",
+        "list_type": lambda: "an array",
+        "dict_type": lambda: "a table",
+        "model_type": lambda: "a table",
+        "model_attributes_type": lambda: "a table",
+        "too_short": lambda: f"at least {ctx.get('min_length')} item(s)",
+        "too_long": lambda: f"at most {ctx.get('max_length')} item(s)",
+        "missing": lambda: "this required key",
+    }
+    if err["type"] in words:
+        return words[err["type"]]()
+    msg = err["msg"].removeprefix("Input should be ")
+    return msg[0].lower() + msg[1:]
+
+
+def read_text(path: Path, what: str) -> str:
+    """A text file's content, refusing a folder, a missing file and bytes
+    that are not UTF-8 with a message naming the file."""
+    if path.is_dir():
+        raise InputError(f"invalid {what}: {path} is a folder, expected a file")
+    if not path.is_file():
+        raise InputError(f"invalid {what}: file {path} does not exist")
+    data = path.read_bytes()
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise InputError(f"invalid {what}: {path} is not UTF-8 text (byte {e.start}: {data[e.start:e.start + 1]!r})") from None
 
 
 def _read_csv(path: Path, key: str, columns: list[str]) -> list[dict]:
-    if not path.is_file():
-        raise InputError(f"invalid scenario key {key}: file {path} does not exist")
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
+    """The rows of a CSV file as dicts, every row with every column."""
+    text = read_text(path, f"scenario key {key}")
+    reader = csv.DictReader(io.StringIO(text))
+    if reader.fieldnames is None:
+        raise InputError(f"invalid scenario key {key}: {path} is empty, expected a header line with {','.join(columns)}")
+    missing = [c for c in columns if c not in reader.fieldnames]
+    if missing:
+        raise InputError(f"invalid scenario key {key}: {path} lacks the columns {missing} (has {list(reader.fieldnames)})")
+    rows = []
+    for r in reader:
+        line = reader.line_num
+        if None in r or any(r.get(c) is None for c in reader.fieldnames):
+            raise InputError(f"invalid scenario key {key}: {path} line {line} has {len([v for v in r.values() if v is not None])} "
+                             f"values, expected {len(reader.fieldnames)} (one per column of the header)")
+        r["__line__"] = line
+        rows.append(r)
     if not rows:
         raise InputError(f"invalid scenario key {key}: {path} has no data rows")
-    missing = [c for c in columns if c not in rows[0]]
-    if missing:
-        raise InputError(f"invalid scenario key {key}: {path} lacks the columns {missing} (has {list(rows[0])})")
     return rows
 
 
+def _csv_number(path: Path, key: str, row: dict, column: str, kind: type, low: float | None = None):
+    """One value of a CSV row, converted, with a message naming the file, line and column."""
+    text = (row.get(column) or "").strip()
+    try:
+        value = kind(text)
+    except ValueError:
+        what = "an integer" if kind is int else "a number"
+        raise InputError(f"invalid scenario key {key}: {path} line {row['__line__']}, column {column}: got {text!r}, expected {what}") from None
+    if kind is float and not np.isfinite(value):
+        raise InputError(f"invalid scenario key {key}: {path} line {row['__line__']}, column {column}: got {text!r}, expected a finite number")
+    if low is not None and value < low:
+        raise InputError(f"invalid scenario key {key}: {path} line {row['__line__']}, column {column}: got {text!r}, expected a value ≥ {low}")
+    if kind is int and value > 2**63:
+        raise InputError(f"invalid scenario key {key}: {path} line {row['__line__']}, column {column}: got {text!r}, expected an integer below 2^63")
+    return value
 class Scenario:
     """A validated scenario: ``Scenario.load(path)``, then ``run(out)``."""
 
@@ -211,14 +315,7 @@ class Scenario:
         self.bond_law = laws.from_dict("bond_law", model.bond_law)
         self.criterion = laws.from_dict("criterion", model.criterion)
         self.contact_law = laws.from_dict("contact_law", model.contact_law)
-        n_mat = len(model.materials)
-        for k, p in enumerate(model.platens):
-            if p.material >= n_mat:
-                raise InputError(f"invalid scenario key platens[{k}].material: got {p.material}, expected an index below {n_mat}")
-        for k, p in enumerate(model.friction.pairs):
-            for m in p.materials:
-                if m >= n_mat:
-                    raise InputError(f"invalid scenario key friction.pairs[{k}].materials: got {m}, expected an index below {n_mat}")
+        self._check_indices()
         self.sample = self._build_sample()
         self.platen_list = self._build_platens()
         # Building the engine checks every grain (radius, coordinates), the laws and dt.
@@ -228,12 +325,14 @@ class Scenario:
     @classmethod
     def load(cls, path: str | Path) -> "Scenario":
         path = Path(path)
-        if not path.is_file():
-            raise InputError(f"invalid scenario: file {path} does not exist")
+        text = read_text(path, "scenario")
         try:
-            data = tomllib.loads(path.read_text())
+            data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
             raise InputError(f"invalid scenario {path}: {e}") from None
+        if not data:
+            raise InputError(f"invalid scenario {path}: the file holds no key, expected at least a [sample] table "
+                             "(see docs/scenario.md and examples/)")
         return cls.from_dict(data, path.parent, str(path))
 
     @classmethod
@@ -241,8 +340,46 @@ class Scenario:
         try:
             model = ScenarioModel.model_validate(data)
         except ValidationError as e:
-            raise InputError(_explain(e, data)) from None
+            raise InputError(_explain(e)) from None
         return cls(model, Path(base), source)
+
+    def _check_indices(self) -> None:
+        """What a key can only be checked against another: material indices,
+        friction pairs given twice, the watched platen."""
+        m = self.model
+        n_mat = len(m.materials)
+        for k, p in enumerate(m.platens):
+            if p.material >= n_mat:
+                raise InputError(f"invalid scenario key platens.{k}.material: got {p.material}, expected an index below {n_mat} "
+                                 f"(the number of [[materials]])")
+        seen: dict[tuple[int, int], int] = {}
+        for k, p in enumerate(m.friction.pairs):
+            for x in p.materials:
+                if x >= n_mat:
+                    raise InputError(f"invalid scenario key friction.pairs.{k}.materials: got {x}, expected an index below {n_mat}")
+            key = (min(p.materials), max(p.materials))
+            if key in seen:
+                raise InputError(f"invalid scenario key friction.pairs.{k}.materials: the pair {list(key)} is already given by "
+                                 f"friction.pairs.{seen[key]}, expected each pair of materials once")
+            seen[key] = k
+        if m.sample.generator == "random_packing" and m.sample.radius_min > m.sample.radius:
+            raise InputError(f"invalid scenario key sample.radius_min: got {m.sample.radius_min}, expected at most sample.radius = {m.sample.radius}")
+        st, n = m.stop, len(m.platens)
+        needs = [k for k in ("platen_travel", "force_drop") if getattr(st, k) is not None]
+        if st.platen is not None and st.platen >= max(n, 1):
+            raise InputError(f"invalid scenario key stop.platen: got {st.platen}, expected a platen index below {n}" if n else
+                             f"invalid scenario key stop.platen: got {st.platen}, but the scenario has no [[platens]]")
+        if needs and n == 0:
+            raise InputError(f"invalid scenario key stop.{needs[0]}: it watches a platen, but the scenario has no [[platens]] "
+                             "(a run without platens stops by stop.duration, stop.max_steps or stop.broken_bonds)")
+
+    @property
+    def watched_platen(self) -> int | None:
+        """The platen that stop.platen_travel and stop.force_drop watch (None without platens)."""
+        n = len(self.model.platens)
+        if n == 0:
+            return None
+        return self.model.stop.platen if self.model.stop.platen is not None else n - 1
 
     def resolved(self) -> dict:
         """The scenario with every default filled in (laws included)."""
@@ -259,32 +396,23 @@ class Scenario:
         s = self.model.sample
         if s.generator == "delenne2002":
             kw = {"rows": s.rows} if s.rows else {}
-            sample = samples.delenne2002(s.defect, radius=s.radius, gap_tolerance=s.gap_tolerance, **kw)
+            removed = set([s.defect] if isinstance(s.defect, int) else (s.defect or []))
+            n_discs = sum(s.rows or samples.DELENNE2002_ROWS)
+            if len(removed) >= n_discs and all(isinstance(d, int) and 1 <= d <= n_discs for d in removed):
+                raise InputError(f"invalid scenario key sample.defect: got {s.defect}, which removes all {n_discs} discs; "
+                                 "expected at least one disc left")
+            try:
+                sample = samples.delenne2002(s.defect, radius=s.radius, gap_tolerance=s.gap_tolerance, **kw)
+            except InputError as e:
+                raise InputError(f"invalid scenario key sample.{str(e).removeprefix('invalid ')}") from None
         elif s.generator == "random_packing":
-            if s.radius_min > s.radius:
-                raise InputError(f"invalid scenario key sample.radius_min: got {s.radius_min}, expected at most sample.radius = {s.radius}")
             sample = samples.random_packing(s.count, s.radius_min, s.radius, s.width, self.model.scenario.seed,
                                             bonded=s.bonds != "none", gap_tolerance=s.gap_tolerance)
         elif s.generator == "triangular_rows":
             centres, ids = samples.triangular_rows(s.rows or samples.DELENNE2002_ROWS, s.radius)
             sample = Sample.from_arrays(centres, np.full(len(ids), s.radius), ids=ids, bonds="contacts", gap_tolerance=s.gap_tolerance)
         else:
-            rows = _read_csv(self.base / s.grains, "sample.grains", ["id", "x_m", "y_m", "radius_m"])
-            try:
-                ids = np.array([int(r["id"]) for r in rows], dtype=np.uint64)
-                pos = np.array([(float(r["x_m"]), float(r["y_m"])) for r in rows])
-                rad = np.array([float(r["radius_m"]) for r in rows])
-                mat = np.array([int(r.get("material") or s.material) for r in rows])
-            except ValueError as e:
-                raise InputError(f"invalid scenario key sample.grains: {e}") from None
-            if s.bonds == "contacts":
-                bonds = "contacts"
-            elif s.bonds == "none":
-                bonds = None
-            else:
-                brows = _read_csv(self.base / s.bonds, "sample.bonds", ["id", "grain_i", "grain_j"])
-                bonds = np.array([(int(r["id"]), int(r["grain_i"]), int(r["grain_j"])) for r in brows], dtype=np.uint64)
-            sample = Sample.from_arrays(pos, rad, ids=ids, bonds=bonds, gap_tolerance=s.gap_tolerance, materials=mat)
+            sample = self._sample_from_files()
         if s.generator != "file":
             sample.materials[:] = s.material
             if s.bonds == "none":
@@ -298,7 +426,7 @@ class Scenario:
             for gid in d.ids:
                 rows = np.flatnonzero(sample.ids == gid)
                 if len(rows) != 1:
-                    raise InputError(f"invalid scenario key driven[{k}].ids: grain id {gid} is not in the sample")
+                    raise InputError(f"invalid scenario key driven.{k}.ids: grain id {gid} is not in the sample")
                 r = rows[0]
                 sample.fixed_translation[r] |= d.translation
                 sample.fixed_rotation[r] |= d.rotation
@@ -307,6 +435,58 @@ class Scenario:
                 if d.rotation:
                     sample.angular_velocities[r] = d.angular_velocity
         return sample
+
+    def _sample_from_files(self) -> Sample:
+        """The grains (and bonds) of sample.grains (and sample.bonds), every
+        value checked: ids integers ≥ 0 and unique, coordinates finite, radii
+        > 0, explicit bonds between grains of the file within the gap tolerance."""
+        s = self.model.sample
+        path = self.base / s.grains
+        rows = _read_csv(path, "sample.grains", ["id", "x_m", "y_m", "radius_m"])
+        num = _csv_number
+        ids = np.array([num(path, "sample.grains", r, "id", int, 0) for r in rows], dtype=np.uint64)
+        pos = np.array([(num(path, "sample.grains", r, "x_m", float), num(path, "sample.grains", r, "y_m", float)) for r in rows])
+        rad = np.array([num(path, "sample.grains", r, "radius_m", float) for r in rows])
+        for r, g, x in zip(rows, ids.tolist(), rad.tolist()):
+            if not 0 < x <= MAX_LENGTH:
+                raise InputError(f"invalid scenario key sample.grains: {path} line {r['__line__']}: radius of grain id {g}: got {x!r}, "
+                                 f"expected a radius > 0 and at most {MAX_LENGTH:g} m")
+        for r, g, (x, y) in zip(rows, ids.tolist(), pos.tolist()):
+            if max(abs(x), abs(y)) > MAX_LENGTH:
+                raise InputError(f"invalid scenario key sample.grains: {path} line {r['__line__']}: centre of grain id {g}: "
+                                 f"got ({x!r}, {y!r}), expected coordinates within ±{MAX_LENGTH:g} m")
+        mat = np.array([num(path, "sample.grains", r, "material", int, 0) if (r.get("material") or "").strip() else s.material
+                        for r in rows])
+        uniq, counts = np.unique(ids, return_counts=True)
+        if len(uniq) != len(ids):
+            dup = int(uniq[np.argmax(counts > 1)])
+            raise InputError(f"invalid scenario key sample.grains: {path} gives grain id {dup} more than once, expected unique ids")
+        if s.bonds == "contacts":
+            return Sample.from_arrays(pos, rad, ids=ids, bonds="contacts", gap_tolerance=s.gap_tolerance, materials=mat)
+        if s.bonds == "none":
+            return Sample.from_arrays(pos, rad, ids=ids, bonds=None, gap_tolerance=s.gap_tolerance, materials=mat)
+        bpath = self.base / s.bonds
+        brows = _read_csv(bpath, "sample.bonds", ["id", "grain_i", "grain_j"])
+        bonds = np.array([(num(bpath, "sample.bonds", r, "id", int, 0), num(bpath, "sample.bonds", r, "grain_i", int, 0),
+                           num(bpath, "sample.bonds", r, "grain_j", int, 0)) for r in brows], dtype=np.uint64)
+        slot = {int(g): k for k, g in enumerate(ids)}
+        seen: set[int] = set()
+        for r, (b, i, j) in zip(brows, bonds.tolist()):
+            where = f"{bpath} line {r['__line__']}"
+            if b in seen:
+                raise InputError(f"invalid scenario key sample.bonds: {where}: bond id {b} is given twice, expected unique ids")
+            seen.add(b)
+            for g in (i, j):
+                if g not in slot:
+                    raise InputError(f"invalid scenario key sample.bonds: {where}: grain id {g} is not in {path}")
+            if i == j:
+                raise InputError(f"invalid scenario key sample.bonds: {where}: bond {b} joins grain {i} to itself, expected two grains")
+            a, c = slot[i], slot[j]
+            gap = float(np.hypot(*(pos[c] - pos[a])) - rad[a] - rad[c])
+            if gap > s.gap_tolerance:
+                raise InputError(f"invalid scenario key sample.bonds: {where}: bond {b} joins grains {i} and {j}, {gap:.3e} m apart; "
+                                 f"expected a gap within sample.gap_tolerance = {s.gap_tolerance:g} m (a bond is made at a contact)")
+        return Sample.from_arrays(pos, rad, ids=ids, bonds=bonds, gap_tolerance=s.gap_tolerance, materials=mat)
 
     def _build_platens(self) -> list[Platen]:
         pos, rad = self.sample.positions, self.sample.radii

@@ -132,6 +132,38 @@ class Simulation:
             threads,
             json.dumps([x.control for x in p]) if any(x.control != {"type": "velocity"} for x in p) else "[]",
         )
+        self._check_prescribed_motion()
+
+    def _check_prescribed_motion(self) -> None:
+        """Refuses a prescribed motion that moves a platen more than the
+        smallest radius, or a driven grain more than its own radius (its
+        surface, for a rotation), in one step: the same bound as the
+        divergence check of a free grain (docs/guide.md), known before the
+        run from the input alone."""
+        dt = self.dt
+        radii = self.sample.radii
+        r_min = float(np.min(radii))
+        for k, p in enumerate(self.platens):
+            speed = float(np.hypot(*p.velocity))
+            name, what = f"platens.{k}.velocity", f"{tuple(p.velocity)} m/s"
+            if p.control.get("type") == "force":
+                speed, name, what = float(p.control.get("max_speed", 0.0)), f"platens.{k}.max_speed", f"{p.control.get('max_speed')} m/s"
+            if speed * dt > r_min:
+                raise InputError(f"invalid {name}: got {what}, which moves the platen {speed * dt:.3e} m in one step "
+                                 f"(dt = {dt:.3e} s), more than the smallest radius {r_min:.3e} m; expected a speed ≤ {r_min / dt:.3e} m/s")
+        s = self.sample
+        moving = np.flatnonzero(s.fixed_translation | s.fixed_rotation)
+        for r in moving:
+            v = float(np.hypot(*s.velocities[r])) if s.fixed_translation[r] else 0.0
+            w = abs(float(s.angular_velocities[r])) if s.fixed_rotation[r] else 0.0
+            if v * dt > radii[r]:
+                raise InputError(f"invalid velocity of driven grain id {s.ids[r]}: got {tuple(s.velocities[r])} m/s, which moves it "
+                                 f"{v * dt:.3e} m in one step (dt = {dt:.3e} s), more than its radius {radii[r]:.3e} m; "
+                                 f"expected a speed ≤ {radii[r] / dt:.3e} m/s")
+            if w * dt > 1.0:
+                raise InputError(f"invalid angular velocity of driven grain id {s.ids[r]}: got {s.angular_velocities[r]} rad/s, which "
+                                 f"turns it {w * dt:.3e} rad in one step (dt = {dt:.3e} s), its surface more than its radius; "
+                                 f"expected at most {1.0 / dt:.3e} rad/s")
 
     @classmethod
     def from_state(cls, state_json: str, threads: int = 1, sample: Sample | None = None) -> "Simulation":
@@ -329,7 +361,8 @@ class Simulation:
     def energy(self) -> Energy:
         """Every energy (J) now and the balance error."""
         d = json.loads(self._engine.energy_json())
-        return Energy(**{f.name: d[f.name] for f in fields(Energy)})
+        # The engine writes a non-finite energy as null; it is NaN here.
+        return Energy(**{f.name: float("nan") if d[f.name] is None else d[f.name] for f in fields(Energy)})
 
     def kinetic_to_elastic(self) -> float:
         """Kinetic over elastic energy: small when loading is quasi-static."""

@@ -210,12 +210,12 @@ def test_a_run_killed_at_any_moment_leaves_valid_files(tmp_path):
 BAD = [
     ("[sample]\ndefct = 3\n", r"sample\.defct: unknown key; did you mean 'defect'\?"),
     ("[time]\ndt = 'fast'\n", r"time\.dt.*got 'fast'"),
-    ("[damping]\nlocal = 1.5\n", r"damping\.local: got 1\.5, expected input should be less than 1"),
+    ("[damping]\nlocal = 1.5\n", r"damping\.local: got 1\.5, expected a value < 1"),
     ("[stopp]\nduration = 1.0\n", r"stopp: unknown key; did you mean 'stop'\?"),
-    ("[[platens]]\nside = 'bottom'\nmaterial = 4\n", r"platens\[0\]\.material: got 4, expected an index below 1"),
+    ("[[platens]]\nside = 'bottom'\nmaterial = 4\n", r"platens\.0\.material: got 4, expected an index below 1"),
     ("[bond_law]\ntype = 'linear_brittle'\n", r"bond_law\.type: got 'linear_brittle'.*linear_elastic_brittle"),
     ("[sample]\ngenerator = 'file'\ngrains = 'nowhere.csv'\n", r"sample\.grains: file .*nowhere\.csv does not exist"),
-    ("[sample]\ndefect = 40\n", r"invalid defect: got 40, expected a disc number from 1 to 33"),
+    ("[sample]\ndefect = 40\n", r"sample\.defect: got 40, expected a disc number from 1 to 33"),
     ("[[platens]]\npoint = [0.0, 0.01]\nnormal = [0.0, 1.0]\n", r"grain 1 is .* m beyond platen 0"),
 ]
 
