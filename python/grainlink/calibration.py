@@ -161,6 +161,12 @@ def calibrate(folder: str | Path, warn=print) -> tuple[BondMaterial, dict, dict[
         if table[t]["threshold"] is None:
             raise InputError(f"invalid measurements: no {t} trial broke (its load never fell below "
                              f"{BROKE_BELOW:.0%} of its peak), so its threshold is unknown")
+    for t, row in table.items():
+        for key in ("stiffness", "threshold"):
+            v = row[key]
+            if v is not None and not (np.isfinite(v) and v > 0):
+                raise InputError(f"invalid measurements: the {t} trials give a {key} of {v!r}, expected a finite value > 0 "
+                                 "(loads or displacements too large to fit in floating point? check the units: N and m)")
     material = BondMaterial(
         bond_law=laws.LinearElasticBrittle(
             tensile_stiffness=table["traction"]["stiffness"],

@@ -3,6 +3,7 @@ naming the field, the value and what was expected; nothing is written."""
 
 from __future__ import annotations
 
+import os
 import sys
 from enum import Enum
 from pathlib import Path
@@ -19,6 +20,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
 )
 
 
@@ -45,6 +47,22 @@ class InstructionSetName(str, Enum):
     baseline = "baseline"
     avx2 = "avx2"
     avx512 = "avx512"
+
+
+def _threads(threads: Optional[int]) -> Optional[int]:
+    """--threads: None keeps the scenario's, 0 means one per core; more
+    threads than cores is allowed (the same bits) but slow: warned."""
+    if threads is None:
+        return None
+    if threads < 0:
+        raise InputError(f"invalid --threads: got {threads}, expected a count ≥ 1, or 0 for one per core")
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    if threads == 0:
+        return cores
+    if threads > cores:
+        typer.echo(f"grainlink: warning: --threads {threads} on {cores} cores: results are the same bits, "
+                   f"but threads beyond the cores only slow the run (about {threads / cores:.0f}× here)", err=True)
+    return threads
 
 
 def _fail(e: Exception) -> None:
@@ -228,8 +246,8 @@ def check(scenario: Path = typer.Argument(..., help="Scenario file (TOML).")) ->
         sc = Scenario.load(scenario)
     except InputError as e:
         _fail(e)
-    typer.echo(f"# {scenario}: valid; {len(sc.sample)} grains, {len(sc.sample.bonds)} bonds, {len(sc.platen_list)} platens")
-    typer.echo(tomli_w.dumps(_drop_none(sc.resolved())))
+    _print(f"# {scenario}: valid; {len(sc.sample)} grains, {len(sc.sample.bonds)} bonds, {len(sc.platen_list)} platens\n"
+           + tomli_w.dumps(_drop_none(sc.resolved())))
 
 
 @app.command()
@@ -237,7 +255,7 @@ def run(
     scenario: Path = typer.Argument(..., help="Scenario file (TOML)."),
     out: Path = typer.Option(..., "--out", help="Folder to write series.csv, events.csv, VTK snapshots, state.json and manifest.json into."),
     restart: Optional[Path] = typer.Option(None, "--restart", help="Go on from a state.json written by an earlier run."),
-    threads: Optional[int] = typer.Option(None, "--threads", help="Threads (default: the scenario's time.threads)."),
+    threads: Optional[int] = typer.Option(None, "--threads", help="Threads (default: the scenario's time.threads; 0: one per core)."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress display."),
 ) -> None:
     """Run a scenario file. Ctrl-C stops cleanly: the files written describe
@@ -246,8 +264,7 @@ def run(
 
     try:
         sc = Scenario.load(scenario)
-        if threads is not None and threads < 1:
-            raise InputError(f"invalid --threads: got {threads}, expected at least 1")
+        threads = _threads(threads)
         results = sc.run(out, restart=restart, progress=not quiet, threads=threads)
     except (InputError, SimulationError) as e:
         _fail(e)
@@ -347,7 +364,28 @@ def reproduce(
     typer.echo(f"report: {out / 'report.html'}")
 
 
+def _print(text: str) -> None:
+    """Prints to standard output; a reader that closes early (`grainlink
+    check X | head`) is not an error: the rest is dropped, exit code 0."""
+    try:
+        typer.echo(text)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        raise typer.Exit(code=0)
+
+
+def _one_line_help() -> None:
+    """Each command's help as its docstring with the line breaks of the
+    source folded, so the terminal wraps it, never mid-sentence."""
+    for info in app.registered_commands:
+        if info.help is None and info.callback is not None and info.callback.__doc__:
+            info.help = " ".join(info.callback.__doc__.split())
+
+
 def main() -> None:
+    _one_line_help()
     app()
 
 

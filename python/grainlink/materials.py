@@ -33,6 +33,7 @@ import tomli_w
 
 from grainlink import laws
 from grainlink._core import InputError
+from grainlink.inputs import read_text
 from grainlink.io import atomic_write_text
 
 _SECTIONS = ("grain", "bond_law", "criterion", "contact_law")
@@ -54,10 +55,9 @@ class BondMaterial:
     def load(cls, path: str | Path) -> "BondMaterial":
         """Reads a material file; errors name the file, the key and what was expected."""
         path = Path(path)
+        text = read_text(path, "material file")
         try:
-            data = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise InputError(f"invalid material file: {path} does not exist") from None
+            data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
             raise InputError(f"invalid material file {path}: {e}") from None
         try:
@@ -80,8 +80,8 @@ class BondMaterial:
                 raise InputError(f"invalid key grain.{key}{hint} (expected {', '.join(_GRAIN_KEYS)})")
         values = {k: grain.get(k, v) for k, v in _GRAIN_KEYS.items()}
         for k, v in values.items():
-            if not (isinstance(v, (int, float)) and v > 0):
-                raise InputError(f"invalid grain.{k}: got {v!r}, expected a number > 0 (SI)")
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and 0 < v < float("inf")):
+                raise InputError(f"invalid grain.{k}: got {v!r}, expected a finite number > 0 (SI)")
         return cls(
             bond_law=laws.from_dict("bond_law", data["bond_law"]) if "bond_law" in data else laws.LinearElasticBrittle(),
             criterion=laws.from_dict("criterion", data["criterion"]) if "criterion" in data else laws.Paraboloid(),

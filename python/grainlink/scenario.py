@@ -14,7 +14,6 @@ from __future__ import annotations
 import csv
 import difflib
 import io
-import os
 import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal, Optional, Union
@@ -24,6 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from grainlink import laws
 from grainlink._core import InputError
+from grainlink.inputs import read_text
 from grainlink.sample import Material, Platen, Sample
 
 #: A 2D vector (two finite numbers).
@@ -252,20 +252,6 @@ def _expected(err: dict) -> str:
         return words[err["type"]]()
     msg = err["msg"].removeprefix("Input should be ")
     return msg[0].lower() + msg[1:]
-
-
-def read_text(path: Path, what: str) -> str:
-    """A text file's content, refusing a folder, a missing file and bytes
-    that are not UTF-8 with a message naming the file."""
-    if path.is_dir():
-        raise InputError(f"invalid {what}: {path} is a folder, expected a file")
-    if not path.is_file():
-        raise InputError(f"invalid {what}: file {path} does not exist")
-    data = path.read_bytes()
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as e:
-        raise InputError(f"invalid {what}: {path} is not UTF-8 text (byte {e.start}: {data[e.start:e.start + 1]!r})") from None
 
 
 def _read_csv(path: Path, key: str, columns: list[str]) -> list[dict]:

@@ -1,0 +1,23 @@
+"""Reading the user's input files (scenarios, materials, CSV tables):
+a folder, a missing file or bytes that are not UTF-8 are refused with a
+message naming the file, never a traceback."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from grainlink._core import InputError
+
+
+def read_text(path: Path, what: str) -> str:
+    """A text file's content, refusing a folder, a missing file and bytes
+    that are not UTF-8 with a message naming the file."""
+    if path.is_dir():
+        raise InputError(f"invalid {what}: {path} is a folder, expected a file")
+    if not path.is_file():
+        raise InputError(f"invalid {what}: file {path} does not exist")
+    data = path.read_bytes()
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise InputError(f"invalid {what}: {path} is not UTF-8 text (byte {e.start}: {data[e.start:e.start + 1]!r})") from None
