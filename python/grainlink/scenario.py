@@ -36,13 +36,19 @@ MAX_STEPS = 10**12
 #: The largest absolute coordinate, radius or length accepted (m): beyond,
 #: the cell list of the neighbour search cannot be sized.
 MAX_LENGTH = 1e6
+#: The smallest radius or length accepted (m): below, masses and the time
+#: step underflow towards 0.
+MIN_LENGTH = 1e-9
+#: Densities accepted (kg/m³): from aerogels to beyond osmium; outside, the
+#: critical time step underflows or overflows.
+DENSITY_RANGE = (1e-3, 1e6)
 
 
 class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_default=True, strict=True, allow_inf_nan=False)
 
 
-Length = Annotated[float, Field(gt=0, le=MAX_LENGTH)]
+Length = Annotated[float, Field(ge=MIN_LENGTH, le=MAX_LENGTH)]
 
 
 class ScenarioInfo(Strict):
@@ -79,7 +85,8 @@ class SampleSection(Strict):
 
 class MaterialEntry(Strict):
     name: str = Field("aluminium", description="A name for outputs.")
-    density: float = Field(2700.0, gt=0, le=1e6, description="Density ρ (kg/m³), at most 1e6.")
+    density: float = Field(2700.0, ge=DENSITY_RANGE[0], le=DENSITY_RANGE[1],
+                           description=f"Density ρ (kg/m³), from {DENSITY_RANGE[0]:g} to {DENSITY_RANGE[1]:g}.")
 
 
 class FrictionPair(Strict):
@@ -257,20 +264,23 @@ def _expected(err: dict) -> str:
 def _read_csv(path: Path, key: str, columns: list[str]) -> list[dict]:
     """The rows of a CSV file as dicts, every row with every column."""
     text = read_text(path, f"scenario key {key}")
-    reader = csv.DictReader(io.StringIO(text))
-    if reader.fieldnames is None:
-        raise InputError(f"invalid scenario key {key}: {path} is empty, expected a header line with {','.join(columns)}")
-    missing = [c for c in columns if c not in reader.fieldnames]
-    if missing:
-        raise InputError(f"invalid scenario key {key}: {path} lacks the columns {missing} (has {list(reader.fieldnames)})")
+    reader = csv.DictReader(io.StringIO(text, newline=""))
     rows = []
-    for r in reader:
-        line = reader.line_num
-        if None in r or any(r.get(c) is None for c in reader.fieldnames):
-            raise InputError(f"invalid scenario key {key}: {path} line {line} has {len([v for v in r.values() if v is not None])} "
-                             f"values, expected {len(reader.fieldnames)} (one per column of the header)")
-        r["__line__"] = line
-        rows.append(r)
+    try:
+        if reader.fieldnames is None:
+            raise InputError(f"invalid scenario key {key}: {path} is empty, expected a header line with {','.join(columns)}")
+        missing = [c for c in columns if c not in reader.fieldnames]
+        if missing:
+            raise InputError(f"invalid scenario key {key}: {path} lacks the columns {missing} (has {list(reader.fieldnames)})")
+        for r in reader:
+            line = reader.line_num
+            if None in r or any(r.get(c) is None for c in reader.fieldnames):
+                raise InputError(f"invalid scenario key {key}: {path} line {line} has {len([v for v in r.values() if v is not None])} "
+                                 f"values, expected {len(reader.fieldnames)} (one per column of the header)")
+            r["__line__"] = line
+            rows.append(r)
+    except csv.Error as e:
+        raise InputError(f"invalid scenario key {key}: {path} line {reader.line_num} is not CSV ({e})") from None
     if not rows:
         raise InputError(f"invalid scenario key {key}: {path} has no data rows")
     return rows
@@ -434,9 +444,9 @@ class Scenario:
         pos = np.array([(num(path, "sample.grains", r, "x_m", float), num(path, "sample.grains", r, "y_m", float)) for r in rows])
         rad = np.array([num(path, "sample.grains", r, "radius_m", float) for r in rows])
         for r, g, x in zip(rows, ids.tolist(), rad.tolist()):
-            if not 0 < x <= MAX_LENGTH:
+            if not MIN_LENGTH <= x <= MAX_LENGTH:
                 raise InputError(f"invalid scenario key sample.grains: {path} line {r['__line__']}: radius of grain id {g}: got {x!r}, "
-                                 f"expected a radius > 0 and at most {MAX_LENGTH:g} m")
+                                 f"expected a radius from {MIN_LENGTH:g} to {MAX_LENGTH:g} m")
         for r, g, (x, y) in zip(rows, ids.tolist(), pos.tolist()):
             if max(abs(x), abs(y)) > MAX_LENGTH:
                 raise InputError(f"invalid scenario key sample.grains: {path} line {r['__line__']}: centre of grain id {g}: "

@@ -35,10 +35,13 @@ def write_grains(path: Path, positions, radii, velocities, angles, ids, fragment
 
 
 def write_bonds(path: Path, positions, bond_rows, intact, zeta, bond_ids, damage) -> Path:
+    """Bonds as lines between the grains' centres. A sample without bonds is
+    written as its points (vertex cells) and no line: a file of no cell at
+    all is not read back by meshio (nor by some versions of ParaView)."""
     rows = np.asarray(bond_rows, dtype=np.int64).reshape(-1, 2)
     mesh = meshio.Mesh(
         _points(positions),
-        [("line", rows)] if len(rows) else [],
+        [("line", rows)] if len(rows) else [("vertex", np.arange(len(positions)).reshape(-1, 1))],
         cell_data={
             "intact": [np.asarray(intact, dtype=np.int64)],
             "zeta": [np.nan_to_num(np.asarray(zeta, dtype=float), nan=-1.0)],
