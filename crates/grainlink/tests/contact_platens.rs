@@ -134,3 +134,58 @@ fn platen_reaction_is_the_sum_of_its_contact_forces_and_platens_balance() {
     assert!(sim.platens[1].normal_force() > 100.0, "the sample is loaded: {} N", sim.platens[1].normal_force());
     assert!((top + bottom).norm() < 1e-6 * top.norm(), "top {top:?} + bottom {bottom:?}");
 }
+
+/// A disc resting on the floor, its rotation held (a free disc would roll),
+/// pushed sideways by a force F = s·m·g through a tilted gravity, with the
+/// paper's force–velocity Coulomb law (μ = 0.3, v_reg = 1e-4 m/s).
+fn pushed_disc(s: f64) -> Simulation {
+    let config = Config { gravity: [s * G, -G], ..Config::default() };
+    Simulation::new(config, &[resting_grain(Vec2::ZERO, true)], &[], &[floor()], 1).unwrap()
+}
+
+#[test]
+fn a_disc_pushed_below_mu_fn_creeps_no_faster_than_the_regularised_law_allows() {
+    // Expected (MODEL.md §5, regularised): below μ f_n the friction balances
+    // F at the sliding velocity v = v_reg·F/(μ f_n) = 1e-4 · 0.2/0.3 m/s, and
+    // not faster: in effect the disc sticks (the viscous form of earlier
+    // versions let it creep at F/c_t = 8e-5 m/s whatever μ).
+    let mut sim = pushed_disc(0.2);
+    sim.run(2_000).unwrap();
+    let (x0, t0) = (sim.grains.position[0].x, sim.time);
+    sim.run(20_000).unwrap();
+    let v = (sim.grains.position[0].x - x0) / (sim.time - t0);
+    let bound = 1e-4 * 0.2 / 0.3;
+    assert!(v > 0.0 && v <= bound * (1.0 + 1e-6), "creeps at {v} m/s, bound {bound}");
+    assert!(v > 0.99 * bound, "the creep is the law's own, v_reg·F/(μ f_n): {v} m/s against {bound}");
+}
+
+#[test]
+fn a_disc_pushed_above_mu_fn_accelerates_at_f_minus_mu_fn_over_m() {
+    // Expected: a = (F − μ f_n)/m = (0.5 − 0.3) g once sliding (Coulomb).
+    let mut sim = pushed_disc(0.5);
+    sim.run(2_000).unwrap();
+    let (v0, t0) = (sim.grains.velocity[0].x, sim.time);
+    sim.run(20_000).unwrap();
+    let a = (sim.grains.velocity[0].x - v0) / (sim.time - t0);
+    assert!((a - 0.2 * G).abs() < 1e-3 * 0.2 * G, "a = {a} m/s², expected {}", 0.2 * G);
+}
+
+#[test]
+fn friction_dissipates_what_the_friction_force_works() {
+    // A disc sliding on the floor at 0.2 m/s (rotation held) until it stops:
+    // only friction acts along x, so the work of the friction forces is the
+    // loss of horizontal kinetic energy ½ m v0² (work–energy theorem); the
+    // ledger's friction must be that, within the O(dt) of the scheme.
+    for law in [ContactLawKind::default(), ContactLawKind::CundallStrack(CundallStrack::default())] {
+        let config = Config { gravity: [0.0, -G], contact_law: law, ..Config::default() };
+        let mut sim = Simulation::new(config, &[resting_grain(Vec2::new(0.2, 0.0), true)], &[], &[floor()], 1).unwrap();
+        let m = paper_mass();
+        let kx = |s: &Simulation| 0.5 * m * s.grains.velocity[0].x.powi(2);
+        let k0 = kx(&sim);
+        sim.run(60_000).unwrap(); // 77 ms: it stops after 0.2 / (0.3 g) = 68 ms
+        assert!(sim.grains.velocity[0].x.abs() < 1e-3, "{law:?}: stopped ({} m/s)", sim.grains.velocity[0].x);
+        let work = k0 - kx(&sim);
+        let booked = sim.energy().friction;
+        assert!((booked - work).abs() < 2e-3 * work, "{law:?}: friction booked {booked} J, work {work} J");
+    }
+}

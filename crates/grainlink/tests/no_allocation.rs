@@ -65,7 +65,7 @@ fn allocations_in(f: impl FnOnce()) -> (u64, i64) {
 /// `sort_interval` steps, after its first 300 steps.
 fn compressed_patch(threads: usize, sort_interval: u64) -> Simulation {
     let (g, b) = hex_patch(70, 70);
-    let plat = platens_around(&g, 2.0);
+    let plat = platens_around(&g, 1.0);
     let config = Config { local_damping: 0.2, sort_interval, skin_fraction: 0.02, ..Config::default() };
     let mut sim = Simulation::new(config, &g, &b, &plat, threads).unwrap();
     sim.run(300).unwrap();
@@ -73,7 +73,9 @@ fn compressed_patch(threads: usize, sort_interval: u64) -> Simulation {
 }
 
 /// A 4 900-grain bonded patch (five chunks, so parallel on two threads)
-/// compressed between platens at 2 m/s, the Verlet skin 0.02 radii (rebuilt
+/// compressed between platens at 1 m/s (at 2 m/s the platens, whose regularised
+/// Coulomb friction grips, break edge bonds: events would grow their list), the
+/// Verlet skin 0.02 radii (rebuilt
 /// every few steps as the platen comes down). After a first run of 300
 /// steps (buffers sized), 600 more steps with their rebuilds make no
 /// allocation but what starting a run makes (two on two threads: the team

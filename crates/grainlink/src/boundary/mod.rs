@@ -125,7 +125,7 @@ pub fn platen_contact_kinematics(p: &Platen, c: Vec2, r: f64, v: Vec2, w: f64) -
     let overlap = r - p.distance(c);
     let x = c - normal * (r - 0.5 * overlap);
     let vp = v + spin_velocity(w, x - c);
-    ContactKinematics { normal, tangent, overlap, tangential_velocity: (vp - p.velocity).dot(tangent), contact_point: x }
+    ContactKinematics { normal, tangent, overlap, tangential_velocity: (vp - p.velocity).dot(tangent), contact_point: x, tangential_mobility: 0.0 }
 }
 
 /// Force on the grain of a grain–platen contact and its torque: the grain

@@ -28,6 +28,19 @@ pub struct ContactKinematics {
     pub tangential_velocity: f64,
     /// The contact point (m).
     pub contact_point: Vec2,
+    /// Tangential velocity of the contact point of j relative to i gained
+    /// per unit tangential impulse on the pair (1/kg), `tangential_mobility`;
+    /// 0 when both bodies are driven.
+    pub tangential_mobility: f64,
+}
+
+/// The mobility of a contact along its tangent (1/kg): for each free body,
+/// 1/m + r²/I with r its arm to the contact point (a disc of I = m R²/2
+/// pushed at its rim: 3/m). A platen, a driven translation or rotation adds
+/// nothing (its inverse mass or inertia is 0).
+#[inline]
+pub fn tangential_mobility(inv_mass_i: f64, inv_inertia_i: f64, arm_i: f64, inv_mass_j: f64, inv_inertia_j: f64, arm_j: f64) -> f64 {
+    inv_mass_i + arm_i * arm_i * inv_inertia_i + inv_mass_j + arm_j * arm_j * inv_inertia_j
 }
 
 /// Loads of a contact: f_n ≥ 0 is the repulsion magnitude; f_t is the
@@ -138,7 +151,7 @@ pub fn grain_contact_kinematics(
     let x = ci + normal * (ri - 0.5 * overlap);
     let vpi = vi + crate::math::spin_velocity(wi, x - ci);
     let vpj = vj + crate::math::spin_velocity(wj, x - cj);
-    ContactKinematics { normal, tangent, overlap, tangential_velocity: (vpj - vpi).dot(tangent), contact_point: x }
+    ContactKinematics { normal, tangent, overlap, tangential_velocity: (vpj - vpi).dot(tangent), contact_point: x, tangential_mobility: 0.0 }
 }
 
 /// Contacts between grains found this step, in canonical sorted order

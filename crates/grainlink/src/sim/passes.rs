@@ -9,7 +9,7 @@ use super::hints::{grain_streams, Stream, AHEAD, HINTS_FROM};
 use crate::par::Disjoint;
 use crate::bond::{BondLaw, BondLoads, PairLoad, Poses};
 use crate::boundary::{platen_contact_kinematics, platen_grain_load};
-use crate::contact::{contact_pair_load, grain_contact_kinematics, ContactLaw};
+use crate::contact::{contact_pair_load, grain_contact_kinematics, tangential_mobility, ContactLaw};
 use crate::events::BondBroken;
 use crate::integrate::{damp_and_kick, kick_drift, kick_drift_chunk};
 use crate::math::{Rotation, Vec2};
@@ -76,6 +76,7 @@ impl Simulation {
     pub(super) fn contact_loads<C: ContactLaw>(&mut self, law: &C) {
         let par = self.parallel() && self.contacts.len() >= CHUNK;
         let g = &self.grains;
+        let masses = g.masses();
         let (fr, nm, dt) = (&self.friction, self.n_materials, self.dt);
         let ct = &mut self.contacts;
         let pairs = &ct.pairs;
@@ -91,6 +92,8 @@ impl Simulation {
                 g.velocity[j],
                 g.angular_velocity[j],
             );
+            let (mi, mj) = (masses.inverse_inertia(i), masses.inverse_inertia(j));
+            kin.tangential_mobility = tangential_mobility(g.inv_mass[i], mi, g.radius[i], g.inv_mass[j], mj, g.radius[j]);
             let mu = fr[g.material[i] as usize * nm + g.material[j] as usize];
             *loads = law.loads(kin, mu, mem, dt);
             *pl = contact_pair_load(kin, loads, g.position[i], g.position[j]);
@@ -111,7 +114,8 @@ impl Simulation {
         for c in 0..pc.pairs.len() {
             let (w, k) = (pc.pairs[c].0 as usize, pc.pairs[c].1 as usize);
             let p = &mut self.platens[w];
-            let kin = platen_contact_kinematics(p, g.position[k], g.radius[k], g.velocity[k], g.angular_velocity[k]);
+            let mut kin = platen_contact_kinematics(p, g.position[k], g.radius[k], g.velocity[k], g.angular_velocity[k]);
+            kin.tangential_mobility = tangential_mobility(0.0, 0.0, 0.0, g.inv_mass[k], g.masses().inverse_inertia(k), g.radius[k]);
             let mu = fr[p.material as usize * nm + g.material[k] as usize];
             let loads = law.loads(&kin, mu, &mut pc.memory[c], dt);
             let pl = platen_grain_load(&kin, &loads, g.position[k]);
