@@ -20,3 +20,27 @@ def test_ci_runs_the_readme_test_command():
     assert len(commands) == 2, "Quick start has exactly two commands"
     ci = (ROOT / ".ci" / "run").read_text()
     assert commands[1] in ci.splitlines()
+
+
+def test_relative_links_in_the_docs_resolve():
+    # Every relative Markdown link of the README, docs/ and the performance
+    # journal names a file of the tree (a page moved or split must not leave
+    # a link behind); http(s) links are not checked.
+    pages = [ROOT / "README.md", ROOT / "bench" / "journal.md", *sorted((ROOT / "docs").rglob("*.md"))]
+    broken, checked = [], 0
+    for page in pages:
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", page.read_text()):
+            if re.match(r"[a-z]+:", target):
+                continue
+            checked += 1
+            if not (page.parent / target).exists():
+                broken.append(f"{page.relative_to(ROOT)}: {target}")
+    assert checked > 0 and not broken, broken
+
+
+def test_the_performance_page_points_to_its_journal():
+    # docs/performance.md is the user page; the history of the measurements
+    # is bench/journal.md, and each names the other.
+    page = (ROOT / "docs" / "performance.md").read_text()
+    journal = (ROOT / "bench" / "journal.md").read_text()
+    assert "(../bench/journal.md)" in page and "(../docs/performance.md)" in journal
