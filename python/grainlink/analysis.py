@@ -4,6 +4,9 @@ independent static estimate of a bonded sample's stiffness."""
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import ConvexHull, QhullError
 
 from grainlink.sample import Sample
 
@@ -12,48 +15,70 @@ def fragments(n_grains: int, bond_rows: np.ndarray, intact: np.ndarray) -> np.nd
     """Fragment label of each grain (row): the connected components of the
     grains through intact bonds. ``bond_rows`` (M, 2) holds grain rows.
     Labels are 0..F-1, numbered by the smallest row they contain."""
-    parent = np.arange(n_grains)
+    if n_grains == 0:
+        return np.zeros(0, dtype=np.intp)
+    rows = np.asarray(bond_rows, dtype=np.intp).reshape(-1, 2)[np.asarray(intact, dtype=bool)]
+    graph = coo_matrix((np.ones(len(rows)), (rows[:, 0], rows[:, 1])), shape=(n_grains, n_grains))
+    _, components = connected_components(graph, directed=False)
+    # Renumber by first appearance in row order, i.e. by each fragment's
+    # smallest row, whatever order scipy gives its components.
+    _, first = np.unique(components, return_index=True)
+    order = np.empty(len(first), dtype=np.intp)
+    order[np.argsort(first)] = np.arange(len(first))
+    return order[components]
 
-    def find(a: int) -> int:
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
 
-    for (i, j), ok in zip(bond_rows, intact):
-        if ok:
-            ri, rj = find(int(i)), find(int(j))
-            if ri != rj:
-                parent[max(ri, rj)] = min(ri, rj)
-    roots = np.array([find(k) for k in range(n_grains)])
-    _, labels = np.unique(roots, return_inverse=True)
-    return labels
+def _cross(pts: np.ndarray, o: int, a: int, b: int) -> float:
+    return (pts[a, 0] - pts[o, 0]) * (pts[b, 1] - pts[o, 1]) - (pts[a, 1] - pts[o, 1]) * (pts[b, 0] - pts[o, 0])
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Indices of the convex hull's vertices, counter-clockwise (Andrew's
-    monotone chain); collinear points are left out."""
+    """Indices of the convex hull's vertices, counter-clockwise from the
+    point of smallest x (then smallest y); points on an edge (collinear to
+    within 1e-9 of the squared extent) are left out. Fewer than 3 points:
+    all of them, in order; all points on one line: its two ends."""
     pts = np.asarray(points, dtype=float)
     if len(pts) < 3:
         return np.arange(len(pts))
     order = np.lexsort((pts[:, 1], pts[:, 0]))
-
-    def cross(o, a, b):
-        return (pts[a, 0] - pts[o, 0]) * (pts[b, 1] - pts[o, 1]) - (pts[a, 1] - pts[o, 1]) * (pts[b, 0] - pts[o, 0])
-
-    scale = np.ptp(pts, axis=0).max() ** 2
-    tol = 1e-9 * scale
-    lower: list[int] = []
-    for k in order:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], k) <= tol:
-            lower.pop()
-        lower.append(int(k))
-    upper: list[int] = []
-    for k in order[::-1]:
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], k) <= tol:
-            upper.pop()
-        upper.append(int(k))
-    return np.array(lower[:-1] + upper[:-1])
+    tol = 1e-9 * np.ptp(pts, axis=0).max() ** 2
+    ends = np.array([order[0], order[-1]])
+    first, last = pts[order[0]], pts[order[-1]]
+    line = (last[0] - first[0]) * (pts[:, 1] - first[1]) - (last[1] - first[1]) * (pts[:, 0] - first[0])
+    if np.all(np.abs(line) <= tol):  # all points on one line (or one point): no area
+        return ends
+    try:
+        hull = list(ConvexHull(pts).vertices)  # counter-clockwise in 2D
+    except QhullError:
+        return ends
+    # Qhull keeps corners whose turn is above its round-off; leave out those
+    # that turn by no more than the tolerance, the straightest first.
+    while len(hull) > 3:
+        turns = [_cross(pts, hull[k - 1], hull[k], hull[(k + 1) % len(hull)]) for k in range(len(hull))]
+        k = int(np.argmin(turns))
+        if turns[k] > tol:
+            break
+        del hull[k]
+    # Start from the smallest point in (x, y) order, and of points given more
+    # than once name the one the monotone chain (Andrew 1979) names: the
+    # first in that order on the upper chain and at the start, the last on
+    # the lower chain and at its end.
+    rank = np.empty(len(pts), dtype=np.intp)
+    rank[order] = np.arange(len(pts))
+    start = int(np.argmin(rank[hull]))
+    hull = hull[start:] + hull[:start]
+    sorted_pts = pts[order]
+    new_group = np.r_[True, np.any(sorted_pts[1:] != sorted_pts[:-1], axis=1)]
+    group = np.cumsum(new_group) - 1
+    group_first = np.flatnonzero(new_group)
+    group_last = np.r_[group_first[1:] - 1, len(pts) - 1]
+    end = int(np.argmax(rank[hull]))
+    named = []
+    for k, v in enumerate(hull):
+        g = group[rank[v]]
+        lower = 0 < k <= end
+        named.append(order[group_last[g] if lower else group_first[g]])
+    return np.array(named)
 
 
 def polygon_area(points: np.ndarray) -> float:
