@@ -9,7 +9,7 @@ import html
 from pathlib import Path
 
 from grainlink.io import atomic_write_text
-from grainlink.reproduce import PAPER
+from grainlink.paper import PAPER
 
 
 def _rows(summary: dict) -> list[list[str]]:

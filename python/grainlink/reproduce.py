@@ -16,6 +16,8 @@ from grainlink import plots
 from grainlink.analysis import core_shape, fragments, static_stiffness
 from grainlink.compression import CompressionResult, CompressionSettings, compress
 from grainlink.io import save_figure, write_csv, write_json
+from grainlink.paper import PAPER  # noqa: F401  (re-exported: grainlink.reproduce.PAPER)
+from grainlink.report import write_report
 from grainlink.samples import delenne2002
 
 CASES = {"intact": None, "defect12": 12, "defect13": 13, "defect18": 18, "defect19": 19}
@@ -30,17 +32,6 @@ KINETIC_TO_ELASTIC_BOUND = 1e-3
 
 #: A grain touches a platen when its gap to it is below this fraction of its radius.
 PLATEN_TOUCH = 0.02
-
-PAPER = {
-    "curve": "Fig. 7: the simulated force–displacement curve of the defect-free sample has the shape "
-    "and the stiffness of the experimental ones; the simulation underestimates the rupture "
-    "threshold, which the authors blame on the brittle simplification of the bond law "
-    "(the measured laws are ductile past the peak).",
-    "core": "Fig. 8: the defect-free sample breaks leaving a triangular core in which the cohesion "
-    "is intact, in the experiment and in the simulation alike.",
-    "defects": "Fig. 9: with the defect at 18, force–displacement curve, stiffness, threshold and "
-    "fracture pattern agree very well with the experiments; defects at 12, 13 and 19 likewise.",
-}
 
 
 @dataclasses.dataclass
@@ -170,8 +161,6 @@ def run(out: str | Path, settings: CompressionSettings | None = None, cases=None
     plots.plt.close(fig)
     summary["wall_time_s"] = time.perf_counter() - started
     write_json(out / "summary.json", summary)
-    from grainlink.report import write_report
-
     write_report(out, summary, case_files)
     return summary
 

@@ -109,3 +109,33 @@ def test_a_defect_and_its_mirror_image_behave_alike(defect, mirror):
     b = compress(delenne2002(mirror), settings).summary
     assert a["stiffness_N_per_m"] == pytest.approx(b["stiffness_N_per_m"], rel=1e-5)
     assert a["peak_force_N"] == pytest.approx(b["peak_force_N"], rel=1e-3)
+
+
+def test_report_and_reproduce_do_not_import_each_other():
+    # The report is written by reproduce.run and must not import it back (an
+    # import cycle): what both need, the paper's claims, is grainlink.paper.
+    import ast
+    from pathlib import Path
+
+    import grainlink
+
+    package = Path(grainlink.__file__).parent
+
+    def imported(name):
+        tree = ast.parse((package / f"{name}.py").read_text())
+        found = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                found.add(node.module)
+                found.update(f"{node.module}.{a.name}" for a in node.names)
+            elif isinstance(node, ast.Import):
+                found.update(a.name for a in node.names)
+        return found
+
+    assert "grainlink.reproduce" not in imported("report")
+    assert "grainlink.report" in imported("reproduce")
+    assert "grainlink.paper" in imported("report") and "grainlink.paper" in imported("reproduce")
+    from grainlink import paper, report
+
+    assert report.PAPER is paper.PAPER and reproduce.PAPER is paper.PAPER
+    assert set(paper.PAPER) == {"curve", "core", "defects"}
