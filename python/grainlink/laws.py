@@ -6,8 +6,7 @@ their defaults, units and docs, validates names on construction, and
 serialises to the tagged dict used by the engine and scenario files,
 ``{"type": "linear_elastic_brittle", "tensile_stiffness": 10.8e6, ...}``.
 
-Bond laws: ``LinearElasticBrittle``. Criteria: ``Paraboloid``. Contact laws:
-``ViscousCoulomb`` (the paper's), ``CundallStrack``.
+The laws, listed below from the same schema when the module is imported:
 """
 
 from __future__ import annotations
@@ -82,6 +81,25 @@ def _make_classes() -> dict[str, type[Law]]:
 
 _CLASSES = _make_classes()
 globals().update(_CLASSES)
+
+#: heading of each family in the module's list of laws
+_FAMILY_TITLES = {"bond_law": "Bond laws", "criterion": "Rupture criteria", "contact_law": "Contact laws"}
+
+
+def _list_of_laws() -> str:
+    """Each family's classes with the first paragraph of their description."""
+    lines = []
+    for family, title in _FAMILY_TITLES.items():
+        lines.append(f"\n{title} (``{family}``):\n")
+        for cls in _CLASSES.values():
+            if cls.family == family:
+                summary = " ".join((cls.__doc__ or "").strip().split("\n\n")[0].split())
+                lines.append(f"- ``{cls.__name__}`` (``{cls.type}``): {summary}")
+    return "\n".join(lines) + "\n"
+
+
+if __doc__ is not None:  # None under python -OO
+    __doc__ += _list_of_laws()
 __all__ = ["Law", "from_dict", *_CLASSES]
 
 

@@ -47,3 +47,19 @@ def test_a_negative_stiffness_is_refused_by_the_engine():
 def test_a_law_of_the_wrong_family_is_refused():
     with pytest.raises(gl.InputError, match="invalid bond_law"):
         gl.Simulation(gl.Sample.from_arrays([[0, 0]], [0.004]), bond_law=laws.Paraboloid())
+
+
+def test_the_module_docstring_lists_every_law_of_the_schema():
+    # The list of laws in laws.__doc__ is made from the schema, so it names
+    # every class of every family with its tag, under its family's heading,
+    # and nothing else (a hand-written list once named one law a family).
+    doc = laws.__doc__
+    listed = {line.split("``")[1] for line in doc.splitlines() if line.startswith("- ``")}
+    expected = {c.__name__ for family in laws.FAMILIES for c in laws.by_family(family)}
+    assert listed == expected
+    assert {"LinearElasticBrittle", "LinearSoftening", "Paraboloid", "LinearSum", "SeparateThresholds",
+            "MohrCoulomb", "ViscousCoulomb", "CundallStrack"} <= expected
+    for family in laws.FAMILIES:
+        heading = doc.index(f"(``{family}``):")
+        for c in laws.by_family(family):
+            assert doc.index(f"- ``{c.__name__}`` (``{c.type}``)") > heading
