@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import grainlink as gl
+from grainlink import reproduce
 
 R = 0.004
 
@@ -41,12 +42,30 @@ def test_a_doublet_breaks_in_traction_at_1500_n_through_python():
 
 
 def test_energy_balance_is_reported(paper_sample):
-    sim = gl.Simulation(paper_sample, platens=gl.samples.platens_around(paper_sample, 0.05), local_damping=0.3)
-    sim.run(20_000)
+    v = 0.05
+    sim = gl.Simulation(paper_sample, platens=gl.samples.platens_around(paper_sample, v), local_damping=0.3)
+    # Quasi-static loading, before the first rupture (at step ~5 300): the
+    # platens touch the sample at step 0, so the travel is v t.
+    sim.run(2000)
+    early = sim.kinetic_to_elastic()
+    sim.run(2000)
+    late = sim.kinetic_to_elastic()
+    e = sim.energy()
+    assert sim.broken_bonds == 0
+    assert late == pytest.approx(e.kinetic / (e.elastic_bonds + e.elastic_contacts), rel=1e-12)
+    # The grains follow the platen, none faster: the kinetic energy is at
+    # most ½ M v² (measured: a steady 0.64 of it from step 500 on).
+    assert 0 < e.kinetic <= 0.5 * sim.masses.sum() * v**2
+    # That kinetic energy is steady while the elastic energy grows as the
+    # travel squared (linear bonds and contacts, Eq. 4), so doubling the
+    # travel divides the ratio by 4 (measured 4.0; 10 % allowed for the
+    # kinetic energy's ripple), and it is under reproduce's quasi-static bound.
+    assert late / early == pytest.approx(0.25, rel=0.1)
+    assert late < reproduce.KINETIC_TO_ELASTIC_BOUND
+    sim.run(16_000)
     e = sim.energy()
     assert e.external_work > 0
     assert abs(e.balance_error) < 5e-3 * e.external_work
-    assert sim.kinetic_to_elastic() >= 0
 
 
 def test_a_non_positive_radius_is_refused_naming_the_grain():
