@@ -49,9 +49,14 @@ fn bits(s: &Simulation) -> Vec<u64> {
 
 #[test]
 fn every_instruction_set_gives_the_same_bits() {
-    let sets: Vec<InstructionSet> = [InstructionSet::Baseline, InstructionSet::Avx2, InstructionSet::Avx512].into_iter().filter(|s| s.available()).collect();
+    let (sets, missing): (Vec<InstructionSet>, Vec<InstructionSet>) = [InstructionSet::Baseline, InstructionSet::Avx2, InstructionSet::Avx512].into_iter().partition(|s| s.available());
     if sets.len() == 1 {
-        eprintln!("only the baseline instruction set runs here: nothing to compare");
+        // Nothing to compare: say so rather than pass silently.
+        eprintln!("every_instruction_set_gives_the_same_bits: SKIPPED, only the baseline instruction set runs on this processor (nothing compared)");
+        return;
+    }
+    if !missing.is_empty() {
+        eprintln!("every_instruction_set_gives_the_same_bits: {missing:?} not compared (this processor lacks them)");
     }
     let softening = BondLawKind::LinearSoftening(LinearSoftening { fracture_energy: 0.2, ..Default::default() });
     for law in [BondLawKind::default(), softening] {
