@@ -5,7 +5,10 @@ mod common;
 use common::*;
 use grainlink::{BondSpec, Config, GrainSpec, Simulation, Vec2};
 
-fn max_bond_load(sim: &Simulation) -> (f64, f64, f64) {
+/// The largest |d_n| (m), |d_t| (m) and |γ| (rad) over the bonds: their
+/// displacements from the reference state (Eq. 1), from which the law gives
+/// the loads; all zero when no bond is loaded.
+fn largest_bond_displacements(sim: &Simulation) -> (f64, f64, f64) {
     let mut m = (0.0f64, 0.0f64, 0.0f64);
     for b in 0..sim.bonds.len() {
         let k = sim.bonds.kinematics_of(b, &sim.grains);
@@ -28,7 +31,7 @@ fn rigid_translation_and_quarter_turn_keep_zero_bond_loads() {
             sim.grains.position[k] = pivot + (p - pivot).rotated(turn) + shift;
             sim.grains.set_angle(k, turn);
         }
-        let (dn, dt, gamma) = max_bond_load(&sim);
+        let (dn, dt, gamma) = largest_bond_displacements(&sim);
         // Round-off on coordinates of order 1 m: ~1e-16 m relative to 8 mm discs.
         assert!(dn < 1e-14 && dt < 1e-14 && gamma < 1e-14, "turn {turn}: d_n {dn}, d_t {dt}, γ {gamma}");
     }
@@ -43,7 +46,7 @@ fn a_turn_without_the_grains_turning_is_not_rigid() {
     for k in 0..sim.grains.len() {
         sim.grains.position[k] = g[k].position.rotated(std::f64::consts::FRAC_PI_2);
     }
-    assert!(max_bond_load(&sim).1 > 1e-3);
+    assert!(largest_bond_displacements(&sim).1 > 1e-3);
 }
 
 #[test]
