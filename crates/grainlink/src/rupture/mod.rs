@@ -1,6 +1,12 @@
-//! Rupture criteria (MODEL.md §4), separate from the bond laws: after the
-//! loads of a step are known, one pass walks the intact bonds in id order,
-//! breaks those whose criterion is reached and emits a `BondBroken` event.
+//! Rupture criteria (MODEL.md §4), separate from the bond laws. ζ is
+//! evaluated with the loads, in the bond pass's vector lanes
+//! (`sim/bond_block.rs`): each bond's law decides from ζ (the brittle law:
+//! ζ ≥ 0) or from its memory (the softening law: damage complete) whether
+//! it fails, and the bond is flagged. Only when a bond was flagged does the
+//! rupture pass run after the loads (`sim/passes.rs`): it walks the bonds in
+//! storage order, breaks each flagged one for good, recomputes its loads,
+//! terms and ζ from the state for its `BondBroken` event, and then sorts the
+//! step's events by bond id.
 //!
 //! The paper says several criterion forms were tried and the paraboloid kept;
 //! the criterion is a choice of the material. Built in: the paper's
