@@ -100,6 +100,7 @@ def _list_of_laws() -> str:
 
 if __doc__ is not None:  # None under python -OO
     __doc__ += _list_of_laws()
+
 __all__ = ["Law", "from_dict", *_CLASSES]
 
 

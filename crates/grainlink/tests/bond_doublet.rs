@@ -12,8 +12,9 @@ const HELD: (bool, bool) = (true, true);
 /// Runs one step at a time until the bond breaks (or `max_steps`). `drive`
 /// sets the driven grain's velocities before each step; `check` is given the
 /// bond's kinematics and loads after each step the bond survives (the tests
-/// check there that the loads equal the stiffness times the displacement). Returns the first
-/// `BondBroken` event, or `None` if the bond held for `max_steps` steps.
+/// check there that the loads equal the stiffness times the displacement).
+/// Returns the first `BondBroken` event, or `None` if the bond held for
+/// `max_steps` steps.
 fn load_until_rupture(
     sim: &mut grainlink::Simulation,
     max_steps: u64,
