@@ -48,8 +48,42 @@ class InstructionSetName(str, Enum):
 
 
 def _fail(e: Exception) -> None:
+    """Exit 2 for bad input (nothing written); exit 3 for a run that went
+    non-physical (SimulationError; what was written so far is valid)."""
+    if isinstance(e, SimulationError):
+        typer.echo(f"grainlink: diverged: {e}", err=True)
+        raise typer.Exit(code=3)
     typer.echo(f"grainlink: error: {e}", err=True)
     raise typer.Exit(code=2)
+
+
+# -- output folders and progress bars (grainlink.outdir has the rules) ---------
+_OVERWRITE_HELP = "Replace --out if it holds files: the new outputs are written beside it and swapped in at the end."
+
+
+def _out_folder(out: Path, overwrite: bool, inputs=()):
+    """--out checked up front (exit 2, nothing written, if refused)."""
+    from grainlink.outdir import output_folder
+
+    try:
+        return output_folder(out, overwrite, inputs=inputs)
+    except InputError as e:
+        _fail(e)
+
+
+def _shown(files: dict, written: Path, folder) -> dict:
+    """Paths written into ``written`` as they are once swapped into --out."""
+    return {k: folder.shown / Path(p).relative_to(written) for k, p in files.items()}
+
+
+def _redraw(bar, every: float = 0.1) -> None:
+    """Redraws a tqdm bar at most every ``every`` s."""
+    import time
+
+    now = time.monotonic()
+    if now - getattr(bar, "_grainlink_drawn", 0.0) >= every:
+        bar._grainlink_drawn = now
+        bar.refresh()
 
 
 @app.command()
@@ -63,6 +97,7 @@ def compress(
     damping: float = typer.Option(0.7, "--damping", help="Local damping coefficient α of grain motion, in [0, 1)."),
     max_displacement: float = typer.Option(2e-3, "--max-displacement", help="Stop at this platen travel (m) if ruin has not come."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress display."),
+    overwrite: bool = typer.Option(False, "--overwrite", help=_OVERWRITE_HELP),
 ) -> None:
     """Compress the paper's 33-disc sample between rigid platens at constant
     velocity until ruin (force below 20% of its peak after a rupture)."""
@@ -79,6 +114,8 @@ def compress(
             local_damping=damping,
             max_displacement=max_displacement,
         )
+        settings.check()
+        folder = _out_folder(out, overwrite)
         bar = None
         if not quiet and sys.stderr.isatty():
             from tqdm import tqdm
@@ -89,7 +126,7 @@ def compress(
             if bar is not None:
                 bar.n = round(d * 1e6)
                 bar.set_postfix(force=f"{f / 1e3:.2f} kN", broken=b, refresh=False)
-                bar.refresh()
+                _redraw(bar)
 
         result = run_compression(sample, settings, progress=progress)
         if bar is not None:
@@ -97,7 +134,8 @@ def compress(
     except (InputError, SimulationError) as e:
         _fail(e)
     title = f"delenne2002, defect {defect}" if defect else "delenne2002, intact"
-    paths = write_compression(result, out, title)
+    with folder.writing() as d:
+        paths = _shown(write_compression(result, d, title), d, folder)
     s = result.summary
     typer.echo(
         f"{title}: peak {s['peak_force_N']:.1f} N at {s['displacement_at_peak_m'] * 1e3:.4f} mm, "
@@ -134,6 +172,7 @@ def doublet(
     out: Path = typer.Option(..., "--out", help="Folder to write curve.csv, summary.json and curve.png into."),
     material: Optional[Path] = typer.Option(None, "--material", help="Material file (TOML), e.g. from grainlink calibrate. Default: the paper's."),
     max_displacement: Optional[float] = typer.Option(None, "--max-displacement", help="Stop at this displacement (m, rad for torque); compression default: 5 × the traction threshold's force."),
+    overwrite: bool = typer.Option(False, "--overwrite", help=_OVERWRITE_HELP),
 ) -> None:
     """A virtual doublet test (the paper's Figs. 3-4): two bonded cylinders,
     one held, the other driven at controlled velocity until rupture."""
@@ -142,10 +181,12 @@ def doublet(
 
     try:
         mat = _material(material)
+        folder = _out_folder(out, overwrite, inputs=[material])
         result = lab.doublet(mode.value, mat, max_displacement=max_displacement)
     except (InputError, SimulationError) as e:
         _fail(e)
-    files = write_doublet(result, mat, out)
+    with folder.writing() as d:
+        files = _shown(write_doublet(result, mat, d), d, folder)
     unit = ("N·m/rad", "N·m") if mode is Mode.torque else ("N/m", "N")
     th = "no rupture" if result.threshold is None else f"threshold {result.threshold:.6g} {unit[1]}"
     typer.echo(f"doublet {mode.value}: slope {result.slope:.6g} {unit[0]}, {th}")
@@ -159,6 +200,7 @@ def envelope(
     material: Optional[Path] = typer.Option(None, "--material", help="Material file (TOML). Default: the paper's."),
     criterion: Optional[CriterionName] = typer.Option(None, "--criterion", help="Use this criterion with the material's strengths instead of the material's own."),
     paths: int = typer.Option(36, "--paths", help="Proportional paths per section (three sections), plus as many spread in space."),
+    overwrite: bool = typer.Option(False, "--overwrite", help=_OVERWRITE_HELP),
 ) -> None:
     """The rupture envelope (the paper's Fig. 5): the doublet loaded along many
     proportional paths in (d_n, d_t, γ), its rupture loads over the analytic
@@ -176,10 +218,13 @@ def envelope(
             mat.criterion = grainlink.laws.from_dict("criterion", {"type": criterion.value, **params})
         if paths < 4:
             raise InputError(f"invalid --paths: got {paths}, expected at least 4")
+        folder = _out_folder(out, overwrite, inputs=[material])
         points, labels = lab.envelope(mat, per_section=paths, spatial=paths)
     except (InputError, SimulationError) as e:
         _fail(e)
-    r = write_envelope(points, labels, mat, out)
+    with folder.writing() as d:
+        r = write_envelope(points, labels, mat, d)
+        r["files"] = _shown(r["files"], d, folder)
     typer.echo(f"envelope ({mat.criterion.type}): {r['summary']['points']} rupture points, largest relative distance "
                f"from the surface {r['summary']['max_relative_distance']:.2e}")
     for name, p in r["files"].items():
@@ -190,17 +235,20 @@ def envelope(
 def calibrate(
     measurements: Path = typer.Argument(..., help="Folder with traction/, compression/, shear/, torque/, one CSV per trial."),
     out: Path = typer.Option(..., "--out", help="Folder to write material.toml, calibration.json and the report into."),
+    overwrite: bool = typer.Option(False, "--overwrite", help=_OVERWRITE_HELP),
 ) -> None:
     """Fit a bond material to measured doublet curves: the elastic slope and
     the threshold of each test type, averaged over the trials."""
     from grainlink.calibration import calibrate as fit
     from grainlink.lab_outputs import write_calibration
 
+    folder = _out_folder(out, overwrite, inputs=[measurements])
     try:
         material, table, fits = fit(measurements, warn=lambda m: typer.echo(m, err=True))
     except (InputError, SimulationError) as e:
         _fail(e)
-    files = write_calibration(material, table, fits, out, str(measurements))
+    with folder.writing() as d:
+        files = _shown(write_calibration(material, table, fits, d, str(measurements)), d, folder)
     for test, row in table.items():
         th = "—" if row["threshold"] is None else f"{row['threshold']:.5g} ± {row['threshold_std']:.2g}"
         typer.echo(f"{test:12s} stiffness {row['stiffness']:.5g} ± {row['stiffness_std']:.2g}, threshold {th} ({row['trials']} trials)")
@@ -239,20 +287,26 @@ def run(
     restart: Optional[Path] = typer.Option(None, "--restart", help="Go on from a state.json written by an earlier run."),
     threads: Optional[int] = typer.Option(None, "--threads", help="Threads (default: the scenario's time.threads)."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress display."),
+    overwrite: bool = typer.Option(False, "--overwrite", help=_OVERWRITE_HELP),
 ) -> None:
     """Run a scenario file. Ctrl-C stops cleanly: the files written describe
     what was finished, and state.json lets the run go on."""
+    from grainlink.runner import run_scenario
     from grainlink.scenario import Scenario
 
     try:
         sc = Scenario.load(scenario)
         if threads is not None and threads < 1:
             raise InputError(f"invalid --threads: got {threads}, expected at least 1")
-        results = sc.run(out, restart=restart, progress=not quiet, threads=threads)
-    except (InputError, SimulationError) as e:
+        results = run_scenario(sc, out, restart=restart, progress=not quiet, threads=threads, overwrite=overwrite)
+    except SimulationError as e:
+        typer.echo(f"grainlink: diverged: {e}; the outputs so far are in {out} (manifest.json status diverged)", err=True)
+        raise typer.Exit(code=3)
+    except InputError as e:
         _fail(e)
     except KeyboardInterrupt:
-        typer.echo(f"grainlink: interrupted; files written to {out} (go on with --restart {out / 'state.json'})", err=True)
+        typer.echo(f"grainlink: interrupted; files written to {out} (go on with: grainlink run {scenario} "
+                   f"--restart {out / 'state.json'} --out {out})", err=True)
         raise typer.Exit(code=130)
     m = results.manifest
     typer.echo(f"{scenario}: {m['steps']} steps, t = {m['simulated_time_s']:.6g} s, stopped by {m['stopped_by']}, "
@@ -285,7 +339,7 @@ def bench(
             _fail(InputError(f"invalid {name}: got {v}, expected at least {low}"))
     try:
         report = json.loads(_core.bench_lattice(discs, steps, threads, instruction_set.value, bond_law))
-    except InputError as e:
+    except (InputError, SimulationError) as e:
         _fail(e)
     report["peak_rss_bytes"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     if json_out:
@@ -310,6 +364,7 @@ def reproduce(
     no_movies: bool = typer.Option(False, "--no-movies", help="Skip the movies (faster)."),
     no_checks: bool = typer.Option(False, "--no-checks", help="Skip the quasi-static checks (halved velocity and dt)."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress display."),
+    overwrite: bool = typer.Option(False, "--overwrite", help=_OVERWRITE_HELP),
 ) -> None:
     """Reproduce the paper's validation: the intact sample and the defects
     12, 13, 18, 19 compressed until ruin, with curves, fracture patterns,
@@ -321,6 +376,7 @@ def reproduce(
         law = grainlink.laws.CundallStrack() if contact_law is ContactLawName.cundall_strack else grainlink.laws.ViscousCoulomb()
         settings = CompressionSettings(speed=speed, platen_friction=platen_friction, contact_law=law)
         settings.check()
+        folder = _out_folder(out, overwrite)
         bar = None
         if not quiet and sys.stderr.isatty():
             from tqdm import tqdm
@@ -335,10 +391,11 @@ def reproduce(
                         bar.update(1)
                     seen.append(case)
                 bar.set_postfix(case=case, travel=f"{d * 1e3:.3f} mm", force=f"{f / 1e3:.1f} kN", broken=b, refresh=False)
-                bar.refresh()
+                _redraw(bar)
 
         log = (lambda m: bar.write(m)) if bar is not None else typer.echo
-        rep.run(out, settings, movies=not no_movies, checks=not no_checks, progress=progress, log=log)
+        with folder.writing() as d:
+            rep.run(d, settings, movies=not no_movies, checks=not no_checks, progress=progress, log=log)
         if bar is not None:
             bar.update(1)
             bar.close()

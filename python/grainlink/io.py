@@ -7,7 +7,9 @@ import contextlib
 import csv
 import io
 import json
+import math
 import os
+import re
 import signal
 import tempfile
 import threading
@@ -76,18 +78,69 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
+def finite_json(obj: Any) -> Any:
+    """``obj`` with every non-finite float (NaN, ±Infinity, numpy's too)
+    replaced by None, so that it is strict JSON: a value that could not be
+    computed (a stiffness fitted on too few points, a diverged energy) is
+    written ``null``."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: finite_json(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [finite_json(v) for v in obj]
+    if type(obj).__module__ == "numpy":
+        if hasattr(obj, "tolist"):
+            return finite_json(obj.tolist())
+    return obj
+
+
+def json_text(obj: Any, indent: int | None = 2) -> str:
+    """Strict JSON (no NaN or Infinity: they become null, see finite_json)."""
+    if indent is None:
+        return json.dumps(finite_json(obj), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return json.dumps(finite_json(obj), indent=indent, sort_keys=False, allow_nan=False)
+
+
 def write_json(path: str | os.PathLike, obj: Any) -> Path:
-    return atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False) + "\n")
+    """Writes ``obj`` as strict JSON: non-finite floats become null."""
+    return atomic_write_text(path, json_text(obj) + "\n")
 
 
-def write_csv(path: str | os.PathLike, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> Path:
-    """A CSV with a header line; floats written with full precision (repr)."""
+def write_csv(path: str | os.PathLike, header: Sequence[str], rows: Iterable[Sequence[Any]], prefix: Sequence[str] = ()) -> Path:
+    """A CSV with a header line; floats written with full precision (repr).
+    ``prefix``: lines (without their newline) written as they are after the
+    header, before ``rows`` (a restart's history, kept to the byte)."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(header)
+    for line in prefix:
+        buf.write(line + "\n")
     for row in rows:
         w.writerow([repr(float(x)) if isinstance(x, float) else x for x in row])
     return atomic_write_text(path, buf.getvalue())
+
+
+#: The names atomic_target gives its temporaries: ``.NAME.XXXXXXXX.tmpSUFFIX``.
+TEMPORARY = re.compile(r"^\..+\.[A-Za-z0-9_]{8}\.tmp(\.[^.]+)?$")
+
+
+def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
+    """Removes the temporaries of atomic_target that a killed process left in
+    ``folder`` and its subfolders (a SIGKILL between a temporary's creation
+    and its rename). Only for a folder no other grainlink process writes into."""
+    removed = []
+    folder = Path(folder)
+    if not folder.is_dir():
+        return removed
+    for root, _, files in os.walk(folder):
+        for name in files:
+            if TEMPORARY.match(name):
+                p = Path(root) / name
+                with contextlib.suppress(FileNotFoundError):
+                    p.unlink()
+                    removed.append(p)
+    return removed
 
 
 def save_figure(fig, path: str | os.PathLike, dpi: int = 130) -> Path:

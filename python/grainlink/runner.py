@@ -1,12 +1,25 @@
 """Running a scenario and writing its outputs: series.csv, events.csv, VTK
 snapshots, the restart file state.json and manifest.json. Every file is
 written atomically; a run killed at any moment leaves valid files of what it
-had finished, and Ctrl-C stops cleanly after writing them."""
+had finished, and Ctrl-C stops cleanly after writing them.
+
+state.json is written with series.csv (series first) every few flushes, so
+a SIGKILL leaves a state to resume from; a run resumed in place
+(``--restart DIR/state.json --out DIR``) keeps the rows of series.csv up to
+the state's step, drops those after it, and goes on: its files are those of
+the run uninterrupted, row for row. A state carries the grainlink version,
+the digest of the physical part of its scenario (everything but the keys in
+RESTART_FREE) and a digest of its own content; a restart checks the three."""
 
 from __future__ import annotations
 
+import copy
+import hashlib
 import json
+import os
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -15,12 +28,176 @@ import numpy as np
 import grainlink
 from grainlink._core import InputError
 from grainlink.analysis import fragments
-from grainlink.io import write_csv, write_json
+from grainlink.io import json_text, write_csv, write_json
+from grainlink.outdir import OutputFolder
 from grainlink.simulation import Simulation
 
-STATE_FORMAT = "grainlink-run-state-1"
+STATE_FORMAT = "grainlink-run-state-2"
 EVENT_COLUMNS = ["time_s", "step", "bond_id", "grain_i", "grain_j", "x_m", "y_m", "normal_force_N",
                  "tangential_force_N", "moment_Nm", "term_1", "term_2", "term_3", "zeta", "energy_J"]
+
+#: Scenario keys a restart may change: when to stop, what to write, threads
+#: (bitwise the same for any number) and the name. Everything else (sample,
+#: materials, laws, platens, driven grains, loading, time step, damping) is
+#: the physics the state belongs to.
+RESTART_FREE = (("stop",), ("output",), ("time", "threads"), ("scenario", "name"))
+
+#: A state is written at most every this many flushes' worth of wall time,
+#: and never more often than ten times as long as writing it takes.
+STATE_COST_FACTOR = 10.0
+
+
+def physical_scenario(scenario) -> dict:
+    """The resolved scenario without the keys a restart may change."""
+    d = copy.deepcopy(scenario.resolved())
+    for path in RESTART_FREE:
+        node = d
+        for k in path[:-1]:
+            node = node.get(k, {})
+        node.pop(path[-1], None)
+    return d
+
+
+def _sha256(obj) -> str:
+    return hashlib.sha256(json_text(obj, indent=None).encode("utf-8")).hexdigest()
+
+
+def scenario_digest(scenario) -> str:
+    """sha256 of the canonical JSON of :func:`physical_scenario`."""
+    return _sha256(physical_scenario(scenario))
+
+
+def _flat(d, prefix=""):
+    if isinstance(d, dict):
+        out = {}
+        for k, v in d.items():
+            out.update(_flat(v, f"{prefix}{k}."))
+        return out
+    return {prefix[:-1]: d}
+
+
+def _differences(saved: dict, now: dict, limit: int = 5) -> str:
+    a, b = _flat(saved), _flat(now)
+    keys = sorted(k for k in set(a) | set(b) if a.get(k, "unset") != b.get(k, "unset"))
+    parts = [f"{k}: the state's {json.dumps(a.get(k, 'unset'))}, the scenario's {json.dumps(b.get(k, 'unset'))}" for k in keys[:limit]]
+    more = f"; and {len(keys) - limit} more" if len(keys) > limit else ""
+    return "; ".join(parts) + more
+
+
+def _no_constant(name):
+    raise ValueError(f"{name} is not JSON")
+
+
+def read_state(path: Path, scenario) -> dict:
+    """The run state in ``path``, checked against ``scenario`` (InputError
+    saying what is wrong or what differs)."""
+    def refuse(why):
+        raise InputError(f"invalid --restart: {path} {why}")
+
+    if not path.is_file():
+        raise InputError(f"invalid --restart: file {path} does not exist")
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as e:
+        refuse(f"is not UTF-8 text (byte {e.start}), expected a grainlink run state")
+    except OSError as e:
+        refuse(f"cannot be read ({e.strerror})")
+    try:
+        state = json.loads(text, parse_constant=_no_constant)
+    except ValueError as e:
+        refuse(f"is not JSON ({e}), expected a grainlink run state")
+    if not isinstance(state, dict) or state.get("format") != STATE_FORMAT:
+        got = state.get("format") if isinstance(state, dict) else type(state).__name__
+        refuse(f"is not a grainlink run state of format {STATE_FORMAT} (format {json.dumps(got)})")
+    kinds = {"grainlink_version": str, "scenario_digest": str, "scenario": dict, "runner": dict, "engine": dict, "digest": str}
+    missing = [k for k in kinds if k not in state]
+    if missing:
+        refuse(f"lacks the keys {', '.join(missing)}")
+    wrong = [k for k, t in kinds.items() if not isinstance(state[k], t)]
+    if wrong:
+        refuse(f"has keys of the wrong type: {', '.join(wrong)}")
+    body = {k: v for k, v in state.items() if k != "digest"}
+    if _sha256(body) != state["digest"]:
+        refuse("was changed after grainlink wrote it: its content does not match its digest (edited or damaged)")
+    if state["grainlink_version"] != grainlink.__version__:
+        refuse(f"was written by grainlink {state['grainlink_version']}, this is {grainlink.__version__}: "
+               f"a restart goes on bitwise only under the version that wrote it")
+    if state["scenario_digest"] != scenario_digest(scenario):
+        refuse(f"belongs to another scenario than {scenario.source or 'this one'}: "
+               f"{_differences(state['scenario'], physical_scenario(scenario))}")
+    peak = state["runner"].get("peak_force")
+    if not isinstance(peak, (int, float)) or isinstance(peak, bool):
+        refuse("lacks runner.peak_force (a number)")
+    return state
+
+
+def _restore(state: dict, path: Path, scenario, threads: int) -> Simulation:
+    try:
+        sim = Simulation.from_state(json.dumps(state["engine"]), threads, sample=scenario.sample)
+    except InputError as e:
+        raise InputError(f"invalid --restart: {path}: {e}") from None
+    except (ValueError, KeyError, TypeError) as e:
+        raise InputError(f"invalid --restart: {path} holds an engine state grainlink cannot read ({e!r})") from None
+    sim.platens = scenario.platen_list
+    return sim
+
+
+def _history(folder: Path, step: int, header: list[str], digest: str) -> list[str]:
+    """The lines of ``folder``/series.csv up to ``step``, if that folder
+    holds a run of the same scenario (its manifest says so); else none."""
+    try:
+        m = json.loads((folder / "manifest.json").read_text())
+        if m.get("scenario_digest") != digest:
+            return []
+        lines = (folder / "series.csv").read_text().splitlines()
+    except (OSError, ValueError, AttributeError):
+        return []
+    if not lines or lines[0] != ",".join(header):
+        return []
+    kept, last = [], -1
+    for line in lines[1:]:
+        f = line.split(",")
+        try:
+            s = int(f[1])
+        except (IndexError, ValueError):
+            break
+        if len(f) != len(header) or s > step or s <= last:
+            break
+        kept.append(line)
+        last = s
+    return kept
+
+
+def _same_folder(a: Path, b: Path) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return os.path.realpath(a) == os.path.realpath(b)
+
+
+class _Interrupts:
+    """Ctrl-C during the run loop sets a flag the loop reads once a round,
+    after the round's records: an interrupted run stops on a recorded step,
+    and a run resumed from its state writes what the run uninterrupted would
+    have. Only where Ctrl-C raises KeyboardInterrupt (main thread, default
+    handler); elsewhere SIGINT is left as it is."""
+
+    def __init__(self) -> None:
+        self.caught = False
+        self.previous = None
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            self.previous = signal.signal(signal.SIGINT, self._catch)
+        return self
+
+    def _catch(self, signum, frame) -> None:
+        self.caught = True
+
+    def __exit__(self, *exc) -> None:
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+        return None
 
 
 def series_columns(n_platens: int) -> list[str]:
@@ -41,19 +218,53 @@ class Run:
         self.sim = sim
         self.threads = threads
         self.restart = restart
+        self.digest = scenario_digest(scenario)
         r = runner_state or {}
         self.peak_force = r.get("peak_force", 0.0)
         self.watched = self.model.stop.platen if self.model.stop.platen is not None else len(sim.platens) - 1
         if self.watched >= len(sim.platens) and (self.model.stop.platen_travel or self.model.stop.force_drop):
             raise InputError(f"invalid scenario key stop.platen: got {self.watched}, expected a platen index below {len(sim.platens)}")
+        self.header = series_columns(len(sim.platens))
+        self.prefix: list[str] = []  # series.csv lines kept from before a restart, as written
+        self.last_row: list | None = None
         self.rows: list[list] = []
         self.snapshots: list[tuple[float, str, str]] = []
         self.started = time.perf_counter()
         self.last_flush = self.started
+        self.last_state = self.started
+        self.state_cost = 0.0
         self.status = "running"
         self.stopped_by = None
+        self.error = None
         row = {int(g): k for k, g in enumerate(sim.ids)}
         self.bond_rows = np.array([(row[int(a)], row[int(b)]) for a, b in sim.bond_grains], dtype=np.int64).reshape(-1, 2)
+
+    def keep_history(self, lines: list[str]) -> None:
+        """Starts series.csv with these lines (a restart's history)."""
+        self.prefix = lines
+        if lines:
+            self.last_row = [float(x) for x in lines[-1].split(",")]
+
+    def keep_snapshots(self, folder: Path, step: int) -> None:
+        """A restart in place: the snapshots up to ``step`` stay listed, the
+        files of later ones (written before a kill) are removed."""
+        from grainlink.results import Results
+
+        try:
+            listed = Results.__new__(Results)
+            listed.folder = folder
+            snaps = listed.snapshots
+        except Exception:  # noqa: BLE001 - an unreadable .pvd: start the list afresh
+            snaps = []
+        tag = lambda f: int(Path(f).stem.rsplit("_", 1)[-1])  # noqa: E731
+        self.snapshots = [s for s in snaps if tag(s[1]) <= step]
+        for f in (folder / "vtk").glob("*_*.vtu") if (folder / "vtk").is_dir() else ():
+            try:
+                later = tag(f.name) > step
+            except ValueError:
+                continue
+            if later:
+                f.unlink()
 
     # -- records -------------------------------------------------------------
     def record(self) -> None:
@@ -67,6 +278,7 @@ class Run:
         dissipated = e.friction + e.damping + e.bond_damage + e.rupture
         row += [sim.broken_bonds, e.kinetic, e.elastic_bonds + e.elastic_contacts, dissipated, e.balance_error]
         self.rows.append(row)
+        self.last_row = row
         if len(sim.platens) > self.watched:
             self.peak_force = max(self.peak_force, float(force[self.watched]))
 
@@ -86,27 +298,47 @@ class Run:
         vtk.write_collection(self.out / "grains.pvd", [(t, f) for t, f, _ in self.snapshots])
         vtk.write_collection(self.out / "bonds.pvd", [(t, f) for t, _, f in self.snapshots])
 
-    def flush(self, final: bool = False) -> None:
-        write_csv(self.out / "series.csv", series_columns(len(self.sim.platens)), self.rows)
+    def flush(self, final: bool = False, state: bool | None = None) -> None:
+        """series.csv and events.csv, then (periodically, or when ``state``)
+        state.json, then the manifest: a state is never ahead of the series."""
+        write_csv(self.out / "series.csv", self.header, self.rows, prefix=self.prefix)
         if self.model.output.events:
             write_csv(self.out / "events.csv", EVENT_COLUMNS,
                       ([e.time, e.step, e.bond_id, e.grain_i, e.grain_j, e.position[0], e.position[1], e.normal_force,
                         e.tangential_force, e.moment, *e.terms, e.zeta, e.energy] for e in self.sim.events))
+        now = time.perf_counter()
+        if state is None:
+            state = now - self.last_state > max(self.model.output.flush_seconds, STATE_COST_FACTOR * self.state_cost)
+        if state and self.model.output.state:
+            t0 = time.perf_counter()
+            self.write_state()
+            self.state_cost = time.perf_counter() - t0
+            self.last_state = time.perf_counter()
         self.write_manifest()
         self.last_flush = time.perf_counter()
 
+    def state(self) -> dict:
+        body = {"format": STATE_FORMAT, "grainlink_version": grainlink.__version__,
+                "scenario_digest": self.digest, "scenario": physical_scenario(self.scenario),
+                "runner": {"peak_force": self.peak_force}, "engine": json.loads(self.sim.save_state())}
+        body = json.loads(json_text(body, indent=None))  # what the file will hold (non-finite floats null)
+        body["digest"] = _sha256(body)
+        return body
+
     def write_state(self) -> Path:
-        state = {"format": STATE_FORMAT, "runner": {"peak_force": self.peak_force},
-                 "engine": json.loads(self.sim.save_state())}
-        return write_json(self.out / "state.json", state)
+        from grainlink.io import atomic_write_text
+
+        return atomic_write_text(self.out / "state.json", json_text(self.state(), indent=None) + "\n")
 
     def write_manifest(self) -> None:
         write_json(self.out / "manifest.json", {
             "grainlink_version": grainlink.__version__,
             "status": self.status,
             "stopped_by": self.stopped_by,
+            "error": self.error,
             "scenario_file": self.scenario.source,
             "scenario": self.scenario.resolved(),
+            "scenario_digest": self.digest,
             "seed": self.model.scenario.seed,
             "threads": self.threads,
             "steps": self.sim.step,
@@ -126,13 +358,12 @@ class Run:
             return "duration"
         if st.broken_bonds is not None and sim.broken_bonds >= st.broken_bonds:
             return "broken_bonds"
-        if self.watched < len(sim.platens):
-            if st.platen_travel is not None and abs(self.rows[-1][2 + 2 * self.watched]) >= st.platen_travel:
+        if self.watched < len(sim.platens) and self.last_row is not None:
+            if st.platen_travel is not None and abs(self.last_row[2 + 2 * self.watched]) >= st.platen_travel:
                 return "platen_travel"
             if st.force_drop is not None and sim.broken_bonds > 0 and sim.platen_normal_forces[self.watched] < st.force_drop * self.peak_force:
                 return "force_drop"
         return None
-
     def chunk(self) -> int:
         """Steps to the next record, never past max_steps or the duration."""
         st, sim = self.model.stop, self.sim
@@ -157,71 +388,91 @@ class Run:
         return total
 
 
-def run_scenario(scenario, out: Path, restart: Path | None = None, progress: bool = False, threads: int | None = None):
+def run_scenario(scenario, out: Path, restart: Path | None = None, progress: bool = False, threads: int | None = None,
+                 overwrite: bool = False):
+    """Runs ``scenario`` into the folder ``out`` (see docs/scenario.md, the
+    output folder and restart rules). Bad input raises InputError before
+    anything is written; a divergence (SimulationError) is raised after the
+    outputs so far are written with status ``diverged``; Ctrl-C raises
+    KeyboardInterrupt after the outputs are written (status ``interrupted``)."""
     from grainlink.results import Results
 
+    out = Path(out)
     threads = threads or scenario.model.time.threads
-    runner_state = None
+    state = None
     if restart is not None:
-        if not restart.is_file():
-            raise InputError(f"invalid --restart: file {restart} does not exist")
-        try:
-            state = json.loads(restart.read_text())
-        except json.JSONDecodeError as e:
-            raise InputError(f"invalid --restart: {restart} is not a grainlink state ({e})") from None
-        if not isinstance(state, dict) or state.get("format") != STATE_FORMAT:
-            raise InputError(f"invalid --restart: {restart} is not a grainlink run state (format {STATE_FORMAT})")
-        sim = Simulation.from_state(json.dumps(state["engine"]), threads, sample=scenario.sample)
-        sim.platens = scenario.platen_list
-        runner_state = state["runner"]
-    else:
-        sim = scenario.simulation(threads)
-    out.mkdir(parents=True, exist_ok=True)
-    run = Run(scenario, out, sim, runner_state, threads, restart)
+        restart = Path(restart)
+        state = read_state(restart, scenario)
+    in_place = restart is not None and out.is_dir() and _same_folder(restart.parent, out)
+    folder = OutputFolder(out, overwrite=overwrite, own=in_place, inputs=[scenario.source, restart]).check()
+    sim = _restore(state, restart, scenario, threads) if state is not None else scenario.simulation(threads)
+    run = Run(scenario, out, sim, None if state is None else state["runner"], threads, restart)
+    if state is not None:
+        run.keep_history(_history(restart.parent, sim.step, run.header, run.digest))
+    run.out = folder.open()
+    try:
+        if in_place and not overwrite:
+            run.keep_snapshots(out, sim.step)
+        return _loop(run, folder, restart, progress, Results)
+    except BaseException:
+        if run.status in ("running", "failed"):
+            folder.discard()
+        raise
+
+
+def _loop(run: Run, folder: OutputFolder, restart: Path | None, progress: bool, Results):
+    sim = run.sim
     bar = None
     if progress and sys.stderr.isatty():
         from tqdm import tqdm
 
-        bar = tqdm(total=run.estimated_total(), initial=sim.step, unit="step", file=sys.stderr, dynamic_ncols=True)
-    run.record()
+        bar = tqdm(total=run.estimated_total(), initial=sim.step, unit="step", file=sys.stderr, dynamic_ncols=True,
+                   mininterval=0.1)
+    if run.last_row is None or int(run.last_row[1]) != sim.step:
+        run.record()
     if run.model.output.snapshots and restart is None:
         run.snapshot()
-    run.write_manifest()
+    run.flush(state=False)
+    reason = run.should_stop() if restart is not None else None
     try:
-        while True:
-            before = sim.step
-            sim.run(run.chunk())
-            run.record()
-            snaps = run.model.output.snapshots
-            if snaps and sim.step % snaps == 0:
-                run.snapshot()
-            if bar is not None:
-                bar.update(sim.step - before)
-                f = sim.platen_normal_forces
-                bar.set_postfix_str(f"t={sim.time:.4g} s, force={f[run.watched] if len(f) else 0:.4g} N, broken={sim.broken_bonds}")
-            if time.perf_counter() - run.last_flush > run.model.output.flush_seconds:
-                run.flush()
-            reason = run.should_stop()
-            if reason:
-                run.stopped_by = reason
-                run.status = "finished"
-                break
+        with _Interrupts() as interrupts:
+            while not reason and not interrupts.caught:
+                before = sim.step
+                sim.run(run.chunk())
+                run.record()
+                snaps = run.model.output.snapshots
+                if snaps and sim.step % snaps == 0:
+                    run.snapshot()
+                if bar is not None:
+                    bar.update(sim.step - before)
+                    f = sim.platen_normal_forces
+                    bar.set_postfix_str(f"t={sim.time:.4g} s, force={f[run.watched] if len(f) else 0:.4g} N, broken={sim.broken_bonds}",
+                                        refresh=False)
+                if time.perf_counter() - run.last_flush > run.model.output.flush_seconds:
+                    run.flush()
+                reason = run.should_stop()
+        if reason:
+            run.stopped_by = reason
+            run.status = "finished"
+        else:
+            raise KeyboardInterrupt
     except KeyboardInterrupt:
         run.status = "interrupted"
         run.stopped_by = "interrupt"
-    except grainlink.SimulationError:
-        run.status = "failed"
-        run.stopped_by = "non-finite state"
-        run.flush()
+    except grainlink.SimulationError as e:
+        run.status = "diverged"
+        run.stopped_by = "divergence"
+        run.error = str(e)
+        run.flush(state=False)
+        folder.commit()
         raise
     finally:
         if bar is not None:
             bar.close()
     if not run.snapshots or run.snapshots[-1][0] != sim.time:
         run.snapshot()
-    if run.model.output.state:
-        run.write_state()
-    run.flush(final=True)
+    run.flush(final=True, state=True)
+    folder.commit()
     if run.status == "interrupted":
         raise KeyboardInterrupt
-    return Results(out)
+    return Results(folder.path)
