@@ -42,8 +42,10 @@ EVENT_COLUMNS = ["time_s", "step", "bond_id", "grain_i", "grain_j", "x_m", "y_m"
 #: the physics the state belongs to.
 RESTART_FREE = (("stop",), ("output",), ("time", "threads"), ("scenario", "name"))
 
-#: A state is written at most every this many flushes' worth of wall time,
-#: and never more often than ten times as long as writing it takes.
+#: state.json is rewritten every STATE_FLUSHES × output.flush_seconds of
+#: wall time, and never more often than STATE_COST_FACTOR times as long as
+#: writing it takes (large samples: at most a tenth of the run in writes).
+STATE_FLUSHES = 5
 STATE_COST_FACTOR = 10.0
 
 
@@ -73,12 +75,17 @@ def _flat(d, prefix=""):
         for k, v in d.items():
             out.update(_flat(v, f"{prefix}{k}."))
         return out
+    if isinstance(d, list) and d and all(isinstance(x, dict) for x in d):
+        out = {}
+        for i, v in enumerate(d):
+            out.update(_flat(v, f"{prefix[:-1]}[{i}]."))
+        return out
     return {prefix[:-1]: d}
 
 
 def _differences(saved: dict, now: dict, limit: int = 5) -> str:
     a, b = _flat(saved), _flat(now)
-    keys = sorted(k for k in set(a) | set(b) if a.get(k, "unset") != b.get(k, "unset"))
+    keys = sorted((k for k in set(a) | set(b) if a.get(k, "unset") != b.get(k, "unset")), key=lambda k: (not k.startswith("sample."), k))
     parts = [f"{k}: the state's {json.dumps(a.get(k, 'unset'))}, the scenario's {json.dumps(b.get(k, 'unset'))}" for k in keys[:limit]]
     more = f"; and {len(keys) - limit} more" if len(keys) > limit else ""
     return "; ".join(parts) + more
@@ -123,8 +130,13 @@ def read_state(path: Path, scenario) -> dict:
         refuse(f"was written by grainlink {state['grainlink_version']}, this is {grainlink.__version__}: "
                f"a restart goes on bitwise only under the version that wrote it")
     if state["scenario_digest"] != scenario_digest(scenario):
-        refuse(f"belongs to another scenario than {scenario.source or 'this one'}: "
-               f"{_differences(state['scenario'], physical_scenario(scenario))}")
+        try:
+            grains = f" (the state has {len(state['engine']['grains']['id'])} grains, the scenario {len(scenario.sample)})"
+        except (KeyError, TypeError):
+            grains = ""
+        refuse(f"belongs to another scenario than {scenario.source or 'this one'}{grains}: "
+               f"{_differences(state['scenario'], physical_scenario(scenario))}; a restart may change only "
+               f"stop.*, output.*, time.threads and scenario.name")
     peak = state["runner"].get("peak_force")
     if not isinstance(peak, (int, float)) or isinstance(peak, bool):
         refuse("lacks runner.peak_force (a number)")
@@ -308,7 +320,7 @@ class Run:
                         e.tangential_force, e.moment, *e.terms, e.zeta, e.energy] for e in self.sim.events))
         now = time.perf_counter()
         if state is None:
-            state = now - self.last_state > max(self.model.output.flush_seconds, STATE_COST_FACTOR * self.state_cost)
+            state = now - self.last_state > max(STATE_FLUSHES * self.model.output.flush_seconds, STATE_COST_FACTOR * self.state_cost)
         if state and self.model.output.state:
             t0 = time.perf_counter()
             self.write_state()
