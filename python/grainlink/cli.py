@@ -76,6 +76,18 @@ def _shown(files: dict, written: Path, folder) -> dict:
     return {k: folder.shown / Path(p).relative_to(written) for k, p in files.items()}
 
 
+def _diverged_curve(e, folder, title: str) -> None:
+    """compress: the curve up to the divergence written, then exit 3."""
+    from grainlink.compression import write_compression
+
+    typer.echo(f"grainlink: diverged: {e}", err=True)
+    if getattr(e, "result", None) is not None:
+        with folder.writing() as d:
+            write_compression(e.result, d, title)
+        typer.echo(f"grainlink: the curve up to the divergence is in {folder.shown} (summary.json status diverged)", err=True)
+    raise typer.Exit(code=3)
+
+
 def _redraw(bar, every: float = 0.1) -> None:
     """Redraws a tqdm bar at most every ``every`` s."""
     import time
@@ -128,10 +140,14 @@ def compress(
                 bar.set_postfix(force=f"{f / 1e3:.2f} kN", broken=b, refresh=False)
                 _redraw(bar)
 
-        result = run_compression(sample, settings, progress=progress)
-        if bar is not None:
-            bar.close()
-    except (InputError, SimulationError) as e:
+        try:
+            result = run_compression(sample, settings, progress=progress)
+        finally:
+            if bar is not None:
+                bar.close()
+    except SimulationError as e:
+        _diverged_curve(e, folder, f"delenne2002, defect {defect}, diverged" if defect else "delenne2002, diverged")
+    except InputError as e:
         _fail(e)
     title = f"delenne2002, defect {defect}" if defect else "delenne2002, intact"
     with folder.writing() as d:

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from grainlink import laws
-from grainlink._core import InputError
+from grainlink._core import InputError, SimulationError
 from grainlink.sample import Material, Sample
 from grainlink.samples import delenne2002, platens_around
 from grainlink.simulation import BondBroken, Simulation
@@ -92,7 +92,9 @@ def initial_stiffness(displacement: np.ndarray, force: np.ndarray, low: float = 
 def compress(sample: Sample | None = None, settings: CompressionSettings | None = None, progress=None) -> CompressionResult:
     """Compresses ``sample`` (default: the paper's intact 33-disc sample)
     until ruin. ``progress``: an optional callable(displacement, force,
-    broken) called at every recorded point."""
+    broken) called at every recorded point. A run that goes non-physical
+    raises SimulationError with ``.result``: the curve up to the last
+    point, its summary's ``status`` ``diverged`` and ``error`` the message."""
     s = settings or CompressionSettings()
     s.check()
     sample = sample if sample is not None else delenne2002()
@@ -119,8 +121,13 @@ def compress(sample: Sample | None = None, settings: CompressionSettings | None 
         snapshot(0.0, 0.0)
     peak = 0.0
     started = time.perf_counter()
+    diverged = None
     while True:
-        sim.run(every)
+        try:
+            sim.run(every)
+        except SimulationError as e:
+            diverged = e
+            break
         d = -float(sim.platen_displacements[1, 1])
         f = float(sim.platen_normal_forces[1])
         b = sim.broken_bonds
@@ -143,6 +150,8 @@ def compress(sample: Sample | None = None, settings: CompressionSettings | None 
     first = int(np.argmax(result.broken_bonds > 0)) if result.broken_bonds[-1] > 0 else None
     energy = sim.energy()
     result.summary = {
+        "status": "finished" if diverged is None else "diverged",
+        "error": None if diverged is None else str(diverged),
         "stiffness_N_per_m": initial_stiffness(result.displacement, result.force),
         "peak_force_N": float(result.force[ip]),
         "displacement_at_peak_m": float(result.displacement[ip]),
@@ -151,7 +160,7 @@ def compress(sample: Sample | None = None, settings: CompressionSettings | None 
         "grains": int(len(sample)),
         "force_at_first_rupture_N": None if first is None else float(result.force[first]),
         "final_displacement_m": float(result.displacement[-1]),
-        "stopped_by": "ruin" if result.force[-1] < s.ruin_fraction * peak else "displacement limit",
+        "stopped_by": "divergence" if diverged is not None else "ruin" if result.force[-1] < s.ruin_fraction * peak else "displacement limit",
         "settings": {
             "speed_m_per_s": s.speed,
             "platen_friction": s.platen_friction,
@@ -169,6 +178,9 @@ def compress(sample: Sample | None = None, settings: CompressionSettings | None 
         "energy_balance_error_J": energy.balance_error,
         "external_work_J": energy.external_work,
     }
+    if diverged is not None:
+        diverged.result = result
+        raise diverged
     return result
 
 

@@ -27,7 +27,7 @@ import shutil
 from pathlib import Path
 from typing import Iterable
 
-from grainlink._core import InputError
+from grainlink._core import InputError, SimulationError
 from grainlink.io import TEMPORARY, _interrupts_deferred, remove_stale_temporaries
 
 _SIBLING = re.compile(r"^\.(?P<name>.+)\.(?P<kind>new|old)-(?P<pid>\d+)$")
@@ -189,10 +189,14 @@ class OutputFolder:
     @contextlib.contextmanager
     def writing(self):
         """``with folder.writing() as d:`` write into ``d``; swapped in when
-        the block ends, dropped if it raises."""
+        the block ends or raises SimulationError (the outputs up to a
+        divergence), dropped if it raises anything else."""
         d = self.open()
         try:
             yield d
+        except SimulationError:
+            self.commit()  # a divergence: what was written so far is valid, and says so
+            raise
         except BaseException:
             self.discard()
             raise

@@ -149,7 +149,13 @@ def run(out: str | Path, settings: CompressionSettings | None = None, cases=None
         defect = CASES[name]
         sample = delenne2002(defect)
         cb = None if progress is None else (lambda d, f, b, name=name: progress(name, d, f, b))
-        result = compress(sample, base, progress=cb)
+        try:
+            result = compress(sample, base, progress=cb)
+        except grainlink.SimulationError as e:
+            # The cases so far stay written; the summary says where it stopped.
+            summary.update(status="diverged", error=f"{name}: {e}", wall_time_s=time.perf_counter() - started)
+            write_json(out / "summary.json", summary)
+            raise
         a = analyse(sample, result)
         files = write_case(out / name, name, sample, result, a, movie=movies)
         case_files[name] = files
@@ -169,6 +175,7 @@ def run(out: str | Path, settings: CompressionSettings | None = None, cases=None
     save_figure(fig, out / "curves.png")
     plots.plt.close(fig)
     summary["wall_time_s"] = time.perf_counter() - started
+    summary["status"] = "finished"
     write_json(out / "summary.json", summary)
     from grainlink.report import write_report
 
