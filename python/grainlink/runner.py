@@ -28,7 +28,7 @@ import numpy as np
 import grainlink
 from grainlink._core import InputError
 from grainlink.analysis import fragments
-from grainlink.io import json_text, write_csv, write_json
+from grainlink.io import _interrupts_deferred, json_text, write_csv, write_json
 from grainlink.outdir import OutputFolder
 from grainlink.simulation import Simulation
 
@@ -113,6 +113,9 @@ def read_state(path: Path, scenario) -> dict:
         state = json.loads(text, parse_constant=_no_constant)
     except ValueError as e:
         refuse(f"is not JSON ({e}), expected a grainlink run state")
+    if isinstance(state, dict) and state.get("format") == "grainlink-run-state-1":
+        refuse("was written by an older grainlink (format grainlink-run-state-1), without the digests "
+               f"a restart checks (format {STATE_FORMAT}): run the scenario again")
     if not isinstance(state, dict) or state.get("format") != STATE_FORMAT:
         got = state.get("format") if isinstance(state, dict) else type(state).__name__
         refuse(f"is not a grainlink run state of format {STATE_FORMAT} (format {json.dumps(got)})")
@@ -475,16 +478,18 @@ def _loop(run: Run, folder: OutputFolder, restart: Path | None, progress: bool, 
         run.status = "diverged"
         run.stopped_by = "divergence"
         run.error = str(e)
-        run.flush(state=False)
-        folder.commit()
+        with _interrupts_deferred():
+            run.flush(state=False)
+            folder.commit()
         raise
     finally:
         if bar is not None:
             bar.close()
-    if not run.snapshots or run.snapshots[-1][0] != sim.time:
-        run.snapshot()
-    run.flush(final=True, state=True)
-    folder.commit()
+    with _interrupts_deferred():  # a Ctrl-C now waits for the record to be whole and swapped in
+        if not run.snapshots or run.snapshots[-1][0] != sim.time:
+            run.snapshot()
+        run.flush(final=True, state=True)
+        folder.commit()
     if run.status == "interrupted":
         raise KeyboardInterrupt
     return Results(folder.path)
