@@ -21,6 +21,18 @@ def _read_table(path: Path) -> dict[str, np.ndarray]:
     return {n: np.asarray(data[n]) for n in data.dtype.names}
 
 
+def read_snapshots(folder: Path) -> list[tuple[float, str, str]]:
+    """(time s, grains file, bonds file) of the snapshots the .pvd files of ``folder`` list."""
+    import xml.etree.ElementTree as ET
+
+    grains, bonds = Path(folder) / "grains.pvd", Path(folder) / "bonds.pvd"
+    if not grains.is_file():
+        return []
+    g = [(float(d.get("timestep")), d.get("file")) for d in ET.parse(grains).iter("DataSet")]
+    b = [d.get("file") for d in ET.parse(bonds).iter("DataSet")]
+    return [(t, f, fb) for (t, f), fb in zip(g, b)]
+
+
 class Results:
     """The outputs of ``grainlink run`` in a folder.
 
@@ -59,15 +71,7 @@ class Results:
 
     @property
     def snapshots(self) -> list[tuple[float, str, str]]:
-        import xml.etree.ElementTree as ET
-
-        out = []
-        grains, bonds = self.folder / "grains.pvd", self.folder / "bonds.pvd"
-        if not grains.is_file():
-            return out
-        g = [(float(d.get("timestep")), d.get("file")) for d in ET.parse(grains).iter("DataSet")]
-        b = [d.get("file") for d in ET.parse(bonds).iter("DataSet")]
-        return [(t, f, fb) for (t, f), fb in zip(g, b)]
+        return read_snapshots(self.folder)
 
     def snapshot(self, k: int = -1):
         """(grains mesh, bonds mesh) of the k-th snapshot, read with meshio."""

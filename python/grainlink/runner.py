@@ -263,23 +263,29 @@ class Run:
     def keep_snapshots(self, folder: Path, step: int) -> None:
         """A restart in place: the snapshots up to ``step`` stay listed, the
         files of later ones (written before a kill) are removed."""
-        from grainlink.results import Results
+        import xml.etree.ElementTree as ET
+
+        from grainlink.results import read_snapshots
 
         try:
-            listed = Results.__new__(Results)
-            listed.folder = folder
-            snaps = listed.snapshots
-        except Exception:  # noqa: BLE001 - an unreadable .pvd: start the list afresh
+            snaps = read_snapshots(folder)
+        except (OSError, ET.ParseError, TypeError, ValueError):  # an unreadable .pvd: the list starts afresh
             snaps = []
-        tag = lambda f: int(Path(f).stem.rsplit("_", 1)[-1])  # noqa: E731
-        self.snapshots = [s for s in snaps if tag(s[1]) <= step]
-        for f in (folder / "vtk").glob("*_*.vtu") if (folder / "vtk").is_dir() else ():
+        def tag(f) -> int | None:
             try:
-                later = tag(f.name) > step
-            except ValueError:
-                continue
-            if later:
+                return int(Path(f).stem.rsplit("_", 1)[-1])
+            except (TypeError, ValueError):
+                return None
+
+        self.snapshots = [s for s in snaps if tag(s[1]) is not None and tag(s[1]) <= step]
+        for f in (folder / "vtk").glob("*_*.vtu") if (folder / "vtk").is_dir() else ():
+            if tag(f.name) is not None and tag(f.name) > step:
                 f.unlink()
+        if len(self.snapshots) != len(snaps):
+            from grainlink import vtk
+
+            vtk.write_collection(self.out / "grains.pvd", [(t, f) for t, f, _ in self.snapshots])
+            vtk.write_collection(self.out / "bonds.pvd", [(t, f) for t, _, f in self.snapshots])
 
     # -- records -------------------------------------------------------------
     def record(self) -> None:
@@ -492,4 +498,4 @@ def _loop(run: Run, folder: OutputFolder, restart: Path | None, progress: bool, 
         folder.commit()
     if run.status == "interrupted":
         raise KeyboardInterrupt
-    return Results(folder.path)
+    return Results(folder.shown)
