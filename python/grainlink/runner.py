@@ -436,7 +436,7 @@ def run_scenario(scenario, out: Path, restart: Path | None = None, progress: boo
             run.keep_snapshots(out, sim.step)
         return _loop(run, folder, restart, progress, Results)
     except BaseException:
-        if run.status in ("running", "failed"):
+        if run.status == "running":
             folder.discard()
         raise
 

@@ -266,6 +266,18 @@ def test_a_restart_in_place_keeps_the_history_of_series_and_events(straight, tmp
     assert (tmp_path / "B0" / "series.csv").read_text().splitlines() == rows, "the source folder untouched"
 
 
+def test_a_restart_from_a_lone_state_starts_its_series_at_the_states_step(tmp_path):
+    b = tmp_path / "B"
+    assert cli("run", small(tmp_path, 3000), "--out", b, "--quiet").returncode == 0
+    lone = tmp_path / "lone"
+    lone.mkdir()
+    shutil.copy(b / "state.json", lone / "state.json")
+    r = cli("run", small(tmp_path, 5000, "t.toml"), "--restart", lone / "state.json", "--out", tmp_path / "C", "--quiet")
+    assert r.returncode == 0, r.stderr
+    steps = gl.Results(tmp_path / "C").series["step"]
+    assert steps[0] == 3000 and steps[-1] == 5000
+
+
 def test_a_restart_drops_the_snapshots_written_after_its_state(tmp_path):
     sc = small(tmp_path, 12_000)
     b = tmp_path / "B"
@@ -411,12 +423,13 @@ def test_json_files_never_hold_nan_or_infinity(tmp_path):
         strict(f.read_text())
 
 
-def test_progress_bars_redraw_at_most_ten_times_a_second(tmp_path):
+@pytest.mark.parametrize("command", ["compress", "run"])
+def test_progress_bars_redraw_at_most_ten_times_a_second(command, tmp_path):
     # compress redrew its bar on every point: 314 KB of output for a 0.2 s run.
+    args = ["compress", "--out", str(tmp_path / "c")] if command == "compress" else ["run", str(small(tmp_path)), "--out", str(tmp_path / "r")]
     master, slave = pty.openpty()
     t0 = time.time()
-    p = subprocess.Popen([sys.executable, "-m", "grainlink.cli", "compress", "--out", str(tmp_path / "c")],
-                         stdout=subprocess.DEVNULL, stderr=slave, close_fds=True)
+    p = subprocess.Popen([sys.executable, "-m", "grainlink.cli", *args], stdout=subprocess.DEVNULL, stderr=slave, close_fds=True)
     os.close(slave)
     data = b""
     while True:
