@@ -425,7 +425,12 @@ def run_scenario(scenario, out: Path, restart: Path | None = None, progress: boo
         restart = Path(restart)
         state = read_state(restart, scenario)
     in_place = restart is not None and out.is_dir() and _same_folder(restart.parent, out)
-    folder = OutputFolder(out, overwrite=overwrite, own=in_place, inputs=[scenario.source, restart]).check()
+    try:
+        folder = OutputFolder(out, overwrite=overwrite, own=in_place, inputs=[scenario.source, restart]).check()
+    except InputError as e:
+        if restart is None and (out / "state.json").is_file() and "already holds files" in str(e):
+            raise InputError(f"{e}; or go on with the run it holds: --restart {out / 'state.json'}") from None
+        raise
     sim = _restore(state, restart, scenario, threads) if state is not None else scenario.simulation(threads)
     run = Run(scenario, out, sim, None if state is None else state["runner"], threads, restart)
     if state is not None:
