@@ -28,7 +28,7 @@ import numpy as np
 import grainlink
 from grainlink._core import InputError
 from grainlink.analysis import fragments
-from grainlink.io import _interrupts_deferred, json_text, write_csv, write_json
+from grainlink.io import _interrupts_deferred, atomic_write_text, finite_json, write_csv, write_json
 from grainlink.outdir import OutputFolder
 from grainlink.simulation import Simulation
 
@@ -60,13 +60,18 @@ def physical_scenario(scenario) -> dict:
     return d
 
 
+def _canonical(obj) -> str:
+    """Canonical JSON: sorted keys, no spaces, floats as repr, ASCII; no NaN."""
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
 def _sha256(obj) -> str:
-    return hashlib.sha256(json_text(obj, indent=None).encode("utf-8")).hexdigest()
+    return hashlib.sha256(_canonical(obj).encode("utf-8")).hexdigest()
 
 
 def scenario_digest(scenario) -> str:
     """sha256 of the canonical JSON of :func:`physical_scenario`."""
-    return _sha256(physical_scenario(scenario))
+    return _sha256(finite_json(physical_scenario(scenario)))
 
 
 def _flat(d, prefix=""):
@@ -338,18 +343,20 @@ class Run:
         self.write_manifest()
         self.last_flush = time.perf_counter()
 
-    def state(self) -> dict:
-        body = {"format": STATE_FORMAT, "grainlink_version": grainlink.__version__,
-                "scenario_digest": self.digest, "scenario": physical_scenario(self.scenario),
-                "runner": {"peak_force": self.peak_force}, "engine": json.loads(self.sim.save_state())}
-        body = json.loads(json_text(body, indent=None))  # what the file will hold (non-finite floats null)
-        body["digest"] = _sha256(body)
-        return body
+    def state_text(self) -> str:
+        """state.json: canonical JSON, its ``digest`` the sha256 of the
+        canonical JSON of every other key (the engine's part is parsed once:
+        the engine writes non-finite floats as null)."""
+        body = finite_json({"format": STATE_FORMAT, "grainlink_version": grainlink.__version__,
+                            "scenario_digest": self.digest, "scenario": physical_scenario(self.scenario),
+                            "runner": {"peak_force": self.peak_force}})
+        body["engine"] = json.loads(self.sim.save_state())
+        text = _canonical(body)
+        # "digest" sorts before every other key: this is the canonical JSON of the whole.
+        return '{"digest":"%s",%s' % (hashlib.sha256(text.encode("utf-8")).hexdigest(), text[1:])
 
     def write_state(self) -> Path:
-        from grainlink.io import atomic_write_text
-
-        return atomic_write_text(self.out / "state.json", json_text(self.state(), indent=None) + "\n")
+        return atomic_write_text(self.out / "state.json", self.state_text() + "\n")
 
     def write_manifest(self) -> None:
         write_json(self.out / "manifest.json", {
