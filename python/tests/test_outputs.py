@@ -338,6 +338,11 @@ def test_a_restart_under_another_scenario_is_refused_saying_what_differs(tmp_pat
     other = scenario(tmp_path, "o.toml", base=small(tmp_path), **{"local = 0.7": "local = 0.5"})
     _refused(tmp_path, state_file, "damping.local: the state's 0.7, the scenario's 0.5", sc=other)
     _refused(tmp_path, state_file, "platens[1].velocity: the state's [0.0, -0.0025], the scenario's [0.0, -0.01]", sc=INTACT)
+    # A 1500-disc state under the 33-disc scenario.
+    big = scenario(tmp_path, "big.toml", base=ROOT / "examples" / "random_packing_compression.toml",
+                   **{"count = 2000": "count = 1500", "max_steps = 200000": "max_steps = 20", "[output]": "[output]\nvtk = false"})
+    assert cli("run", big, "--out", tmp_path / "big", "--quiet").returncode == 0
+    _refused(tmp_path, tmp_path / "big" / "state.json", "the state has 1500 grains, the scenario 33", "sample.generator", sc=INTACT)
 
 
 def test_a_restart_may_change_the_stop_conditions_outputs_and_threads(tmp_path, state_file):
