@@ -548,9 +548,13 @@ class Scenario:
             threads=threads or m.time.threads,
         )
 
-    def run(self, out: str | Path, restart: str | Path | None = None, progress: bool = False, threads: int | None = None):
-        """Runs the scenario into ``out`` (see docs/scenario.md for the files)
-        and returns its :class:`grainlink.results.Results`."""
+    def run(self, out: str | Path, restart: str | Path | None = None, progress: bool = False, threads: int | None = None,
+            overwrite: bool = False):
+        """Runs the scenario into ``out`` (see docs/scenario.md for the files
+        and the rules of the output folder: a folder that holds files is
+        refused unless ``overwrite``, or a restart into its own folder) and
+        returns its :class:`grainlink.results.Results`."""
         from grainlink.runner import run_scenario
 
-        return run_scenario(self, Path(out), restart=None if restart is None else Path(restart), progress=progress, threads=threads)
+        return run_scenario(self, Path(out), restart=None if restart is None else Path(restart), progress=progress, threads=threads,
+                            overwrite=overwrite)
