@@ -47,9 +47,11 @@ def scenario(tmp_path: Path, name: str = "s.toml", base: Path = INTACT, **replac
 
 
 def small(tmp_path: Path, steps: int | None = None, name: str = "s.toml") -> Path:
-    """The paper's intact sample compressed 4× slower, a row every 50 steps,
-    flushes every 0.05 s: about 4 s, with ruptures (events)."""
-    text = INTACT.read_text().replace("velocity = [0.0, -0.01]", "velocity = [0.0, -0.0025]")
+    """The paper's intact sample compressed 10× slower, a row every 50 steps,
+    flushes every 0.05 s: about 350 000 steps, 3 to 4 s on one core, with
+    ruptures (events). Long enough that the kill points of the resume test
+    (each about 20% of the run apart) are each seen by several flushes."""
+    text = INTACT.read_text().replace("velocity = [0.0, -0.01]", "velocity = [0.0, -0.001]")
     text = text.replace("every = 200", "every = 50\nflush_seconds = 0.05")
     if steps is not None:
         text = text.replace("[stop]\n", f"[stop]\nmax_steps = {steps}\n")
