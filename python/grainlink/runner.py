@@ -83,7 +83,7 @@ def _flat(d, prefix=""):
     if isinstance(d, list) and d and all(isinstance(x, dict) for x in d):
         out = {}
         for i, v in enumerate(d):
-            out.update(_flat(v, f"{prefix[:-1]}[{i}]."))
+            out.update(_flat(v, f"{prefix}{i}."))
         return out
     return {prefix[:-1]: d}
 

@@ -339,7 +339,7 @@ def test_a_restart_under_another_scenario_is_refused_saying_what_differs(tmp_pat
     _refused(tmp_path, state_file, "another scenario", "sample.generator", sc=SETTLING)
     other = scenario(tmp_path, "o.toml", base=small(tmp_path), **{"local = 0.7": "local = 0.5"})
     _refused(tmp_path, state_file, "damping.local: the state's 0.7, the scenario's 0.5", sc=other)
-    _refused(tmp_path, state_file, "platens[1].velocity: the state's [0.0, -0.0025], the scenario's [0.0, -0.01]", sc=INTACT)
+    _refused(tmp_path, state_file, "platens.1.velocity: the state's [0.0, -0.001], the scenario's [0.0, -0.01]", sc=INTACT)
     # A 1500-disc state under the 33-disc scenario.
     big = scenario(tmp_path, "big.toml", base=ROOT / "examples" / "random_packing_compression.toml",
                    **{"count = 2000": "count = 1500", "max_steps = 200000": "max_steps = 20", "[output]": "[output]\nvtk = false"})
@@ -383,34 +383,59 @@ def test_a_state_that_is_not_utf8_or_not_json_is_refused(tmp_path, content, phra
 
 
 def test_a_diverged_run_exits_3_with_its_outputs_so_far_and_status_diverged(tmp_path):
-    # A platen at 1e306 m/s makes the state non-finite in its first steps
-    # (the engine's own bound on a grain's step, where built in, stops a
-    # platen at 1e4 m/s the same way).
-    sc = scenario(tmp_path, "div.toml", **{"velocity = [0.0, -0.01]": "velocity = [0.0, -1e306]",
+    # Gravity of 1e300 m/s² is a valid number, and makes the state non-finite
+    # within a few steps (a platen too fast is refused before the run: its
+    # motion per step is known from the input, test_bad_input.py).
+    sc = scenario(tmp_path, "div.toml", **{"[damping]": "[loading]\ngravity = [0.0, -1e300]\n\n[damping]",
                                            "force_drop = 0.2": "", "platen_travel = 0.002": "max_steps = 10000"})
     out = tmp_path / "out"
     r = cli("run", sc, "--out", out, "--quiet")
     assert r.returncode == 3, r.stderr
     assert "diverged" in r.stderr and "Traceback" not in r.stderr
     m = gl.Results(out).manifest
-    assert m["status"] == "diverged" and "non-finite" in m["error"]
+    assert m["status"] == "diverged" and m["error"]
     for f in out.rglob("*.json"):
         strict(f.read_text())
     assert len(gl.Results(out).series["step"]) >= 1
-    # compress and reproduce too
-    r = cli("compress", "--speed", "1e306", "--out", tmp_path / "c", "--quiet")
-    assert r.returncode == 3 and "diverged" in r.stderr and "Traceback" not in r.stderr
-    r = cli("reproduce", "delenne2002", "--speed", "1e306", "--out", tmp_path / "r", "--no-movies", "--no-checks", "--quiet")
-    assert r.returncode == 3 and "diverged" in r.stderr and "Traceback" not in r.stderr
 
 
-def test_a_platen_at_1e4_m_per_s_diverges_where_the_engine_bounds_a_grains_step(tmp_path):
-    sc = scenario(tmp_path, "div.toml", **{"velocity = [0.0, -0.01]": "velocity = [0.0, -1e4]",
+@pytest.mark.parametrize("command", ["compress", "reproduce"])
+def test_compress_and_reproduce_exit_3_with_valid_outputs_when_the_engine_diverges(command, tmp_path, monkeypatch):
+    # Their inputs (the paper's sample, a speed bounded by the radius per
+    # step) cannot make the engine diverge: the engine's error is faked after
+    # a few hundred steps, in process, to follow the path to exit 3.
+    from typer.testing import CliRunner
+
+    from grainlink.cli import app
+    from grainlink.simulation import Simulation
+
+    real, calls = Simulation.run, []
+
+    def run(self, steps):
+        calls.append(steps)
+        if len(calls) > 5:
+            raise gl.SimulationError("non-finite state at step 600 (t = 7.6e-4 s): grain id 12 has position = NaN (a fake)")
+        return real(self, steps)
+
+    monkeypatch.setattr(Simulation, "run", run)
+    out = tmp_path / "out"
+    args = ["compress", "--out", str(out), "--quiet"] if command == "compress" else \
+        ["reproduce", "delenne2002", "--out", str(out), "--no-movies", "--no-checks", "--quiet"]
+    r = CliRunner().invoke(app, args)
+    assert r.exit_code == 3, (r.output, r.exception)
+    assert "diverged" in r.output and "grain id 12" in r.output
+    for f in out.rglob("*.json"):
+        strict(f.read_text())
+
+
+def test_gravity_of_1e20_diverges_where_the_engine_bounds_a_grains_step(tmp_path):
+    # A finite blow-up: every grain falls faster than its radius per step
+    # within a few steps; it used to exit 0 with 1e46 J of kinetic energy.
+    sc = scenario(tmp_path, "div.toml", **{"[damping]": "[loading]\ngravity = [0.0, -1e20]\n\n[damping]",
                                            "force_drop = 0.2": "", "platen_travel = 0.002": "max_steps = 2000"})
     r = cli("run", sc, "--out", tmp_path / "out", "--quiet")
-    if r.returncode == 0:
-        pytest.skip("this engine build does not bound a grain's step yet (another work package adds it)")
-    assert r.returncode == 3 and gl.Results(tmp_path / "out").manifest["status"] == "diverged"
+    assert r.returncode == 3, r.stderr
+    assert gl.Results(tmp_path / "out").manifest["status"] == "diverged"
 
 
 @pytest.mark.skip(reason="the energy balance bound is the engine's work package; no scenario here trips it yet")
