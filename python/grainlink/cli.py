@@ -49,6 +49,22 @@ class InstructionSetName(str, Enum):
     avx512 = "avx512"
 
 
+def _contact_law(name: "ContactLawName", friction_velocity: Optional[float]):
+    """The contact law of --contact-law, with --friction-velocity for the
+    paper's force–velocity form (refused with the elastic–frictional one,
+    which has no regularisation velocity)."""
+    if name is ContactLawName.cundall_strack:
+        if friction_velocity is not None:
+            raise InputError(f"invalid --friction-velocity: got {friction_velocity}, but --contact-law cundall_strack has no "
+                             "regularisation velocity (it is the viscous_coulomb law's)")
+        return grainlink.laws.CundallStrack()
+    if friction_velocity is None:
+        return grainlink.laws.ViscousCoulomb()
+    if not (0 < friction_velocity < float("inf")):
+        raise InputError(f"invalid --friction-velocity: got {friction_velocity}, expected a finite velocity > 0 (m/s)")
+    return grainlink.laws.ViscousCoulomb(regularisation_velocity=friction_velocity)
+
+
 def _threads(threads: Optional[int]) -> Optional[int]:
     """--threads: None keeps the scenario's, 0 means one per core; more
     threads than cores is allowed (the same bits) but slow: warned."""
@@ -124,6 +140,7 @@ def compress(
     grain_friction: float = typer.Option(0.3, "--grain-friction", help="Friction coefficient μ between grains."),
     speed: float = typer.Option(0.01, "--speed", help="Velocity of the upper platen (m/s)."),
     contact_law: ContactLawName = typer.Option(ContactLawName.viscous_coulomb, "--contact-law", help="Friction law: the paper's force-velocity form, or the elastic-frictional spring."),
+    friction_velocity: Optional[float] = typer.Option(None, "--friction-velocity", help="viscous_coulomb: the regularisation velocity v_reg (m/s) below which friction grows linearly with the sliding velocity (default 1e-4, the law's)."),
     damping: float = typer.Option(0.7, "--damping", help="Local damping coefficient α of grain motion, in [0, 1)."),
     max_displacement: float = typer.Option(2e-3, "--max-displacement", help="Stop at this platen travel (m) if ruin has not come."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress display."),
@@ -135,7 +152,7 @@ def compress(
 
     try:
         sample = grainlink.samples.delenne2002(defect)
-        law = grainlink.laws.CundallStrack() if contact_law is ContactLawName.cundall_strack else grainlink.laws.ViscousCoulomb()
+        law = _contact_law(contact_law, friction_velocity)
         settings = CompressionSettings(
             speed=speed,
             platen_friction=platen_friction,
@@ -394,6 +411,7 @@ def reproduce(
     platen_friction: float = typer.Option(0.3, "--platen-friction", help="Friction coefficient μ between grains and platens."),
     speed: float = typer.Option(0.01, "--speed", help="Velocity of the upper platen (m/s)."),
     contact_law: ContactLawName = typer.Option(ContactLawName.viscous_coulomb, "--contact-law", help="Friction law."),
+    friction_velocity: Optional[float] = typer.Option(None, "--friction-velocity", help="viscous_coulomb: the regularisation velocity v_reg (m/s) below which friction grows linearly with the sliding velocity (default 1e-4, the law's)."),
     no_movies: bool = typer.Option(False, "--no-movies", help="Skip the movies (faster)."),
     no_checks: bool = typer.Option(False, "--no-checks", help="Skip the quasi-static checks (halved velocity and dt)."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress display."),
@@ -406,7 +424,7 @@ def reproduce(
     from grainlink.compression import CompressionSettings
 
     try:
-        law = grainlink.laws.CundallStrack() if contact_law is ContactLawName.cundall_strack else grainlink.laws.ViscousCoulomb()
+        law = _contact_law(contact_law, friction_velocity)
         settings = CompressionSettings(speed=speed, platen_friction=platen_friction, contact_law=law)
         settings.check()
         folder = _out_folder(out, overwrite)
