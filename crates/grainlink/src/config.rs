@@ -87,6 +87,35 @@ pub struct Config {
     /// events and outputs, are unchanged. 0 never sorts; samples under 1 024
     /// grains are never sorted (steps).
     pub sort_interval: u64,
+    /// Divergence check on the energy balance: every 256 steps the run stops
+    /// with an error when |balance error| exceeds this fraction of the energy
+    /// in play, the largest so far at these checks of kinetic + elastic +
+    /// |gravity potential| + dissipated (friction, damping, damage, rupture)
+    /// + |external work| + |initial energy|. The fraction is at most 1 by
+    /// construction; 0.5 (the default) means energy from nowhere as large as
+    /// all the rest: the engine's tests stay below 0.017, an unstable run
+    /// tends to 1. 0 switches the check off (dimensionless, in [0, 1)).
+    pub max_energy_error: f64,
+}
+
+/// The bounds of the inputs that size the state or derive from it (a
+/// density of 1e300 gives a time step of 1e142 s): far beyond any physical
+/// sample, within what f64 arithmetic on them keeps finite.
+pub mod bounds {
+    /// Density (kg/m³): from 1e-6 (a gas is 1) to 1e12 (density scaling of
+    /// quasi-static runs by 1e8 and more).
+    pub const DENSITY: (f64, f64) = (1e-6, 1e12);
+    /// Out-of-plane length and grain radius (m).
+    pub const LENGTH: (f64, f64) = (1e-9, 1e6);
+    /// The largest coordinate of a grain centre or platen point (m).
+    pub const COORDINATE: f64 = 1e9;
+    /// The number of materials (an index is stored in 16 bits).
+    pub const MATERIALS: usize = 1 << 16;
+}
+
+/// Whether `v` is within [lo, hi] (false for NaN).
+pub fn within(v: f64, (lo, hi): (f64, f64)) -> bool {
+    v >= lo && v <= hi
 }
 
 /// The largest accepted fraction of the critical time step.
@@ -107,6 +136,7 @@ impl Default for Config {
             gravity: [0.0, 0.0],
             skin_fraction: 0.3,
             sort_interval: 1000,
+            max_energy_error: 0.5,
         }
     }
 }
@@ -119,21 +149,31 @@ impl Config {
 
     /// Reads a config from JSON, naming the key at fault on error.
     pub fn from_json(s: &str) -> Result<Self> {
-        let c: Config = serde_json::from_str(s).map_err(|e| Error::invalid("config", e.to_string(), "a valid grainlink config (see the schema)"))?;
+        let de = &mut serde_json::Deserializer::from_str(s);
+        let c: Config = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let field = if path.is_empty() || path == "." { "config".to_string() } else { path };
+            Error::invalid(field, e.inner().to_string(), "a valid grainlink config (see the schema; JSON has no NaN or infinity)")
+        })?;
         c.validate()?;
         Ok(c)
     }
 
     pub fn validate(&self) -> Result<()> {
-        if !(self.length > 0.0 && self.length.is_finite()) {
-            return Err(Error::invalid("length", self.length, "a finite out-of-plane length > 0 (m)"));
+        let (l0, l1) = bounds::LENGTH;
+        if !within(self.length, bounds::LENGTH) {
+            return Err(Error::invalid("length", self.length, format!("a finite out-of-plane length > 0 (m), from {l0:e} to {l1:e}")));
         }
         if self.materials.is_empty() {
             return Err(Error::invalid("materials", "[]", "at least one material"));
         }
+        if self.materials.len() > bounds::MATERIALS {
+            return Err(Error::invalid("materials", format!("{} materials", self.materials.len()), format!("at most {}", bounds::MATERIALS)));
+        }
+        let (d0, d1) = bounds::DENSITY;
         for (k, m) in self.materials.iter().enumerate() {
-            if !(m.density > 0.0 && m.density.is_finite()) {
-                return Err(Error::invalid(format!("materials[{k}].density"), m.density, "a finite density > 0 (kg/m³)"));
+            if !within(m.density, bounds::DENSITY) {
+                return Err(Error::invalid(format!("materials[{k}].density"), m.density, format!("a finite density > 0 (kg/m³), from {d0:e} to {d1:e}")));
             }
         }
         let fr_ok = |v: f64| v >= 0.0 && v.is_finite();
@@ -169,6 +209,9 @@ impl Config {
         }
         if !(self.gravity[0].is_finite() && self.gravity[1].is_finite()) {
             return Err(Error::invalid("gravity", format!("{:?}", self.gravity), "finite components (m/s²)"));
+        }
+        if !(0.0..1.0).contains(&self.max_energy_error) {
+            return Err(Error::invalid("max_energy_error", self.max_energy_error, "a fraction in [0, 1) of the energy in play (0: no check)"));
         }
         Ok(())
     }

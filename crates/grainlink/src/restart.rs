@@ -28,6 +28,9 @@ struct SavedState {
     critical_dt: f64,
     ledger: Ledger,
     initial_energy: f64,
+    /// The largest energy in play at the energy checks so far (J).
+    #[serde(default)]
+    energy_scale: f64,
     loads_ready: bool,
     pending_damping: f64,
     input_slot: Vec<u32>,
@@ -54,6 +57,7 @@ impl Simulation {
             critical_dt: self.critical_dt,
             ledger: self.ledger,
             initial_energy: self.initial_energy,
+            energy_scale: self.energy_scale,
             loads_ready: self.loads_ready,
             pending_damping: self.pending_damping,
             input_slot: self.input_slot.clone(),
@@ -76,6 +80,7 @@ impl Simulation {
         sim.step = s.step;
         sim.ledger = s.ledger;
         sim.initial_energy = s.initial_energy;
+        sim.energy_scale = s.energy_scale;
         sim.loads_ready = s.loads_ready;
         sim.pending_damping = s.pending_damping;
         sim.input_slot = s.input_slot;

@@ -38,8 +38,14 @@ impl CellList {
         let range = 2.0 * rmax + margin;
         let (w, h) = ((hi.x - lo.x).max(range), (hi.y - lo.y).max(range));
         let size = range.max((w * h / (2.0 * n as f64)).sqrt());
-        let nx = ((w / size) as usize + 1).max(1);
-        let ny = ((h / size) as usize + 1).max(1);
+        // And whatever the extents (a box of 1e140 m by a grain's width
+        // would ask for 1e72 cells along it): at most 4N + 4 columns, and
+        // rows to keep nx·ny within about three times that. Grains past the
+        // last column or row fall in it (cell_xy clamps), which merges
+        // cells and keeps neighbours neighbours: the same pairs.
+        let cap = (4 * n + 4) as f64;
+        let nx = (w / size).min(cap) as usize + 1;
+        let ny = (h / size).min((cap / nx as f64).max(1.0)) as usize + 1;
         let ncell = nx * ny;
         self.cell_of.resize(n, 0);
         self.cell_start.clear();
@@ -129,6 +135,24 @@ mod tests {
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
         ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Grains spread over 1e140 m along y (a run whose dt came out at 1e142
+    /// s), others over 1e300 m along x: the grid stays within O(N) cells
+    /// (no overflow, no allocation of 1e16 bytes) and finds the brute-force pairs.
+    #[test]
+    fn extents_far_beyond_the_grains_give_a_bounded_grid_and_the_same_pairs() {
+        for far in [Vec2::new(0.0, 1e140), Vec2::new(1e300, 0.0), Vec2::new(1e300, -1e300), Vec2::new(3.0, 1e12)] {
+            let mut position: Vec<Vec2> = (0..50).map(|k| Vec2::new(0.0021 * (k % 7) as f64, 0.0021 * (k / 7) as f64)).collect();
+            position.push(far);
+            position.push(far + Vec2::new(0.0015, 0.0));
+            let radius = vec![0.001; position.len()];
+            let mut cells = CellList::default();
+            let mut out = Vec::new();
+            cells.find_pairs(&position, &radius, 0.0003, &mut out);
+            assert_eq!(out, brute_force_pairs(&position, &radius, 0.0003), "far point {far:?}");
+            assert!(cells.cell_start.len() <= 3 * (4 * position.len() + 4) + 8, "{} cells", cells.cell_start.len());
+        }
     }
 
     #[test]

@@ -12,7 +12,8 @@ use crate::state::{inverse_inertia, Grains, Masses};
 /// the grains: v += (dt/2) F/m, ω += (dt/2) T/I; x += dt v, θ += dt ω; the
 /// cached (cos θ, sin θ); then the loads are reset to the weight m g for the
 /// next evaluation. Returns the largest squared step |Δx|² of a grain (m²,
-/// for the Verlet lists' bound on displacements). Partials by fixed
+/// for the Verlet lists' bound on displacements; NaN when a grain's step or
+/// turn is not finite, for the divergence check). Partials by fixed
 /// chunks; chunk c is skipped when `due` is given and `due[c]` is false (its
 /// grains had this kick and drift at the end of the last bond pass). Each
 /// chunk's loop runs in vector lanes (`isa`).
@@ -80,7 +81,9 @@ fn kick_drift_lanes(v: &mut [Vec2], w: &mut [f64], x: &mut [Vec2], a: &mut [f64]
         large |= !by_series;
         f[l] = gravity * m;
         t[l] = 0.0;
-        max_bits = max_bits.max(step.norm2().to_bits());
+        // NaN when the turn is not finite (0·turn: +0 or −0 otherwise, which
+        // leaves the squared step's bits as they are): the divergence check.
+        max_bits = max_bits.max((step.norm2() + 0.0 * turn).to_bits());
     }
     (max_bits, large)
 }

@@ -171,7 +171,19 @@ pub struct Partial {
     pub flag: bool,
 }
 
-/// The reduction of the partials, in chunk order.
+/// The larger of `a` and `b`, NaN if either is (`f64::max` drops a NaN: the
+/// largest step of a grain carries the divergence check's NaN). The same
+/// bits as `f64::max` on numbers ≥ 0.
+#[inline]
+pub fn max_nan(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
+/// The reduction of the partials, in chunk order (the maxima NaN when one is).
 pub fn reduce(partial: &[Partial]) -> Partial {
     let mut r = Partial::default();
     for p in partial {
@@ -179,7 +191,7 @@ pub fn reduce(partial: &[Partial]) -> Partial {
         r.b += p.b;
         r.c += p.c;
         r.d += p.d;
-        r.max = r.max.max(p.max);
+        r.max = max_nan(r.max, p.max);
     }
     r
 }

@@ -7,22 +7,128 @@ use crate::error::{Error, Result};
 use crate::math::Vec2;
 use crate::state::Grains;
 
+/// What is not finite in grain k's state, if anything: the quantity and its value.
+fn non_finite(g: &Grains, k: usize) -> Option<(&'static str, String)> {
+    if !g.position[k].is_finite() {
+        Some(("position", format!("{:?}", g.position[k])))
+    } else if !g.velocity[k].is_finite() {
+        Some(("velocity", format!("{:?}", g.velocity[k])))
+    } else if !g.angle[k].is_finite() || !g.angular_velocity[k].is_finite() {
+        Some(("rotation", format!("{} rad, {} rad/s", g.angle[k], g.angular_velocity[k])))
+    } else if !g.force[k].is_finite() || !g.torque[k].is_finite() {
+        Some(("load", format!("{:?} N, {} N·m", g.force[k], g.torque[k])))
+    } else {
+        None
+    }
+}
+
 impl Simulation {
-    pub(super) fn check_finite(&self) -> Result<()> {
+    /// An error naming the non-finite grain of smallest id (and how many
+    /// others there are), at this step and time; Ok when all are finite.
+    fn find_non_finite(&self, step: u64, time: f64) -> Result<()> {
         let g = &self.grains;
+        let mut first: Option<(u64, &'static str, String)> = None;
+        let mut count = 0;
         for k in 0..g.len() {
-            let bad: Option<(&'static str, String)> = if !g.position[k].is_finite() {
-                Some(("position", format!("{:?}", g.position[k])))
-            } else if !g.velocity[k].is_finite() {
-                Some(("velocity", format!("{:?}", g.velocity[k])))
-            } else if !g.angle[k].is_finite() || !g.angular_velocity[k].is_finite() {
-                Some(("rotation", format!("{} rad, {} rad/s", g.angle[k], g.angular_velocity[k])))
-            } else {
-                None
-            };
-            if let Some((field, value)) = bad {
-                return Err(Error::NonFinite { step: self.step, time: self.time, grain_id: g.id[k], field, value });
+            if let Some((field, value)) = non_finite(g, k) {
+                count += 1;
+                if first.as_ref().is_none_or(|f| g.id[k] < f.0) {
+                    first = Some((g.id[k], field, value));
+                }
             }
+        }
+        match first {
+            Some((grain_id, field, value)) => Err(Error::NonFinite { step, time, grain_id, field, value, others: count - 1 }),
+            None => Ok(()),
+        }
+    }
+
+    /// The state after a step is finite (positions, velocities, rotations, loads).
+    pub(super) fn check_finite(&self) -> Result<()> {
+        self.find_non_finite(self.step, self.time)
+    }
+
+    /// After the drift of the step being made (`self.step + 1`), when its
+    /// largest squared step was NaN or not below the smallest radius²: the
+    /// non-finite grain of smallest id, else the grain that moved its own
+    /// radius or more (the largest such step over radius), else Ok.
+    #[cold]
+    pub(super) fn check_grain_steps(&self) -> Result<()> {
+        let (step, time) = (self.step + 1, self.time + self.dt);
+        self.find_non_finite(step, time)?;
+        let g = &self.grains;
+        let mut worst: Option<(f64, usize)> = None;
+        for k in 0..g.len() {
+            let d = (g.velocity[k] * self.dt).norm();
+            let ratio = d / g.radius[k];
+            if ratio >= 1.0 && worst.is_none_or(|(r, j)| ratio > r || (ratio == r && g.id[k] < g.id[j])) {
+                worst = Some((ratio, k));
+            }
+        }
+        match worst {
+            Some((_, k)) => Err(Error::Diverged {
+                step,
+                time,
+                subject: format!("grain id {}", g.id[k]),
+                quantity: "step",
+                value: format!("{:e} m (velocity {:?} m/s, dt = {:e} s)", (g.velocity[k] * self.dt).norm(), g.velocity[k], self.dt),
+                expected: format!("less than its radius, {:e} m, in one step", g.radius[k]),
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// After the platens moved in the step being made: each moved less
+    /// than the smallest grain radius (a few platens: cheap every step).
+    pub(super) fn check_platen_steps(&self) -> Result<()> {
+        for (k, p) in self.platens.iter().enumerate() {
+            let d = p.velocity * self.dt;
+            if !(d.norm2() < self.step_limit2) {
+                return Err(Error::Diverged {
+                    step: self.step + 1,
+                    time: self.time + self.dt,
+                    subject: format!("platen {k}"),
+                    quantity: "step",
+                    value: format!("{:e} m (velocity {:?} m/s, dt = {:e} s)", d.norm(), p.velocity, self.dt),
+                    expected: format!("less than the smallest grain radius, {:e} m, in one step", self.step_limit2.sqrt()),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The energy balance (Config::max_energy_error): |balance error| at
+    /// most that fraction of the energy in play, the largest so far at these
+    /// checks of kinetic + elastic + |gravity potential| + dissipated +
+    /// |external work| + |initial energy| (J). O(N + M), every
+    /// FINITE_CHECK_EVERY steps; 0 switches it off.
+    pub(super) fn check_energy(&mut self) -> Result<()> {
+        let bound = self.config.max_energy_error;
+        if bound == 0.0 {
+            return Ok(());
+        }
+        let e = self.energy();
+        let in_play = e.kinetic.abs()
+            + e.elastic_bonds.abs()
+            + e.elastic_contacts.abs()
+            + e.gravity.abs()
+            + e.friction.abs()
+            + e.damping.abs()
+            + e.bond_damage.abs()
+            + e.rupture.abs()
+            + e.external_work.abs()
+            + self.initial_energy.abs();
+        self.energy_scale = self.energy_scale.max(in_play);
+        let err = e.balance_error;
+        if !(err.abs() <= bound * self.energy_scale) {
+            return Err(Error::Diverged {
+                step: self.step,
+                time: self.time,
+                subject: "energy balance".into(),
+                quantity: "error",
+                value: format!("{err:e} J ({:e} of the energy in play, {:e} J; kinetic {:e} J, external work {:e} J)", err.abs() / self.energy_scale, self.energy_scale, e.kinetic, e.external_work),
+                expected: format!("at most max_energy_error = {bound} of the energy in play"),
+            });
         }
         Ok(())
     }

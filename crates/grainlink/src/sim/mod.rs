@@ -31,7 +31,8 @@ pub use inspect::{critical_time_step, in_order};
 /// hand-off at each pass costs more than the second thread gives).
 const PARALLEL_FROM: usize = 4 * crate::par::CHUNK;
 
-/// How often (in steps) `run` checks that the state is finite.
+/// How often (in steps) `run` checks that the state is finite and the
+/// energy balance (each step's drift checks steps and finiteness already).
 const FINITE_CHECK_EVERY: u64 = 256;
 
 pub struct Simulation {
@@ -53,6 +54,11 @@ pub struct Simulation {
     /// Work of the damping over the first half kick of the next step (J),
     /// known when the loads are (booked to the ledger when the kick is made).
     pub(crate) pending_damping: f64,
+    /// The largest energy in play so far (J; see `check_energy`).
+    pub(crate) energy_scale: f64,
+    /// The smallest radius squared (m²): a drift whose largest step is
+    /// not below it (or NaN) makes the divergence check look grain by grain.
+    step_limit2: f64,
     /// For bonds sorted by (i, j): bonds first_bond[k]..first_bond[k+1] have i = k.
     first_bond: Vec<u32>,
     /// How bonds are shared among threads (see `bond_chunks.rs`).
@@ -208,14 +214,17 @@ impl Simulation {
             // before a spatial sort or a check, or with driven grains (their
             // loads, which the drift resets, give the drivers' power).
             let sort_after = self.sorts() && (self.step + 1).is_multiple_of(self.config.sort_interval);
-            let check_after = (s + 1).is_multiple_of(FINITE_CHECK_EVERY);
+            // Every FINITE_CHECK_EVERY steps of the run as a whole (runs of
+            // a step at a time are checked too).
+            let check_after = (self.step + 1).is_multiple_of(FINITE_CHECK_EVERY);
             let drift_ahead = s + 1 < n && !sort_after && !check_after && self.driven.is_empty();
-            self.step_with(b, c, k, drift_ahead);
+            self.step_with(b, c, k, drift_ahead)?;
             if sort_after {
                 self.spatial_sort();
             }
             if check_after {
                 self.check_finite()?;
+                self.check_energy()?;
             }
         }
         self.check_finite()
@@ -223,12 +232,18 @@ impl Simulation {
 
     /// One step of velocity Verlet (MODEL.md §6), in the library's order;
     /// `drift_ahead`: the bond pass may begin the next step (`bond_pass`).
-    fn step_with<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(&mut self, b: &B, c: &C, k: &K, drift_ahead: bool) {
+    /// Stops (an error naming step, grain and quantity) when a platen or a
+    /// grain moves a radius or more in the step, or goes non-finite.
+    fn step_with<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(&mut self, b: &B, c: &C, k: &K, drift_ahead: bool) -> Result<()> {
         let dt = self.dt;
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // work of drivers, first half
         self.ledger.damping += std::mem::take(&mut self.pending_damping); // damping, first half
         self.move_platens(dt);
+        self.check_platen_steps()?;
         let step2 = self.kick_drift(); // half kick, drift; loads reset to the weight
+        if !(step2 < self.step_limit2) {
+            self.check_grain_steps()?; // NaN, or a step of a radius or more: which grain
+        }
         self.compute_loads(b, c, k, true, step2, drift_ahead); // contacts, platens, bonds; damping; half kick
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // second half
         self.time += dt;
@@ -236,6 +251,7 @@ impl Simulation {
         if std::mem::take(&mut self.any_fails) {
             self.rupture_pass(b, c, k); // breaks bonds with ζ ≥ 0, emits events
         }
+        Ok(())
     }
 
     /// Forces and torques at the current positions, added to the weight
@@ -297,6 +313,7 @@ impl Simulation {
             None
         };
         let threads = pool.as_ref().map_or(1, |p| p.current_num_threads());
+        let r_min = grains.radius.iter().copied().fold(f64::INFINITY, f64::min);
         let mut first_bond = Vec::new();
         neighbours::first_bond_of(&bonds, grains.len(), &mut first_bond);
         Ok(Simulation {
@@ -316,6 +333,8 @@ impl Simulation {
             ledger: Ledger::default(),
             initial_energy: 0.0,
             pending_damping: 0.0,
+            energy_scale: 0.0,
+            step_limit2: r_min * r_min,
             first_bond,
             chunks: Default::default(),
             found: Vec::new(),

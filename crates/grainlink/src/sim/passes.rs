@@ -28,7 +28,7 @@ impl Simulation {
         let all_done = !self.drift_due.is_empty() && !self.drift_due.contains(&true);
         let max = if all_done { 0.0 } else { kick_drift(&mut self.grains, self.dt, gravity, &self.drift_due, &mut self.partial, par, self.isa) };
         self.drift_due.clear();
-        max.max(std::mem::take(&mut self.drifted_step2))
+        crate::par::max_nan(max, std::mem::take(&mut self.drifted_step2))
     }
 
     /// Sets every grain's load to its weight (before the first evaluation).

@@ -126,10 +126,18 @@ impl Grains {
     /// Builds the arrays, checking every value; mass and inertia from the
     /// material density and the out-of-plane length (MODEL.md §1).
     pub fn from_specs(specs: &[GrainSpec], densities: &[f64], length: f64) -> Result<Self> {
+        use crate::config::{bounds, within};
         if !(length > 0.0 && length.is_finite()) {
             return Err(Error::invalid("length", length, "a finite out-of-plane length > 0 (m)"));
         }
         let n = specs.len();
+        if n > u32::MAX as usize {
+            return Err(Error::invalid("grains", format!("{n} grains"), format!("at most {} (slots are 32-bit)", u32::MAX)));
+        }
+        if let Some(k) = densities.iter().position(|&d| !within(d, bounds::DENSITY)) {
+            let (d0, d1) = bounds::DENSITY;
+            return Err(Error::invalid(format!("materials[{k}].density"), densities[k], format!("a finite density from {d0:e} to {d1:e} (kg/m³)")));
+        }
         let mut g = Grains { density: densities.to_vec(), length, ..Grains::default() };
         g.reserve_exact(n);
         let mut seen = std::collections::HashSet::with_capacity(n);
@@ -141,11 +149,22 @@ impl Grains {
             if !(s.radius > 0.0 && s.radius.is_finite()) {
                 return Err(Error::invalid(format!("radius of {}", who()), s.radius, "a finite radius > 0 (m)"));
             }
+            if !within(s.radius, bounds::LENGTH) {
+                let (r0, r1) = bounds::LENGTH;
+                return Err(Error::invalid(format!("radius of {}", who()), s.radius, format!("a finite radius > 0 (m), from {r0:e} to {r1:e}")));
+            }
             if !s.position.is_finite() {
                 return Err(Error::invalid(
                     format!("position of {}", who()),
                     format!("({}, {})", s.position.x, s.position.y),
                     "finite coordinates (m)",
+                ));
+            }
+            if !(s.position.x.abs() <= bounds::COORDINATE && s.position.y.abs() <= bounds::COORDINATE) {
+                return Err(Error::invalid(
+                    format!("position of {}", who()),
+                    format!("({}, {})", s.position.x, s.position.y),
+                    format!("coordinates within ±{:e} m", bounds::COORDINATE),
                 ));
             }
             if !s.velocity.is_finite() || !s.angular_velocity.is_finite() {
