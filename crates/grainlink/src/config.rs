@@ -152,7 +152,7 @@ impl Config {
         let de = &mut serde_json::Deserializer::from_str(s);
         let c: Config = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
-            let field = if path.is_empty() || path == "." { "config".to_string() } else { path };
+            let field = if path.is_empty() || path == "." { "config".to_string() } else { within_law(s, path, &e.inner().to_string()) };
             Error::invalid(field, e.inner().to_string(), "a valid grainlink config (see the schema; JSON has no NaN or infinity)")
         })?;
         c.validate()?;
@@ -232,6 +232,30 @@ impl Config {
         }
         m
     }
+}
+
+/// The key at fault inside a law (`bond_law`, `criterion`, `contact_law`):
+/// serde reads a law's fields from a buffer after its `type` tag, which
+/// loses the path below the law. The field whose removal changes the error
+/// is the one at fault (laws' fields have defaults); `path` as it is
+/// otherwise. Only on the error path: a few reads of a small document.
+fn within_law(json: &str, path: String, message: &str) -> String {
+    if !["bond_law", "criterion", "contact_law"].contains(&path.as_str()) {
+        return path;
+    }
+    let Ok(doc) = serde_json::from_str::<serde_json::Value>(json) else { return path };
+    let Some(law) = doc.get(&path).and_then(|v| v.as_object()) else { return path };
+    let base = |m: &str| m.split(" at line ").next().unwrap_or_default().to_string();
+    let message = base(message);
+    for key in law.keys().filter(|k| *k != "type") {
+        let mut edited = doc.clone();
+        edited[&path].as_object_mut().map(|o| o.remove(key));
+        match serde_json::from_value::<Config>(edited) {
+            Err(e) if base(&e.to_string()) == message => {}
+            _ => return format!("{path}.{key}"),
+        }
+    }
+    path
 }
 
 /// The JSON schema of the config, with every field's doc and default.

@@ -70,3 +70,55 @@ fn nan_appearing_mid_run_is_reported_with_the_grain() {
     let e = sim.run(10).unwrap_err().to_string();
     assert!(e.contains("grain id") && e.contains("non-finite"), "{e}");
 }
+
+/// Density 1e300 made dt = 2.5e142 s and the cell grid ask for 5e16 bytes
+/// (SIGABRT): densities are bounded (1e-6 to 1e12 kg/m³), refused naming the
+/// material before anything is allocated, in the config and in the grains.
+#[test]
+fn a_density_out_of_bounds_is_refused_naming_the_material() {
+    for d in [1e300, 1e13, 1e-7, f64::INFINITY] {
+        let mut config = Config::default();
+        config.materials.push(grainlink::config::Material { name: "lead".into(), density: d });
+        let m = message(Simulation::new(config, &[GrainSpec::new(1, Vec2::ZERO, R)], &[], &[], 1));
+        assert!(m.contains("invalid materials[1].density") && m.contains("1e12"), "{m}");
+    }
+    let m = grainlink::state::Grains::from_specs(&[GrainSpec::new(1, Vec2::ZERO, R)], &[1e300], 0.06).unwrap_err().to_string();
+    assert!(m.contains("materials[0].density"), "{m}");
+}
+
+/// Radii and coordinates size the cell grid (extents over radii): bounded,
+/// radii from 1e-9 to 1e6 m, coordinates within ±1e9 m.
+#[test]
+fn radii_and_coordinates_out_of_bounds_are_refused_naming_the_grain() {
+    for r in [1e7, 1e-10] {
+        let m = message(Simulation::new(Config::default(), &[GrainSpec::new(8, Vec2::ZERO, r)], &[], &[], 1));
+        assert!(m.contains("radius of grain id 8") && m.contains("1e6"), "{m}");
+    }
+    let g = [GrainSpec::new(1, Vec2::ZERO, R), GrainSpec::new(2, Vec2::new(0.0, 2e9), R)];
+    let m = message(Simulation::new(Config::default(), &g, &[], &[], 1));
+    assert!(m.contains("position of grain id 2") && m.contains("1e9"), "{m}");
+    let m = message(Simulation::new(Config { length: 1e300, ..Config::default() }, &g[..1], &[], &[], 1));
+    assert!(m.contains("invalid length"), "{m}");
+}
+
+/// A JSON error names the key in the scenario's dotted form (serde's own
+/// message named only a line and column). JSON has no NaN: the Python layer
+/// sends one as the bare word NaN.
+#[test]
+fn a_config_json_error_names_the_key_path() {
+    let cases = [
+        (r#"{"bond_law": {"type": "linear_elastic_brittle", "tensile_stiffness": NaN}}"#, "bond_law.tensile_stiffness"),
+        (r#"{"bond_law": {"type": "linear_elastic_brittle", "tensile_stiffness": "stiff"}}"#, "bond_law.tensile_stiffness"),
+        (r#"{"bond_law": {"type": "linear_elastic_brittle", "tensile_stiffness": 1e7, "shear_stiffness": [1]}}"#, "bond_law.shear_stiffness"),
+        (r#"{"materials": [{"name": "a", "density": 2700}, {"density": Infinity}]}"#, "materials[1].density"),
+        (r#"{"gravity": [0, -Infinity]}"#, "gravity[1]"),
+        (r#"{"local_damping": NaN}"#, "local_damping"),
+        (r#"{"dt_fraction": 1e999}"#, "dt_fraction"),
+    ];
+    for (json, key) in cases {
+        let m = Config::from_json(json).unwrap_err().to_string();
+        assert!(m.starts_with(&format!("invalid {key}:")), "{json}: {m}");
+    }
+    let m = Config::from_json(r#"{"max_energy_error": 1.5}"#).unwrap_err().to_string();
+    assert!(m.contains("invalid max_energy_error"), "{m}");
+}
