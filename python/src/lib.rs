@@ -14,13 +14,35 @@ use pyo3::prelude::*;
 static ALLOCATOR: grainlink::huge_pages::HugePages = grainlink::huge_pages::HugePages;
 
 create_exception!(_core, InputError, PyValueError, "Bad input: the message names the field or grain, the value and what was expected.");
-create_exception!(_core, SimulationError, PyRuntimeError, "The run became unphysical (non-finite state); the message names the grain.");
+create_exception!(_core, SimulationError, PyRuntimeError, "The run became unphysical (a non-finite state, a grain or platen moving a radius in one step, an energy balance error beyond max_energy_error); the message names the step, the time, the grain or platen and the quantity.");
 
 fn to_py(e: Error) -> PyErr {
     match e {
-        Error::NonFinite { .. } => SimulationError::new_err(e.to_string()),
-        _ => InputError::new_err(e.to_string()),
+        Error::NonFinite { .. } | Error::Diverged { .. } => SimulationError::new_err(e.to_string()),
+        Error::InvalidInput { .. } | Error::TimeStepTooLarge { .. } => InputError::new_err(e.to_string()),
     }
+}
+
+/// Runs `f`, turning a panic (a bug: no input should reach one) into a
+/// SimulationError naming it, instead of a PanicException and a traceback.
+fn guarded<T>(what: &str, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or_else(|p| {
+        let msg = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default();
+        Err(SimulationError::new_err(format!("internal error in {what} (a bug in grainlink, please report it with the input): {msg}")))
+    })
+}
+
+/// Counts a user types (grains of a generated sample): at most 1e8, about
+/// 24 GB at 240 bytes a disc, before anything is allocated.
+const MAX_GRAINS: usize = 100_000_000;
+/// Threads of one engine.
+const MAX_THREADS: usize = 1024;
+
+fn check_threads(threads: usize) -> PyResult<()> {
+    if threads > MAX_THREADS {
+        return Err(InputError::new_err(format!("invalid threads: got {threads}, expected 0 (one per core) to {MAX_THREADS}")));
+    }
+    Ok(())
 }
 
 fn vec2s(a: &PyReadonlyArray2<f64>, name: &str, n: usize) -> PyResult<Vec<Vec2>> {
@@ -86,61 +108,65 @@ impl Engine {
         threads: usize,
         platen_controls_json: &str,
     ) -> PyResult<Self> {
-        let config = Config::from_json(config_json).map_err(to_py)?;
-        let ids = ids.as_array();
-        let n = ids.len();
-        let pos = vec2s(&positions, "positions", n)?;
-        let vel = vec2s(&velocities, "velocities", n)?;
-        let (radii, materials, w, ft, fr) =
-            (radii.as_array(), materials.as_array(), angular_velocities.as_array(), fixed_translation.as_array(), fixed_rotation.as_array());
-        for (name, len) in [("radii", radii.len()), ("materials", materials.len()), ("angular_velocities", w.len()), ("fixed_translation", ft.len()), ("fixed_rotation", fr.len())] {
-            check_len(name, len, n)?;
-        }
-        let mut grains = Vec::with_capacity(n);
-        for k in 0..n {
-            if materials[k] < 0 {
-                return Err(InputError::new_err(format!("invalid material of grain id {}: got {}, expected an index ≥ 0", ids[k], materials[k])));
+        check_threads(threads)?;
+        guarded("Engine()", || {
+            let config = Config::from_json(config_json).map_err(to_py)?;
+            let ids = ids.as_array();
+            let n = ids.len();
+            let pos = vec2s(&positions, "positions", n)?;
+            let vel = vec2s(&velocities, "velocities", n)?;
+            let (radii, materials, w, ft, fr) =
+                (radii.as_array(), materials.as_array(), angular_velocities.as_array(), fixed_translation.as_array(), fixed_rotation.as_array());
+            for (name, len) in [("radii", radii.len()), ("materials", materials.len()), ("angular_velocities", w.len()), ("fixed_translation", ft.len()), ("fixed_rotation", fr.len())] {
+                check_len(name, len, n)?;
             }
-            grains.push(GrainSpec {
-                id: ids[k],
-                position: pos[k],
-                radius: radii[k],
-                material: materials[k] as usize,
-                velocity: vel[k],
-                angular_velocity: w[k],
-                fixed_translation: ft[k],
-                fixed_rotation: fr[k],
-            });
-        }
-        let b = bonds.as_array();
-        if b.ncols() != 3 && b.nrows() > 0 {
-            return Err(InputError::new_err(format!("invalid bonds: got shape {:?}, expected (M, 3): bond id, grain id i, grain id j", b.shape())));
-        }
-        let bonds: Vec<BondSpec> = b.rows().into_iter().map(|r| BondSpec { id: r[0], grain_i: r[1], grain_j: r[2] }).collect();
-        let np = platen_materials.as_array().len();
-        let (pp, pn, pv) = (vec2s(&platen_points, "platen_points", np)?, vec2s(&platen_normals, "platen_normals", np)?, vec2s(&platen_velocities, "platen_velocities", np)?);
-        let pm = platen_materials.as_array();
-        let controls: Vec<grainlink::PlatenControl> = serde_json::from_str(platen_controls_json)
-            .map_err(|e| InputError::new_err(format!("invalid platen control: {e}")))?;
-        if !controls.is_empty() && controls.len() != np {
-            return Err(InputError::new_err(format!("invalid platen controls: got {}, expected one per platen ({np})", controls.len())));
-        }
-        let mut platens = Vec::with_capacity(np);
-        for k in 0..np {
-            if pm[k] < 0 {
-                return Err(InputError::new_err(format!("invalid material of platen {k}: got {}, expected an index ≥ 0", pm[k])));
+            let mut grains = Vec::with_capacity(n);
+            for k in 0..n {
+                if materials[k] < 0 {
+                    return Err(InputError::new_err(format!("invalid material of grain id {}: got {}, expected an index ≥ 0", ids[k], materials[k])));
+                }
+                grains.push(GrainSpec {
+                    id: ids[k],
+                    position: pos[k],
+                    radius: radii[k],
+                    material: materials[k] as usize,
+                    velocity: vel[k],
+                    angular_velocity: w[k],
+                    fixed_translation: ft[k],
+                    fixed_rotation: fr[k],
+                });
             }
-            platens.push(PlatenSpec { point: pp[k], normal: pn[k], velocity: pv[k], material: pm[k] as usize, control: controls.get(k).copied().unwrap_or_default() });
-        }
-        let sim = Simulation::new(config, &grains, &bonds, &platens, threads).map_err(to_py)?;
-        Ok(Engine { sim })
+            let b = bonds.as_array();
+            if b.ncols() != 3 && b.nrows() > 0 {
+                return Err(InputError::new_err(format!("invalid bonds: got shape {:?}, expected (M, 3): bond id, grain id i, grain id j", b.shape())));
+            }
+            let bonds: Vec<BondSpec> = b.rows().into_iter().map(|r| BondSpec { id: r[0], grain_i: r[1], grain_j: r[2] }).collect();
+            let np = platen_materials.as_array().len();
+            let (pp, pn, pv) = (vec2s(&platen_points, "platen_points", np)?, vec2s(&platen_normals, "platen_normals", np)?, vec2s(&platen_velocities, "platen_velocities", np)?);
+            let pm = platen_materials.as_array();
+            let controls: Vec<grainlink::PlatenControl> = serde_json::from_str(platen_controls_json)
+                .map_err(|e| InputError::new_err(format!("invalid platen control: {e}")))?;
+            if !controls.is_empty() && controls.len() != np {
+                return Err(InputError::new_err(format!("invalid platen controls: got {}, expected one per platen ({np})", controls.len())));
+            }
+            let mut platens = Vec::with_capacity(np);
+            for k in 0..np {
+                if pm[k] < 0 {
+                    return Err(InputError::new_err(format!("invalid material of platen {k}: got {}, expected an index ≥ 0", pm[k])));
+                }
+                platens.push(PlatenSpec { point: pp[k], normal: pn[k], velocity: pv[k], material: pm[k] as usize, control: controls.get(k).copied().unwrap_or_default() });
+            }
+            let sim = Simulation::new(config, &grains, &bonds, &platens, threads).map_err(to_py)?;
+            Ok(Engine { sim })
+        })
     }
 
     /// Restores an engine from a state written by `save_state`.
     #[staticmethod]
     #[pyo3(signature = (state_json, threads=1))]
     fn from_state(state_json: &str, threads: usize) -> PyResult<Self> {
-        Ok(Engine { sim: Simulation::from_state(state_json, threads).map_err(to_py)? })
+        check_threads(threads)?;
+        guarded("Engine.from_state", || Ok(Engine { sim: Simulation::from_state(state_json, threads).map_err(to_py)? }))
     }
 
     /// The whole state as JSON, for restarts (bitwise).
@@ -151,7 +177,7 @@ impl Engine {
     /// Advances `steps` steps, without holding the interpreter.
     fn run(&mut self, py: Python<'_>, steps: u64) -> PyResult<()> {
         let sim = &mut self.sim;
-        py.detach(|| sim.run(steps)).map_err(to_py)
+        guarded("Engine.run", || py.detach(|| sim.run(steps)).map_err(to_py))
     }
 
     /// Simulated time (s).
@@ -329,6 +355,15 @@ impl Engine {
 fn find_pairs<'py>(py: Python<'py>, positions: PyReadonlyArray2<f64>, radii: PyReadonlyArray1<f64>, margin: f64) -> PyResult<Bound<'py, PyArray2<u32>>> {
     let r = radii.as_array().to_vec();
     let p = vec2s(&positions, "positions", r.len())?;
+    if let Some(k) = r.iter().position(|&x| !(x >= 0.0 && x.is_finite())) {
+        return Err(InputError::new_err(format!("invalid radii[{k}]: got {}, expected a finite radius ≥ 0 (m)", r[k])));
+    }
+    if let Some(k) = p.iter().position(|x| !x.is_finite()) {
+        return Err(InputError::new_err(format!("invalid positions[{k}]: got ({}, {}), expected finite coordinates (m)", p[k].x, p[k].y)));
+    }
+    if !(margin >= 0.0 && margin.is_finite()) {
+        return Err(InputError::new_err(format!("invalid margin: got {margin}, expected a finite distance ≥ 0 (m)")));
+    }
     let mut out = Vec::new();
     grainlink::detect::CellList::default().find_pairs(&p, &r, margin, &mut out);
     let flat: Vec<u32> = out.iter().flat_map(|&(i, j)| [i, j]).collect();
@@ -368,7 +403,11 @@ fn bench_lattice(py: Python<'_>, discs: usize, steps: u64, threads: usize, instr
         name => Some(name.parse::<grainlink::sim::InstructionSet>().map_err(|_| InputError::new_err(format!("invalid --instruction-set: got {name:?}, expected auto, baseline, avx2 or avx512")))?),
     };
     let law = grainlink::bond::BondLawKind::by_name(bond_law).map_err(to_py)?;
-    let r = py.detach(|| grainlink::bench::lattice_benchmark(discs, steps, threads, isa, law)).map_err(to_py)?;
+    check_threads(threads)?;
+    if discs > MAX_GRAINS {
+        return Err(InputError::new_err(format!("invalid discs: got {discs}, expected at most {MAX_GRAINS}")));
+    }
+    let r = guarded("bench_lattice", || py.detach(|| grainlink::bench::lattice_benchmark(discs, steps, threads, isa, law)).map_err(to_py))?;
     Ok(serde_json::to_string(&r).expect("report serialises"))
 }
 
@@ -382,7 +421,14 @@ fn deposit<'py>(py: Python<'py>, n: usize, r_min: f64, r_max: f64, width: f64, s
     if !(width > 2.0 * r_max && width.is_finite()) {
         return Err(InputError::new_err(format!("invalid width: got {width}, expected more than 2 r_max = {} (m)", 2.0 * r_max)));
     }
-    let (p, r) = py.detach(|| grainlink::deposit::deposit(n, r_min, r_max, width, seed));
+    // The pile keeps a column of cells 2 r_max wide across the width, and room for n discs.
+    if n > MAX_GRAINS {
+        return Err(InputError::new_err(format!("invalid n: got {n}, expected at most {MAX_GRAINS} discs")));
+    }
+    if width / (2.0 * r_max) > MAX_GRAINS as f64 {
+        return Err(InputError::new_err(format!("invalid width: got {width}, expected at most {MAX_GRAINS} × 2 r_max = {:e} (m)", MAX_GRAINS as f64 * 2.0 * r_max)));
+    }
+    let (p, r) = guarded("deposit", || Ok(py.detach(|| grainlink::deposit::deposit(n, r_min, r_max, width, seed))))?;
     Ok((vec2_array(py, p.into_iter()), PyArray1::from_vec(py, r)))
 }
 
