@@ -301,13 +301,7 @@ impl Engine {
     /// Sets a grain's velocity (m/s) and angular velocity (rad/s); for a
     /// driven grain this is its prescribed motion.
     fn set_grain_velocity(&mut self, id: u64, vx: f64, vy: f64, angular: f64) -> PyResult<()> {
-        let k = self.sim.grains.slot_of(id).ok_or_else(|| InputError::new_err(format!("invalid grain id: got {id}, expected the id of an existing grain")))?;
-        if !(vx.is_finite() && vy.is_finite() && angular.is_finite()) {
-            return Err(InputError::new_err(format!("invalid velocity of grain id {id}: got ({vx}, {vy}, {angular}), expected finite values")));
-        }
-        self.sim.grains.velocity[k] = Vec2::new(vx, vy);
-        self.sim.grains.angular_velocity[k] = angular;
-        Ok(())
+        self.sim.set_grain_velocity(id, Vec2::new(vx, vy), angular).map_err(to_py)
     }
     /// (M,) ζ of each bond's last loads under the config's criterion (NaN once broken).
     fn bond_zeta<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {

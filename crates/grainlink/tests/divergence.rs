@@ -140,3 +140,23 @@ fn a_grain_stepping_past_its_radius_is_named() {
     b.velocity = Vec2::new(2000.0, 0.0);
     Simulation::new(Config::default(), &[a, b], &[], &[], 1).unwrap().run(3).unwrap();
 }
+
+/// The same kick given through `set_grain_velocity` is work done from
+/// outside: ΔK = 36 × m/2 × (1 m/s)² is booked as external work, the balance
+/// holds (to Verlet's oscillation, a few percent of the energy in play) and
+/// the energy check does not trip over 1 000 steps.
+#[test]
+fn a_kick_through_set_grain_velocity_is_booked_as_external_work() {
+    let mut sim = patch(Config::default());
+    sim.run(200).unwrap();
+    for id in 1..=36 {
+        sim.set_grain_velocity(id, Vec2::new(1.0, 0.0), 0.0).unwrap();
+    }
+    let e = sim.energy();
+    let kick = 36.0 * 0.5 * paper_mass();
+    assert!((e.external_work - kick).abs() <= 1e-12 * kick, "{e:?}");
+    sim.run(1000).unwrap();
+    let e = sim.energy();
+    assert!(e.balance_error.abs() < 0.05 * kick, "{e:?}");
+    assert!(sim.set_grain_velocity(99, Vec2::ZERO, 0.0).is_err() && sim.set_grain_velocity(3, Vec2::new(f64::NAN, 0.0), 0.0).is_err());
+}

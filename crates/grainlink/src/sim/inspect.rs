@@ -219,6 +219,29 @@ impl Simulation {
         self.neighbours.rebuilds
     }
 
+    /// Sets the velocity (m/s) and angular velocity (rad/s) of the grain of
+    /// this id: a driven grain's prescribed motion, or a kick of a free one,
+    /// whose change of kinetic energy is booked as external work (the
+    /// energy balance, and its divergence check, count it as done from outside).
+    pub fn set_grain_velocity(&mut self, id: u64, v: Vec2, angular: f64) -> Result<()> {
+        let k = self.grains.slot_of(id).ok_or_else(|| Error::invalid("grain id", id, "the id of an existing grain"))?;
+        if !(v.is_finite() && angular.is_finite()) {
+            return Err(Error::invalid(format!("velocity of grain id {id}"), format!("({}, {}, {angular})", v.x, v.y), "finite values"));
+        }
+        let g = &mut self.grains;
+        let mut work = 0.0;
+        if g.inv_mass[k] > 0.0 {
+            work += 0.5 * g.mass(k) * (v.norm2() - g.velocity[k].norm2());
+        }
+        if g.rotates[k] {
+            work += 0.5 * g.inertia(k) * (angular * angular - g.angular_velocity[k] * g.angular_velocity[k]);
+        }
+        self.ledger.external_work += work;
+        g.velocity[k] = v;
+        g.angular_velocity[k] = angular;
+        Ok(())
+    }
+
     /// Changes a platen's prescribed velocity (m/s).
     pub fn set_platen_velocity(&mut self, platen: usize, v: Vec2) -> Result<()> {
         let n = self.platens.len();
