@@ -113,6 +113,15 @@ pub mod bounds {
     pub const MATERIALS: usize = 1 << 16;
 }
 
+/// A number for a message: as written below 1e6 and above 1e-4 (in magnitude), else in e notation.
+pub fn shown(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&v.abs()) {
+        v.to_string()
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// Whether `v` is within [lo, hi] (false for NaN).
 pub fn within(v: f64, (lo, hi): (f64, f64)) -> bool {
     v >= lo && v <= hi
@@ -162,7 +171,7 @@ impl Config {
     pub fn validate(&self) -> Result<()> {
         let (l0, l1) = bounds::LENGTH;
         if !within(self.length, bounds::LENGTH) {
-            return Err(Error::invalid("length", self.length, format!("a finite out-of-plane length > 0 (m), from {l0:e} to {l1:e}")));
+            return Err(Error::invalid("length", shown(self.length), format!("a finite out-of-plane length > 0 (m), from {l0:e} to {l1:e}")));
         }
         if self.materials.is_empty() {
             return Err(Error::invalid("materials", "[]", "at least one material"));
@@ -173,7 +182,7 @@ impl Config {
         let (d0, d1) = bounds::DENSITY;
         for (k, m) in self.materials.iter().enumerate() {
             if !within(m.density, bounds::DENSITY) {
-                return Err(Error::invalid(format!("materials[{k}].density"), m.density, format!("a finite density > 0 (kg/m³), from {d0:e} to {d1:e}")));
+                return Err(Error::invalid(format!("materials[{k}].density"), shown(m.density), format!("a finite density > 0 (kg/m³), from {d0:e} to {d1:e}")));
             }
         }
         let fr_ok = |v: f64| v >= 0.0 && v.is_finite();

@@ -71,7 +71,7 @@ impl Simulation {
                 time,
                 subject: format!("grain id {}", g.id[k]),
                 quantity: "step",
-                value: format!("{:e} m (velocity {:?} m/s, dt = {:e} s)", (g.velocity[k] * self.dt).norm(), g.velocity[k], self.dt),
+                value: format!("{:e} m (velocity ({:e}, {:e}) m/s, dt = {:e} s)", (g.velocity[k] * self.dt).norm(), g.velocity[k].x, g.velocity[k].y, self.dt),
                 expected: format!("less than its radius, {:e} m, in one step", g.radius[k]),
             }),
             None => Ok(()),
@@ -89,7 +89,7 @@ impl Simulation {
                     time: self.time + self.dt,
                     subject: format!("platen {k}"),
                     quantity: "step",
-                    value: format!("{:e} m (velocity {:?} m/s, dt = {:e} s)", d.norm(), p.velocity, self.dt),
+                    value: format!("{:e} m (velocity ({:e}, {:e}) m/s, dt = {:e} s)", d.norm(), p.velocity.x, p.velocity.y, self.dt),
                     expected: format!("less than the smallest grain radius, {:e} m, in one step", self.step_limit2.sqrt()),
                 });
             }

@@ -126,7 +126,7 @@ impl Grains {
     /// Builds the arrays, checking every value; mass and inertia from the
     /// material density and the out-of-plane length (MODEL.md §1).
     pub fn from_specs(specs: &[GrainSpec], densities: &[f64], length: f64) -> Result<Self> {
-        use crate::config::{bounds, within};
+        use crate::config::{bounds, shown, within};
         if !(length > 0.0 && length.is_finite()) {
             return Err(Error::invalid("length", length, "a finite out-of-plane length > 0 (m)"));
         }
@@ -136,7 +136,7 @@ impl Grains {
         }
         if let Some(k) = densities.iter().position(|&d| !within(d, bounds::DENSITY)) {
             let (d0, d1) = bounds::DENSITY;
-            return Err(Error::invalid(format!("materials[{k}].density"), densities[k], format!("a finite density from {d0:e} to {d1:e} (kg/m³)")));
+            return Err(Error::invalid(format!("materials[{k}].density"), shown(densities[k]), format!("a finite density from {d0:e} to {d1:e} (kg/m³)")));
         }
         let mut g = Grains { density: densities.to_vec(), length, ..Grains::default() };
         g.reserve_exact(n);
@@ -151,7 +151,7 @@ impl Grains {
             }
             if !within(s.radius, bounds::LENGTH) {
                 let (r0, r1) = bounds::LENGTH;
-                return Err(Error::invalid(format!("radius of {}", who()), s.radius, format!("a finite radius > 0 (m), from {r0:e} to {r1:e}")));
+                return Err(Error::invalid(format!("radius of {}", who()), shown(s.radius), format!("a finite radius > 0 (m), from {r0:e} to {r1:e}")));
             }
             if !s.position.is_finite() {
                 return Err(Error::invalid(
@@ -163,7 +163,7 @@ impl Grains {
             if !(s.position.x.abs() <= bounds::COORDINATE && s.position.y.abs() <= bounds::COORDINATE) {
                 return Err(Error::invalid(
                     format!("position of {}", who()),
-                    format!("({}, {})", s.position.x, s.position.y),
+                    format!("({}, {})", shown(s.position.x), shown(s.position.y)),
                     format!("coordinates within ±{:e} m", bounds::COORDINATE),
                 ));
             }
