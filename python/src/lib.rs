@@ -349,15 +349,8 @@ impl Engine {
 fn find_pairs<'py>(py: Python<'py>, positions: PyReadonlyArray2<f64>, radii: PyReadonlyArray1<f64>, margin: f64) -> PyResult<Bound<'py, PyArray2<u32>>> {
     let r = radii.as_array().to_vec();
     let p = vec2s(&positions, "positions", r.len())?;
-    if let Some(k) = r.iter().position(|&x| !(x >= 0.0 && x.is_finite())) {
-        return Err(InputError::new_err(format!("invalid radii[{k}]: got {}, expected a finite radius ≥ 0 (m)", r[k])));
-    }
-    if let Some(k) = p.iter().position(|x| !x.is_finite()) {
-        return Err(InputError::new_err(format!("invalid positions[{k}]: got ({}, {}), expected finite coordinates (m)", p[k].x, p[k].y)));
-    }
-    if !(margin >= 0.0 && margin.is_finite()) {
-        return Err(InputError::new_err(format!("invalid margin: got {margin}, expected a finite distance ≥ 0 (m)")));
-    }
+    // Any values (NaN, infinities, 1e300): the grid stays O(N) cells (detect.rs); the
+    // callers check radii and positions with the grain's id (Simulation::new).
     let mut out = Vec::new();
     grainlink::detect::CellList::default().find_pairs(&p, &r, margin, &mut out);
     let flat: Vec<u32> = out.iter().flat_map(|&(i, j)| [i, j]).collect();

@@ -153,6 +153,14 @@ mod tests {
             assert_eq!(out, brute_force_pairs(&position, &radius, 0.0003), "far point {far:?}");
             assert!(cells.cell_start.len() <= 3 * (4 * position.len() + 4) + 8, "{} cells", cells.cell_start.len());
         }
+        // Non-finite centres, radii or margin (the binding's find_pairs takes any): no panic, a bounded grid.
+        let position = vec![Vec2::new(f64::NAN, 0.0), Vec2::new(f64::INFINITY, 1.0), Vec2::new(0.0, f64::NEG_INFINITY), Vec2::ZERO];
+        for (radius, margin) in [(vec![0.001; 4], 0.0), (vec![f64::NAN, 1e300, -1.0, f64::INFINITY], f64::NAN), (vec![0.001; 4], f64::INFINITY)] {
+            let mut cells = CellList::default();
+            let mut out = Vec::new();
+            cells.find_pairs(&position, &radius, margin, &mut out);
+            assert!(cells.cell_start.len() <= 3 * (4 * position.len() + 4) + 8, "{} cells", cells.cell_start.len());
+        }
     }
 
     #[test]
