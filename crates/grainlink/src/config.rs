@@ -89,12 +89,13 @@ pub struct Config {
     pub sort_interval: u64,
     /// Divergence check on the energy balance: every 256 steps the run stops
     /// with an error when |balance error| exceeds this fraction of the energy
-    /// in play, the largest so far at these checks of kinetic + elastic +
-    /// |gravity potential| + dissipated (friction, damping, damage, rupture)
-    /// + |external work| + |initial energy|. The fraction is at most 1 by
-    /// construction; 0.5 (the default) means energy from nowhere as large as
-    /// all the rest: the engine's tests stay below 0.017, an unstable run
-    /// tends to 1. 0 switches the check off (dimensionless, in [0, 1)).
+    /// in play, the largest so far at these checks of the sum of kinetic,
+    /// elastic, |gravity potential|, dissipated (friction, damping, damage,
+    /// rupture), |external work| and |initial energy|. The fraction is at
+    /// most 1 by construction; 0.5 (the default) means energy from nowhere
+    /// as large as all the rest: the engine's tests stay below 0.017 and the
+    /// paper's compression below 0.0011, an unstable run tends to 1. 0
+    /// switches the check off (dimensionless, in [0, 1)).
     pub max_energy_error: f64,
 }
 
