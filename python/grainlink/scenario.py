@@ -158,6 +158,8 @@ class StopSection(Strict):
     force_drop: Optional[float] = Field(None, gt=0, lt=1, description="Stop when, after a rupture, the watched platen's "
                                                                       "force falls below this fraction of its peak; needs a platen.")
     broken_bonds: Optional[int] = Field(None, ge=1, le=2**63 - 1, description="Stop once this many bonds have broken.")
+    max_energy_error: float = Field(0.5, ge=0, lt=1, description="Stop as diverged (exit 3) when the energy balance error "
+                                    "exceeds this fraction of the energy in play (docs/guide.md, divergence checks); 0 is off.")
 
 
 class OutputSection(Strict):
@@ -545,6 +547,7 @@ class Scenario:
             dt_fraction=m.time.dt_fraction,
             local_damping=m.damping.local,
             gravity=m.loading.gravity,
+            max_energy_error=m.stop.max_energy_error,
             threads=threads or m.time.threads,
         )
 

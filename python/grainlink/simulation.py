@@ -65,7 +65,7 @@ class Simulation:
     ``{(a, b): μ}`` over a default of 0.3; ``platens``: list of
     :class:`Platen`; ``length``: out-of-plane length L of the cylinders (m);
     ``dt`` (s) or ``dt_fraction`` of the critical step; ``local_damping`` α
-    in [0, 1); ``gravity`` (m/s²); ``threads`` (0: one per core; the same bits for any number).
+    in [0, 1); ``gravity`` (m/s²); ``max_energy_error``: the run stops (SimulationError) when the energy balance error exceeds this fraction of the energy in play (default the engine's, 0.5; 0 is off); ``threads`` (0: one per core; the same bits for any number).
     """
 
     def __init__(
@@ -83,6 +83,7 @@ class Simulation:
         dt_fraction: float = 0.1,
         local_damping: float = 0.0,
         gravity: tuple[float, float] = (0.0, 0.0),
+        max_energy_error: float | None = None,
         threads: int = 1,
         _engine=None,
     ) -> None:
@@ -101,6 +102,8 @@ class Simulation:
             "local_damping": local_damping,
             "gravity": list(gravity),
         }
+        if max_energy_error is not None:
+            config["max_energy_error"] = max_energy_error
         if materials is not None:
             config["materials"] = [m.to_dict() if isinstance(m, Material) else dict(m) for m in materials]
         for family, law in (("bond_law", bond_law), ("criterion", criterion), ("contact_law", contact_law)):

@@ -438,9 +438,18 @@ def test_gravity_of_1e20_diverges_where_the_engine_bounds_a_grains_step(tmp_path
     assert gl.Results(tmp_path / "out").manifest["status"] == "diverged"
 
 
-@pytest.mark.skip(reason="the energy balance bound is the engine's work package; no scenario here trips it yet")
-def test_an_energy_balance_beyond_its_bound_diverges():
-    pass
+def test_an_energy_balance_beyond_its_bound_diverges_and_the_key_sets_the_bound(tmp_path):
+    # A healthy compression closes its balance to about 1e-3 of the energy in
+    # play (the engine's tests): a bound of 1e-9 (stop.max_energy_error) is
+    # passed within the first checks, and the run stops as diverged, naming
+    # the energy balance; with the default (0.5) the same run finishes.
+    sc = scenario(tmp_path, "tight.toml", **{"platen_travel = 0.002": "platen_travel = 0.0001\nmax_energy_error = 1e-9"})
+    r = cli("run", sc, "--out", tmp_path / "tight", "--quiet")
+    assert r.returncode == 3 and "energy balance" in r.stderr, r.stderr
+    m = gl.Results(tmp_path / "tight").manifest
+    assert m["status"] == "diverged" and "max_energy_error = 1e-9 of the energy in play" in m["error"]
+    sc = scenario(tmp_path, "default.toml", **{"platen_travel = 0.002": "platen_travel = 0.0001"})
+    assert cli("run", sc, "--out", tmp_path / "default", "--quiet").returncode == 0
 
 
 def test_json_files_never_hold_nan_or_infinity(tmp_path):

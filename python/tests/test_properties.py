@@ -79,7 +79,9 @@ def _valid_value(field: dict):
     kinds = field.get("anyOf", [field])
     options = []
     for k in kinds:
-        if "const" in k:
+        if "$ref" in k:
+            options.append(st.just({}))  # a table: its own keys are drawn as keys of their own
+        elif "const" in k:
             options.append(st.just(k["const"]))
         elif "enum" in k:
             options.append(st.sampled_from(k["enum"]))
@@ -99,7 +101,7 @@ def _valid_value(field: dict):
             item = k.get("items", {})
             options.append(st.lists(_valid_value(item) if item else st.integers(0, 40), min_size=k.get("minItems", 0),
                                     max_size=min(k.get("maxItems", 4), 4)))
-    return st.one_of(options) if options else st.none()
+    return st.one_of(options) if options else st.just({})  # TOML has no null
 
 
 #: Values a user might type by mistake: other types, signs, non-finite, huge.

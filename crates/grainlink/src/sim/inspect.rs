@@ -100,8 +100,10 @@ impl Simulation {
     /// The energy balance (Config::max_energy_error): |balance error| at
     /// most that fraction of the energy in play, the largest so far at these
     /// checks of kinetic + elastic + |gravity potential| + dissipated +
-    /// |external work| + |initial energy| (J). O(N + M), every
-    /// FINITE_CHECK_EVERY steps; 0 switches it off.
+    /// |external work| + |initial energy| (J), and never less than the
+    /// `energy_noise_floor` (a sample at rest holds ~1e-28 J of round-off,
+    /// which is no energy in play). O(N + M), every FINITE_CHECK_EVERY
+    /// steps; 0 switches it off.
     pub(super) fn check_energy(&mut self) -> Result<()> {
         let bound = self.config.max_energy_error;
         if bound == 0.0 {
@@ -118,7 +120,9 @@ impl Simulation {
             + e.rupture.abs()
             + e.external_work.abs()
             + self.initial_energy.abs();
-        self.energy_scale = self.energy_scale.max(in_play);
+        let r_min = self.grains.radius.iter().fold(f64::INFINITY, |a, &r| a.min(r));
+        let floor = energy_noise_floor(self.grains.len(), self.config.contact_law.as_dyn().normal_stiffness(), r_min);
+        self.energy_scale = self.energy_scale.max(in_play).max(floor);
         let err = e.balance_error;
         if !(err.abs() <= bound * self.energy_scale) {
             return Err(Error::Diverged {
@@ -127,7 +131,7 @@ impl Simulation {
                 subject: "energy balance".into(),
                 quantity: "error",
                 value: format!("{err:e} J ({:e} of the energy in play, {:e} J; kinetic {:e} J, external work {:e} J)", err.abs() / self.energy_scale, self.energy_scale, e.kinetic, e.external_work),
-                expected: format!("at most max_energy_error = {bound} of the energy in play"),
+                expected: format!("at most max_energy_error = {bound:e} of the energy in play"),
             });
         }
         Ok(())
@@ -300,4 +304,13 @@ pub fn in_order<T: Copy>(values: &[T], slots: Option<&[u32]>) -> Vec<T> {
         Some(s) => s.iter().map(|&k| values[k as usize]).collect(),
         None => values.to_vec(),
     }
+}
+
+/// The energy below which a balance is round-off, not physics (J): every
+/// grain displaced by a millionth of the smallest radius against the contact
+/// law's normal stiffness, N · ½ k_n (1e-6 r_min)². The paper's sample:
+/// 5e-8 J, against joules in play when it is loaded.
+pub fn energy_noise_floor(grains: usize, normal_stiffness: f64, r_min: f64) -> f64 {
+    let d = 1e-6 * r_min;
+    grains as f64 * 0.5 * normal_stiffness * d * d
 }
