@@ -18,7 +18,7 @@ create_exception!(_core, SimulationError, PyRuntimeError, "The run became unphys
 
 fn to_py(e: Error) -> PyErr {
     match e {
-        Error::NonFinite { .. } => SimulationError::new_err(e.to_string()),
+        Error::NonFinite { .. } | Error::TimeStepTooLarge { step: Some(_), .. } => SimulationError::new_err(e.to_string()),
         _ => InputError::new_err(e.to_string()),
     }
 }

@@ -68,9 +68,15 @@ pub struct Config {
     pub criterion: CriterionKind,
     /// The law of contacts (broken bonds and touching grains, and platens).
     pub contact_law: ContactLawKind,
-    /// Time step (s). Unset: `dt_fraction` × the critical step.
+    /// Time step (s). Unset: `dt_fraction` × the stable step. Refused above
+    /// `MAX_DT_FRACTION` (0.4) × the stable step.
     pub dt: Option<f64>,
-    /// Fraction of the critical step 2·sqrt(m_min/k_max) used when `dt` is unset (dimensionless).
+    /// Fraction of the stable step 2/sqrt(λ_bound) used when `dt` is unset,
+    /// λ_bound the Gershgorin bound on the largest eigenvalue of the bonds'
+    /// and contacts' stiffness over the grains' masses and inertias
+    /// (docs/theory.md, time step), at most 0.4. Default 0.35: for the paper's
+    /// sample 1.27e-6 s, an energy error of a free patch under 9% over 40 ms
+    /// (docs/guide.md, time step) (dimensionless).
     pub dt_fraction: f64,
     /// Local (non-viscous) damping coefficient α of grain motion, 0 ≤ α < 1;
     /// 0 switches damping off (dimensionless).
@@ -89,8 +95,12 @@ pub struct Config {
     pub sort_interval: u64,
 }
 
-/// The largest accepted fraction of the critical time step.
-pub const MAX_DT_FRACTION: f64 = 0.25;
+/// The largest accepted fraction of the stable step (`sim::critical_time_step`):
+/// at 0.4 a free bonded patch of the paper's kinked law, undamped, keeps its
+/// energy within 12% over 40 ms (16% at 0.45, 30% at 0.5; the smooth law
+/// within 4%), measured by `cargo run --release -p grainlink --example
+/// dt_table` (docs/guide.md, time step).
+pub const MAX_DT_FRACTION: f64 = 0.4;
 
 impl Default for Config {
     fn default() -> Self {
@@ -102,7 +112,7 @@ impl Default for Config {
             criterion: CriterionKind::default(),
             contact_law: ContactLawKind::default(),
             dt: None,
-            dt_fraction: 0.1,
+            dt_fraction: 0.35,
             local_damping: 0.0,
             gravity: [0.0, 0.0],
             skin_fraction: 0.3,

@@ -8,9 +8,11 @@ pub enum Error {
     /// A value given by the user is outside what the model accepts.
     #[error("invalid {field}: got {value}, expected {expected}")]
     InvalidInput { field: String, value: String, expected: String },
-    /// The time step is above the safe fraction of the stability limit.
-    #[error("time step dt = {dt:.6e} s is above the safe limit {limit:.6e} s ({fraction} × the critical step {critical:.6e} s = 2·sqrt(m_min/k_max) of the stiffest spring); use a smaller dt or leave dt unset to derive it")]
-    TimeStepTooLarge { dt: f64, limit: f64, critical: f64, fraction: f64 },
+    /// The time step is above the accepted fraction of the stable step:
+    /// at the start (`step` None), or during a run (`step` Some) when the
+    /// contacts made raised the stiffness bound (the run stops after that step).
+    #[error("{when}time step dt = {dt:.6e} s is above the accepted limit {limit:.6e} s = {fraction} × the stable step {critical:.6e} s = 2/sqrt(λ_bound), λ_bound the Gershgorin bound on the largest eigenvalue of the bonds' and contacts' stiffness over the grains' masses and inertias (docs/theory.md, time step); use a smaller dt or dt_fraction, or leave dt unset to derive it", when = step_prefix(step))]
+    TimeStepTooLarge { dt: f64, limit: f64, critical: f64, fraction: f64, step: Option<u64> },
     /// The state stopped being finite during a run.
     #[error("non-finite state at step {step} (t = {time:.6e} s): grain id {grain_id} has {field} = {value}; the run is unstable (dt too large, or an overlap that makes no sense)")]
     NonFinite { step: u64, time: f64, grain_id: u64, field: &'static str, value: String },
@@ -20,6 +22,11 @@ impl Error {
     pub fn invalid(field: impl Into<String>, value: impl std::fmt::Display, expected: impl Into<String>) -> Self {
         Error::InvalidInput { field: field.into(), value: value.to_string(), expected: expected.into() }
     }
+}
+
+/// "at step N (contacts made during the run), " for an error in a run, "" at the start.
+fn step_prefix(step: &Option<u64>) -> String {
+    step.map_or(String::new(), |s| format!("at step {s} (contacts made during the run lowered the stable step), "))
 }
 
 pub type Result<T> = std::result::Result<T, Error>;

@@ -42,10 +42,19 @@ fn a_time_step_above_the_limit_is_refused() {
         Err(Error::TimeStepTooLarge { dt, limit, .. }) => assert!(dt == 1e-4 && limit < 1e-5),
         other => panic!("expected TimeStepTooLarge, got {:?}", other.err()),
     }
-    // The limit is MAX_DT_FRACTION of 2·sqrt(m/k_max) (MODEL.md §6), k_max = 200e6 N/m here.
-    let critical = 2.0 * (paper_mass() / 200e6).sqrt();
-    let ok = Config { dt: Some(0.24 * critical), ..Config::default() };
-    assert!(Simulation::new(ok, &g, &[], &[], 1).is_ok());
+    // The limit is MAX_DT_FRACTION = 0.4 of the stable step 2/sqrt(λ): a lone
+    // grain has no pair, so λ is the bound of a grain with six neighbours
+    // like itself (docs/theory.md, time step), its translation row
+    // 6 (2k/m + 2√2 k_t/m), k = 200e6 N/m (compression), k_t = 4.2e6 N/m
+    // (the bond's shear): 3.63e-6 s for the paper's grain.
+    let (k, kt, m) = (200e6, 4.2e6, paper_mass());
+    let stable = 2.0 / (6.0 * (2.0 * k / m + 2.0 * 2f64.sqrt() * kt / m)).sqrt();
+    let ok = Config { dt: Some(0.4 * stable * (1.0 - 1e-12)), ..Config::default() };
+    let sim = Simulation::new(ok, &g, &[], &[], 1).unwrap();
+    assert!((sim.critical_dt - stable).abs() < 1e-12 * stable, "{} vs {stable}", sim.critical_dt);
+    let above = Config { dt: Some(0.4 * stable * (1.0 + 1e-9)), ..Config::default() };
+    let m = message(Simulation::new(above, &g, &[], &[], 1));
+    assert!(m.contains("accepted limit") && m.contains("0.4 × the stable step") && m.contains("Gershgorin"), "{m}");
 }
 
 #[test]

@@ -1,10 +1,11 @@
 //! The energy of the system, the checks of the state, and accessors.
 
 use super::Simulation;
-use crate::config::Config;
+use crate::config::{Config, MAX_DT_FRACTION};
 use crate::energy::EnergyReport;
 use crate::error::{Error, Result};
 use crate::math::Vec2;
+use crate::bond::Bonds;
 use crate::state::Grains;
 
 impl Simulation {
@@ -49,6 +50,45 @@ impl Simulation {
             }
         }
         Ok(())
+    }
+
+    /// Sets the time step at the start: the stable step of the bonds and of
+    /// the pairs within reach of contact (R_i + R_j + the Verlet skin, as the
+    /// neighbour lists will hold them) and platens; dt is the config's, or
+    /// `dt_fraction` of the stable step; above `MAX_DT_FRACTION` of it, refused.
+    pub(super) fn set_time_step(&mut self) -> Result<()> {
+        let g = &self.grains;
+        let r_min = g.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        let skin = self.config.skin_fraction * r_min;
+        let (bonds, first_bond) = (&self.bonds, &self.first_bond);
+        let unbonded = |i: u32, j: u32| !(first_bond[i as usize] as usize..first_bond[i as usize + 1] as usize).any(|b| bonds.j[b] == j && bonds.intact[b]);
+        crate::detect::CellList::default().find_pairs_where(&g.position, &g.radius, skin, unbonded, &mut self.found);
+        let mut platen_pairs = Vec::new();
+        for (w, p) in self.platens.iter().enumerate() {
+            platen_pairs.extend((0..g.len()).filter(|&k| p.distance(g.position[k]) < g.radius[k] + skin).map(|k| (w as u32, k as u32)));
+        }
+        self.critical_dt = critical_time_step(&self.config, g, bonds, &self.found, &platen_pairs, &mut self.stability_rows);
+        self.found.clear();
+        self.dt = self.config.dt.unwrap_or(self.config.dt_fraction * self.critical_dt);
+        let limit = MAX_DT_FRACTION * self.critical_dt;
+        if !(self.dt <= limit) {
+            return Err(Error::TimeStepTooLarge { dt: self.dt, limit, critical: self.critical_dt, fraction: MAX_DT_FRACTION, step: None });
+        }
+        Ok(())
+    }
+
+    /// At each rebuild of the neighbour lists (they hold every pair that can
+    /// touch until the next): the stable step again, with the contacts
+    /// possible now. If dt is now above `MAX_DT_FRACTION` of it, the run
+    /// stops after this step with `Error::TimeStepTooLarge` (`step` set): it
+    /// never goes on at a step the start would have refused.
+    pub(super) fn recheck_time_step(&mut self) {
+        let n = &self.neighbours;
+        self.critical_dt = critical_time_step(&self.config, &self.grains, &self.bonds, &n.candidates, &n.platen_candidates, &mut self.stability_rows);
+        let limit = MAX_DT_FRACTION * self.critical_dt;
+        if !(self.dt <= limit) && self.time_step_breach.is_none() {
+            self.time_step_breach = Some(Error::TimeStepTooLarge { dt: self.dt, limit, critical: self.critical_dt, fraction: MAX_DT_FRACTION, step: Some(self.step + 1) });
+        }
     }
 
     /// Every energy of the system now (J), and the balance error.
@@ -126,24 +166,172 @@ impl Simulation {
 }
 
 
-/// The critical time step (MODEL.md §6): dt_crit = 2·sqrt(m_min / k_max) for
-/// the stiffest translational spring, with the rotational modes
-/// (ω² = Ψ_γ/I_min + 2 k_max/m_min) and the explicit viscous limit
-/// 2 m_min / (3 c_t) of the friction viscosity taken into account.
-pub fn critical_time_step(c: &Config, g: &Grains) -> f64 {
-    let m_min = (0..g.len()).map(|k| g.mass(k)).fold(f64::INFINITY, f64::min);
-    let i_min = (0..g.len()).map(|k| g.inertia(k)).fold(f64::INFINITY, f64::min);
-    let cl = c.contact_law.as_dyn();
-    let k_max = c.bond_law.max_stiffness().max(cl.normal_stiffness()).max(cl.tangential_stiffness());
-    let k_t = c.bond_law.tangential_stiffness().max(cl.tangential_stiffness());
-    let w2 = (k_max / m_min).max(c.bond_law.rotational_stiffness() / i_min + 2.0 * k_t / m_min);
-    let elastic = 2.0 / w2.sqrt();
-    let visc = cl.tangential_viscosity();
-    if visc > 0.0 {
-        elastic.min(2.0 * m_min / (3.0 * visc))
-    } else {
-        elastic
+/// The stiffnesses of one pair interaction that enter the stability bound:
+/// the largest translational one max(k_n, k_t) (the norm of the pair's
+/// 2×2 translational block k_n n nᵀ + k_t t tᵀ), the tangential k_t and the
+/// rotational k_γ (N/m, N/m, N·m/rad).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairStiffness {
+    pub translational: f64,
+    pub tangential: f64,
+    pub rotational: f64,
+}
+
+impl PairStiffness {
+    /// An intact bond of the law (its stiffest normal branch, compression for the paper's).
+    pub fn of_bond(law: &crate::bond::BondLawKind) -> Self {
+        PairStiffness { translational: law.max_stiffness(), tangential: law.tangential_stiffness(), rotational: law.rotational_stiffness() }
     }
+    /// A contact of the law (grain–grain or grain–platen): no moment.
+    pub fn of_contact(law: &dyn crate::contact::ContactLaw) -> Self {
+        let (n, t) = (law.normal_stiffness(), law.tangential_stiffness());
+        PairStiffness { translational: n.max(t), tangential: t, rotational: 0.0 }
+    }
+    /// The stiffer of the two in each entry.
+    pub fn max(self, o: Self) -> Self {
+        PairStiffness { translational: self.translational.max(o.translational), tangential: self.tangential.max(o.tangential), rotational: self.rotational.max(o.rotational) }
+    }
+}
+
+/// One grain's side of a pair in the stability bound: mass m (kg), moment of
+/// inertia I (kg·m²) and the lever arm R from its centre to the pair's point (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inertia {
+    pub mass: f64,
+    pub inertia: f64,
+    pub radius: f64,
+}
+
+impl Inertia {
+    /// Grain `k` as stored; driven degrees of freedom are counted with their
+    /// mass, as if free (see `gershgorin_bound`).
+    pub fn of(g: &Grains, k: usize) -> Self {
+        Inertia { mass: g.mass(k), inertia: g.inertia(k), radius: g.radius[k] }
+    }
+}
+
+/// What one pair interaction adds to grain i's two Gershgorin rows
+/// [translation, rotation] of M^{-1/2} K M^{-1/2} (1/s²), `j` its partner
+/// grain (`None`: a rigid platen, which has no degree of freedom).
+///
+/// The pair's stiffness, linearised about its unloaded state (MODEL.md §2–3:
+/// d_n = (u_j − u_i)·n, d_t = (u_j − u_i)·t − R_i θ_i − R_j θ_j, γ = θ_i − θ_j,
+/// U = ½k_n d_n² + ½k_t d_t² + ½k_γ γ²) has the blocks
+///   K_{u_i u_i} = −K_{u_i u_j} = k_n n nᵀ + k_t t tᵀ   (norm max(k_n, k_t)),
+///   K_{u_i θ_i} = k_t R_i t,  K_{u_i θ_j} = k_t R_j t,  K_{θ_i u_j} = −k_t R_i tᵀ,
+///   K_{θ_i θ_i} = k_t R_i² + k_γ,  K_{θ_i θ_j} = k_t R_i R_j − k_γ.
+/// A block row's sum of block norms, each scaled by 1/sqrt(m_p m_q), is
+///   translation: k/m_i + k/√(m_i m_j) + k_t R_i/√(m_i I_i) + k_t R_j/√(m_i I_j),
+///   rotation:    (k_t R_i² + k_γ)/I_i + |k_t R_i R_j − k_γ|/√(I_i I_j)
+///                + k_t R_i/√(I_i m_i) + k_t R_i/√(I_i m_j),
+/// with k = max(k_n, k_t). Norms of 2×2 blocks and their sums do not depend
+/// on the directions n, t: the bound is the same for a sample turned any way.
+/// The geometric stiffness of a loaded pair, f/|C_iC_j| (1500 N / 8 mm =
+/// 1.9e5 N/m at the paper's traction threshold, 0.1% of k_n), is left out.
+#[inline]
+pub fn gershgorin_rows_of_pair(s: PairStiffness, i: Inertia, j: Option<Inertia>) -> [f64; 2] {
+    let (k, kt, kg) = (s.translational, s.tangential, s.rotational);
+    let own = [k / i.mass + kt * i.radius / (i.mass * i.inertia).sqrt(), (kt * i.radius * i.radius + kg) / i.inertia + kt * i.radius / (i.inertia * i.mass).sqrt()];
+    match j {
+        None => own,
+        Some(j) => [
+            own[0] + k / (i.mass * j.mass).sqrt() + kt * j.radius / (i.mass * j.inertia).sqrt(),
+            own[1] + (kt * i.radius * j.radius - kg).abs() / (i.inertia * j.inertia).sqrt() + kt * i.radius / (i.inertia * j.mass).sqrt(),
+        ],
+    }
+}
+
+/// A bound λ_bound ≥ λ_max of M^{-1/2} K M^{-1/2} (1/s²), K the stiffness of
+/// every intact bond (at its stiffest normal branch) and every pair in
+/// `pairs` and `platen_pairs` (as contacts of the contact law), M the grains'
+/// masses and moments of inertia: the largest Gershgorin row sum, by blocks
+/// of each grain's translation (2 rows) and rotation (1 row) (Feingold &
+/// Varga 1962: an eigenvalue λ of a symmetric matrix with blocks A_pq
+/// satisfies λ ≤ λ_max(A_pp) + Σ_{q≠p} ‖A_pq‖ for some block p; each
+/// ‖A_pq‖ and λ_max(A_pp) ≤ Σ over interactions of their blocks' norms,
+/// `gershgorin_rows_of_pair`). Driven degrees of freedom are counted as
+/// free: the matrix of the free ones is a principal submatrix, whose
+/// λ_max is no larger (Cauchy interlacing), so the bound holds whichever
+/// grains are driven, and does not change when that changes between runs.
+/// `rows` is scratch, one [translation, rotation] per grain (no allocation
+/// once sized).
+pub fn gershgorin_bound(c: &Config, g: &Grains, bonds: &Bonds, pairs: &[(u32, u32)], platen_pairs: &[(u32, u32)], rows: &mut Vec<[f64; 2]>) -> f64 {
+    rows.clear();
+    rows.resize(g.len(), [0.0; 2]);
+    let mut add = |s: PairStiffness, i: usize, j: usize| {
+        let (a, b) = (Inertia::of(g, i), Inertia::of(g, j));
+        let (ri, rj) = (gershgorin_rows_of_pair(s, a, Some(b)), gershgorin_rows_of_pair(s, b, Some(a)));
+        for r in 0..2 {
+            rows[i][r] += ri[r];
+            rows[j][r] += rj[r];
+        }
+    };
+    let bond = PairStiffness::of_bond(&c.bond_law);
+    for b in 0..bonds.len() {
+        if bonds.intact[b] {
+            add(bond, bonds.i[b] as usize, bonds.j[b] as usize);
+        }
+    }
+    let contact = PairStiffness::of_contact(c.contact_law.as_dyn());
+    for &(i, j) in pairs {
+        add(contact, i as usize, j as usize);
+    }
+    for &(_, k) in platen_pairs {
+        let r = gershgorin_rows_of_pair(contact, Inertia::of(g, k as usize), None);
+        rows[k as usize][0] += r[0];
+        rows[k as usize][1] += r[1];
+    }
+    rows.iter().fold(0.0, |m, r| m.max(r[0]).max(r[1]))
+}
+
+/// How many pair interactions of grains alike a grain can have at once: the
+/// kissing number of equal discs in the plane.
+pub const NEIGHBOURS_OF_EQUAL_DISCS: f64 = 6.0;
+
+/// The Gershgorin bound (1/s²) of the lightest grain with six neighbours like
+/// itself, each held by the stiffer of the bond and the contact laws in
+/// every entry: `NEIGHBOURS_OF_EQUAL_DISCS` × `gershgorin_rows_of_pair`.
+/// No packing of equal discs exceeds it whatever contacts come and go, so
+/// the limit is not lowered by contacts made during the run in such samples.
+pub fn six_neighbour_bound(c: &Config, g: &Grains) -> f64 {
+    let lightest = (0..g.len()).min_by(|&a, &b| g.mass(a).total_cmp(&g.mass(b)));
+    let Some(k) = lightest else { return 0.0 };
+    let s = PairStiffness::of_bond(&c.bond_law).max(PairStiffness::of_contact(c.contact_law.as_dyn()));
+    let me = Inertia::of(g, k);
+    let r = gershgorin_rows_of_pair(s, me, Some(me));
+    NEIGHBOURS_OF_EQUAL_DISCS * r[0].max(r[1])
+}
+
+/// The stable time step of velocity Verlet for a linear system of largest
+/// eigenvalue at most `lambda` (1/s²): dt_stable = 2/sqrt(λ) (the leapfrog
+/// is stable for ω dt < 2 on every mode, ω² ≤ λ) (s; ∞ when λ = 0).
+#[inline]
+pub fn stable_time_step(lambda: f64) -> f64 {
+    2.0 / lambda.sqrt()
+}
+
+/// The explicit limit 2 m_min / (3 c_t) of the friction viscosity c_t (s; ∞ when none).
+pub fn viscous_time_step(c: &Config, g: &Grains) -> f64 {
+    let visc = c.contact_law.as_dyn().tangential_viscosity();
+    let m_min = (0..g.len()).map(|k| g.mass(k)).fold(f64::INFINITY, f64::min);
+    if visc > 0.0 {
+        2.0 * m_min / (3.0 * visc)
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The stable time step (s) of the sample now (docs/theory.md § time step):
+/// 2/sqrt(λ_bound) with λ_bound the larger of the network's Gershgorin bound
+/// (`gershgorin_bound`: intact bonds, and as contacts the Verlet candidates
+/// `pairs` and `platen_pairs`, every pair that can touch before the lists are
+/// next rebuilt) and the bound of a lightest grain with six neighbours
+/// (`six_neighbour_bound`); and the viscous limit of the friction, whichever
+/// is smaller.
+#[allow(clippy::too_many_arguments)]
+pub fn critical_time_step(c: &Config, g: &Grains, bonds: &Bonds, pairs: &[(u32, u32)], platen_pairs: &[(u32, u32)], rows: &mut Vec<[f64; 2]>) -> f64 {
+    let lambda = gershgorin_bound(c, g, bonds, pairs, platen_pairs, rows).max(six_neighbour_bound(c, g));
+    stable_time_step(lambda).min(viscous_time_step(c, g))
 }
 
 impl Simulation {

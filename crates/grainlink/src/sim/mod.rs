@@ -14,7 +14,7 @@ mod sort;
 
 use crate::bond::{BondLaw, BondLawKind, BondSpec, Bonds};
 use crate::boundary::{Platen, PlatenContacts, PlatenSpec};
-use crate::config::{Config, MAX_DT_FRACTION};
+use crate::config::Config;
 use crate::contact::{ContactLaw, ContactLawKind, Contacts};
 use crate::energy::Ledger;
 use crate::error::{Error, Result};
@@ -25,7 +25,7 @@ use crate::state::{GrainSpec, Grains};
 use neighbours::Neighbours;
 
 pub use crate::simd::InstructionSet;
-pub use inspect::{critical_time_step, in_order};
+pub use inspect::{critical_time_step, gershgorin_bound, gershgorin_rows_of_pair, six_neighbour_bound, stable_time_step, in_order, Inertia, PairStiffness};
 
 /// Grains from which the loops go parallel (4 chunks: below, rayon's
 /// hand-off at each pass costs more than the second thread gives).
@@ -46,8 +46,14 @@ pub struct Simulation {
     pub time: f64,
     pub step: u64,
     pub dt: f64,
-    /// 2·sqrt(m_min/k_max) and the viscous limit, whichever is smaller (s).
+    /// The stable step 2/sqrt(λ_bound) and the viscous limit, whichever is
+    /// smaller (s; `critical_time_step`), recomputed at each rebuild of the
+    /// neighbour lists.
     pub critical_dt: f64,
+    /// Scratch of `critical_time_step`: Gershgorin rows per grain (1/s²).
+    stability_rows: Vec<[f64; 2]>,
+    /// Set when a rebuild found dt above the accepted fraction of the stable step.
+    time_step_breach: Option<Error>,
     pub(crate) ledger: Ledger,
     pub(crate) initial_energy: f64,
     /// Work of the damping over the first half kick of the next step (J),
@@ -118,13 +124,8 @@ impl Simulation {
             .enumerate()
             .map(|(k, s)| Platen::from_spec(s, k, n_materials))
             .collect::<Result<Vec<_>>>()?;
-        let critical_dt = critical_time_step(&config, &g);
-        let limit = MAX_DT_FRACTION * critical_dt;
-        let dt = config.dt.unwrap_or(config.dt_fraction * critical_dt);
-        if dt > limit {
-            return Err(Error::TimeStepTooLarge { dt, limit, critical: critical_dt, fraction: MAX_DT_FRACTION });
-        }
-        let mut sim = Simulation::assemble(config, g, b, p, dt, critical_dt, threads)?;
+        let mut sim = Simulation::assemble(config, g, b, p, f64::NAN, f64::NAN, threads)?;
+        sim.set_time_step()?;
         sim.check_overlaps()?;
         if sim.sorts() {
             sim.spatial_sort();
@@ -211,6 +212,9 @@ impl Simulation {
             let check_after = (s + 1).is_multiple_of(FINITE_CHECK_EVERY);
             let drift_ahead = s + 1 < n && !sort_after && !check_after && self.driven.is_empty();
             self.step_with(b, c, k, drift_ahead);
+            if let Some(e) = self.time_step_breach.take() {
+                return Err(e); // the contacts made lowered the stable step below dt / MAX_DT_FRACTION
+            }
             if sort_after {
                 self.spatial_sort();
             }
@@ -313,6 +317,8 @@ impl Simulation {
             step: 0,
             dt,
             critical_dt,
+            stability_rows: Vec::new(),
+            time_step_breach: None,
             ledger: Ledger::default(),
             initial_energy: 0.0,
             pending_damping: 0.0,

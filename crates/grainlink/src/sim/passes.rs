@@ -50,6 +50,7 @@ impl Simulation {
         self.neighbours.advance(step2);
         if self.neighbours.stale(&self.grains.position, &self.platens) {
             self.neighbours.rebuild(&self.grains, &self.bonds, &self.first_bond, &self.platens, self.config.skin_fraction);
+            self.recheck_time_step();
         }
         let g = &self.grains;
         self.found.clear();
@@ -177,7 +178,7 @@ impl Simulation {
             p
         });
         let first = reduce(&self.partial);
-        let drift_ahead = drift_ahead && kick && first.b == 0.0;
+        let drift_ahead = drift_ahead && kick && first.b == 0.0 && self.time_step_breach.is_none();
         // One task per chunk of grains; it reads and writes its own grains only.
         let first_bond = &self.first_bond;
         let masses = Masses { inv_mass: &g.inv_mass, rotates: &g.rotates, radius: &g.radius, material: &g.material, density: &g.density, length: g.length };
