@@ -7,7 +7,7 @@ use super::Simulation;
 use super::bond_block::{Block, BondSource, Lanes, LANES};
 use super::hints::{grain_streams, Stream, AHEAD, HINTS_FROM};
 use crate::par::Disjoint;
-use crate::bond::{BondLaw, BondLoads, PairLoad, Poses};
+use crate::bond::{bond_pair_load, BondLaw, BondLoads, PairLoad, Poses};
 use crate::boundary::{platen_contact_kinematics, platen_grain_load};
 use crate::contact::{contact_pair_load, grain_contact_kinematics, ContactLaw};
 use crate::events::BondBroken;
@@ -281,21 +281,38 @@ impl Simulation {
     /// The rupture pass (MODEL.md §4, §6): every bond the bond pass flagged
     /// (its criterion gives ζ ≥ 0, or its damage is complete) breaks for
     /// good; events in bond id order, with the loads of this step.
+    ///
+    /// A broken bond carries no load: its load is taken off its grains'
+    /// forces and torques, which the next step's first half kick (and the
+    /// drivers' work over it) would otherwise still apply, a work the
+    /// ledger never saw (after a traction break at 1.5 kN, dt F/(2m) of
+    /// velocity and 8% of the bond's energy in the balance). The bond's
+    /// energy at the break is booked as lost (`rupture`); the step's second
+    /// half kick, with the bond intact at its end, is velocity Verlet's.
+    /// Runs without rupture do not come here: their bits are unchanged.
+    /// (With local damping the next kick's damping, known since the loads,
+    /// was taken with the bond's load in; its work differs by O(dt²).)
     pub(super) fn rupture_pass<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K) {
         let first = self.events.len();
-        let g = &self.grains;
         for n in 0..self.bonds.len() {
             if !std::mem::take(&mut self.bonds.fails[n]) || !self.bonds.intact[n] {
                 continue;
             }
+            let g = &self.grains;
             let kin = self.bonds.kinematics_of(n, g);
             let memory = self.bonds.memory_of(n);
             let (loads, _) = b.loads(&kin, &mut memory.clone(), k);
             let terms = k.terms(&loads);
             let (i, j) = (self.bonds.i[n] as usize, self.bonds.j[n] as usize);
+            let pl = bond_pair_load(&kin, &loads, g.position[i], g.position[j]);
             let energy = b.elastic_energy(&kin, &memory);
             let overlap = g.radius[i] + g.radius[j] - (g.position[j] - g.position[i]).norm();
             self.ledger.rupture += energy - c.elastic_energy(overlap, 0.0);
+            let g = &mut self.grains;
+            g.force[i] -= pl.force_i;
+            g.force[j] += pl.force_i;
+            g.torque[i] -= pl.torque_i;
+            g.torque[j] -= pl.torque_j;
             self.bonds.intact[n] = false;
             self.neighbours.valid = false; // the pair may now touch as a contact
             self.events.push(BondBroken {
