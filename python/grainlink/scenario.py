@@ -110,8 +110,8 @@ class LoadingSection(Strict):
 
 
 class TimeSection(Strict):
-    dt: Union[float, Literal["auto"]] = Field("auto", description="Time step (s), or 'auto' (dt_fraction × the critical step).")
-    dt_fraction: float = Field(0.1, gt=0, le=0.25, description="Fraction of the critical step when dt is 'auto'.")
+    dt: Union[float, Literal["auto"]] = Field("auto", description="Time step (s), or 'auto' (dt_fraction × the stable step).")
+    dt_fraction: float = Field(0.35, gt=0, le=0.4, description="Fraction of the stable step 2/sqrt(λ_bound) when dt is 'auto' (docs/theory.md, time step).")
     threads: int = Field(1, ge=1, description="Threads (results are bitwise the same for any number).")
 
 

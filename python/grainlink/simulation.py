@@ -64,7 +64,7 @@ class Simulation:
     kg/m³ (default one aluminium, 2700); ``friction``: μ for every pair of materials (default 0.3) or a dict
     ``{(a, b): μ}`` over a default of 0.3; ``platens``: list of
     :class:`Platen`; ``length``: out-of-plane length L of the cylinders (m);
-    ``dt`` (s) or ``dt_fraction`` of the critical step; ``local_damping`` α
+    ``dt`` (s) or ``dt_fraction`` (at most 0.4) of the stable step; ``local_damping`` α
     in [0, 1); ``gravity`` (m/s²); ``threads`` (0: one per core; the same bits for any number).
     """
 
@@ -80,7 +80,7 @@ class Simulation:
         platens: Sequence[Platen] = (),
         length: float = 0.06,
         dt: float | None = None,
-        dt_fraction: float = 0.1,
+        dt_fraction: float = 0.35,
         local_damping: float = 0.0,
         gravity: tuple[float, float] = (0.0, 0.0),
         threads: int = 1,
@@ -160,7 +160,9 @@ class Simulation:
 
     @property
     def critical_dt(self) -> float:
-        """Critical time step 2·sqrt(m_min/k_max) of the stiffest spring (s)."""
+        """Stable time step 2/sqrt(λ_bound) (s): λ_bound the Gershgorin bound on
+        the fastest vibration of the bonds and contacts (docs/theory.md, time step),
+        recomputed at each rebuild of the neighbour lists."""
         return self._engine.critical_dt
 
     @property

@@ -28,7 +28,7 @@ def cli(*args, **kw):
 def test_every_example_checks_and_runs(example, tmp_path):
     r = cli("check", example)
     assert r.returncode == 0, r.stderr
-    assert "valid" in r.stdout and "[bond_law]" in r.stdout and "dt_fraction = 0.1" in r.stdout
+    assert "valid" in r.stdout and "[bond_law]" in r.stdout and "dt_fraction = 0.35" in r.stdout
     r = cli("run", example, "--out", tmp_path, "--quiet")
     assert r.returncode == 0, r.stderr
     res = gl.Results(tmp_path)
