@@ -9,7 +9,7 @@ use super::hints::{grain_streams, Stream, AHEAD, HINTS_FROM};
 use crate::par::Disjoint;
 use crate::bond::{bond_pair_load, BondLaw, BondLoads, PairLoad, Poses};
 use crate::boundary::{platen_contact_kinematics, platen_grain_load};
-use crate::contact::{contact_pair_load, grain_contact_kinematics, ContactLaw};
+use crate::contact::{contact_pair_load, grain_contact_kinematics, penalty_normal_force, ContactLaw, ContactLoads};
 use crate::events::BondBroken;
 use crate::integrate::{damp_and_kick, kick_drift, kick_drift_chunk};
 use crate::math::{Rotation, Vec2};
@@ -286,9 +286,12 @@ impl Simulation {
     /// forces and torques, which the next step's first half kick (and the
     /// drivers' work over it) would otherwise still apply, a work the
     /// ledger never saw (after a traction break at 1.5 kN, dt F/(2m) of
-    /// velocity and 8% of the bond's energy in the balance). The bond's
-    /// energy at the break is booked as lost (`rupture`); the step's second
-    /// half kick, with the bond intact at its end, is velocity Verlet's.
+    /// velocity and 8% of the bond's energy in the balance); in its place
+    /// goes the penalty repulsion of the contact that replaces it when the
+    /// grains overlap (a break under compression and shear), which the
+    /// contact carries from the next loads on. The bond's energy at the
+    /// break, less the contact's, is booked as lost (`rupture`); the step's
+    /// second half kick, with the bond intact at its end, is velocity Verlet's.
     /// Runs without rupture do not come here: their bits are unchanged.
     /// (With local damping the next kick's damping, known since the loads,
     /// was taken with the bond's load in; its work differs by O(dt²).)
@@ -305,14 +308,20 @@ impl Simulation {
             let terms = k.terms(&loads);
             let (i, j) = (self.bonds.i[n] as usize, self.bonds.j[n] as usize);
             let pl = bond_pair_load(&kin, &loads, g.position[i], g.position[j]);
+            // What the contact that replaces it will carry from the next
+            // loads on: the penalty repulsion of an overlap (conservative,
+            // its energy kept in the ledger below); it stays on.
+            let ck = grain_contact_kinematics(g.position[i], g.radius[i], g.velocity[i], g.angular_velocity[i], g.position[j], g.radius[j], g.velocity[j], g.angular_velocity[j]);
+            let repulsion = ContactLoads { normal_force: penalty_normal_force(c.normal_stiffness(), ck.overlap), ..Default::default() };
+            let kept = contact_pair_load(&ck, &repulsion, g.position[i], g.position[j]);
             let energy = b.elastic_energy(&kin, &memory);
             let overlap = g.radius[i] + g.radius[j] - (g.position[j] - g.position[i]).norm();
             self.ledger.rupture += energy - c.elastic_energy(overlap, 0.0);
             let g = &mut self.grains;
-            g.force[i] -= pl.force_i;
-            g.force[j] += pl.force_i;
-            g.torque[i] -= pl.torque_i;
-            g.torque[j] -= pl.torque_j;
+            g.force[i] += kept.force_i - pl.force_i;
+            g.force[j] -= kept.force_i - pl.force_i;
+            g.torque[i] += kept.torque_i - pl.torque_i;
+            g.torque[j] += kept.torque_j - pl.torque_j;
             self.bonds.intact[n] = false;
             self.neighbours.valid = false; // the pair may now touch as a contact
             self.events.push(BondBroken {
