@@ -162,7 +162,7 @@ class Simulation:
     def critical_dt(self) -> float:
         """Stable time step 2/sqrt(λ_bound) (s): λ_bound the Gershgorin bound on
         the fastest vibration of the bonds and contacts (docs/theory.md, time step),
-        recomputed at each rebuild of the neighbour lists."""
+        at the start (bonds and touching contacts; checked each step after)."""
         return self._engine.critical_dt
 
     @property

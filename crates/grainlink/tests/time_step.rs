@@ -244,9 +244,9 @@ fn a_step_above_the_accepted_fraction_is_refused() {
 /// paper's law have no tangential spring): the stable step falls by
 /// sqrt(6 (2k + 2√2 k_t) / (9 · 2k)) = 0.829, below dt / 0.4 at the default
 /// 0.35 (eight would give 0.879: 0.4 × 0.879 > 0.35, no stop). Expected: the
-/// run stops at that rebuild with `TimeStepTooLarge { step: Some(_) }`
-/// naming the step, not before (the discs start 1 mm apart, beyond the 0.6
-/// mm skin).
+/// run stops after the step at which the nine touch the centre, with
+/// `TimeStepTooLarge { step: Some(_) }` naming it, not before (they start
+/// 1 mm apart and take some 1 500 steps to close it).
 #[test]
 fn a_run_stops_when_contacts_lower_the_stable_step_below_the_accepted_one() {
     let mut config = Config::default();
@@ -268,7 +268,7 @@ fn a_run_stops_when_contacts_lower_the_stable_step_below_the_accepted_one() {
             assert!(step == sim.step && step > 100, "stopped at step {step}");
             assert!((critical / start - expected).abs() < 1e-9, "stable step {critical:e} s from {start:e} s, ratio {} expected {expected}", critical / start);
             assert!(e.to_string().contains(&format!("at step {step}")), "{e}");
-            assert!(sim.contacts.is_empty(), "stopped before they touch: {} contacts", sim.contacts.len());
+            assert_eq!(sim.contacts.len(), 9, "stopped when the nine touch");
         }
         other => panic!("expected TimeStepTooLarge mid-run, got {other:?}"),
     }

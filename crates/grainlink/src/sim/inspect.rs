@@ -53,19 +53,16 @@ impl Simulation {
     }
 
     /// Sets the time step at the start: the stable step of the bonds and of
-    /// the pairs within reach of contact (R_i + R_j + the Verlet skin, as the
-    /// neighbour lists will hold them) and platens; dt is the config's, or
+    /// the pairs and platens touching now; dt is the config's, or
     /// `dt_fraction` of the stable step; above `MAX_DT_FRACTION` of it, refused.
     pub(super) fn set_time_step(&mut self) -> Result<()> {
         let g = &self.grains;
-        let r_min = g.radius.iter().cloned().fold(f64::INFINITY, f64::min);
-        let skin = self.config.skin_fraction * r_min;
         let (bonds, first_bond) = (&self.bonds, &self.first_bond);
         let unbonded = |i: u32, j: u32| !(first_bond[i as usize] as usize..first_bond[i as usize + 1] as usize).any(|b| bonds.j[b] == j && bonds.intact[b]);
-        crate::detect::CellList::default().find_pairs_where(&g.position, &g.radius, skin, unbonded, &mut self.found);
+        crate::detect::CellList::default().find_pairs_where(&g.position, &g.radius, 0.0, unbonded, &mut self.found);
         let mut platen_pairs = Vec::new();
         for (w, p) in self.platens.iter().enumerate() {
-            platen_pairs.extend((0..g.len()).filter(|&k| p.distance(g.position[k]) < g.radius[k] + skin).map(|k| (w as u32, k as u32)));
+            platen_pairs.extend((0..g.len()).filter(|&k| p.distance(g.position[k]) < g.radius[k]).map(|k| (w as u32, k as u32)));
         }
         self.critical_dt = critical_time_step(&self.config, g, bonds, &self.found, &platen_pairs, &mut self.stability_rows);
         self.found.clear();
@@ -77,17 +74,51 @@ impl Simulation {
         Ok(())
     }
 
-    /// At each rebuild of the neighbour lists (they hold every pair that can
-    /// touch until the next): the stable step again, with the contacts
-    /// possible now. If dt is now above `MAX_DT_FRACTION` of it, the run
-    /// stops after this step with `Error::TimeStepTooLarge` (`step` set): it
-    /// never goes on at a step the start would have refused.
-    pub(super) fn recheck_time_step(&mut self) {
-        let n = &self.neighbours;
-        self.critical_dt = critical_time_step(&self.config, &self.grains, &self.bonds, &n.candidates, &n.platen_candidates, &mut self.stability_rows);
-        let limit = MAX_DT_FRACTION * self.critical_dt;
-        if !(self.dt <= limit) && self.time_step_breach.is_none() {
+    /// The Gershgorin rows of the intact bonds alone, per grain (at the start
+    /// and at each rebuild of the neighbour lists, which a rupture, a spatial
+    /// sort or a restart brings).
+    pub(super) fn bond_rows_of_intact_bonds(&mut self) {
+        gershgorin_bound(&self.config, &self.grains, &self.bonds, &[], &[], &mut self.stability_rows);
+        self.contact_rows.clear();
+        self.contact_rows.resize(self.grains.len(), [0.0; 2]);
+    }
+
+    /// Each step, once the contacts are known: whether a grain's Gershgorin
+    /// row, its bonds' and its contacts' (`gershgorin_rows_of_pair`), passes
+    /// λ_accepted = (2 MAX_DT_FRACTION / dt)², the bound at which dt would be
+    /// MAX_DT_FRACTION × 2/sqrt(λ). If it does, the run stops after this step
+    /// with `Error::TimeStepTooLarge` (`step` set, the stable step of this
+    /// step's bonds and contacts): it never goes on at a step the start would
+    /// have refused. O(contacts); the six-neighbour floor and the viscous
+    /// limit do not change during a run, and were checked at the start.
+    pub(super) fn check_contact_stiffness(&mut self) {
+        let lambda_accepted = (2.0 * MAX_DT_FRACTION / self.dt).powi(2);
+        let contact = PairStiffness::of_contact(self.config.contact_law.as_dyn());
+        let (g, rows, extra) = (&self.grains, &self.stability_rows, &mut self.contact_rows);
+        let (pairs, platen_pairs) = (&self.contacts.pairs, &self.platen_contacts.list.pairs);
+        for &(i, j) in pairs {
+            let (i, j) = (i as usize, j as usize);
+            let (a, b) = (Inertia::of(g, i), Inertia::of(g, j));
+            let (ri, rj) = (gershgorin_rows_of_pair(contact, a, Some(b)), gershgorin_rows_of_pair(contact, b, Some(a)));
+            extra[i] = [extra[i][0] + ri[0], extra[i][1] + ri[1]];
+            extra[j] = [extra[j][0] + rj[0], extra[j][1] + rj[1]];
+        }
+        for &(_, k) in platen_pairs {
+            let r = gershgorin_rows_of_pair(contact, Inertia::of(g, k as usize), None);
+            extra[k as usize] = [extra[k as usize][0] + r[0], extra[k as usize][1] + r[1]];
+        }
+        let row = |k: usize| (rows[k][0] + extra[k][0]).max(rows[k][1] + extra[k][1]);
+        let touched = pairs.iter().flat_map(|&(i, j)| [i, j]).chain(platen_pairs.iter().map(|&(_, k)| k));
+        let lambda = touched.clone().fold(0.0f64, |m, k| m.max(row(k as usize)));
+        if lambda > lambda_accepted && self.time_step_breach.is_none() {
+            // The stable step of this step's bonds and contacts (with the floor and the viscous limit).
+            let lambda = rows.iter().enumerate().fold(lambda, |m, (k, _)| m.max(row(k))).max(six_neighbour_bound(&self.config, g));
+            self.critical_dt = stable_time_step(lambda).min(viscous_time_step(&self.config, g));
+            let limit = MAX_DT_FRACTION * self.critical_dt;
             self.time_step_breach = Some(Error::TimeStepTooLarge { dt: self.dt, limit, critical: self.critical_dt, fraction: MAX_DT_FRACTION, step: Some(self.step + 1) });
+        }
+        for k in touched {
+            extra[k as usize] = [0.0; 2];
         }
     }
 

@@ -47,11 +47,12 @@ pub struct Simulation {
     pub step: u64,
     pub dt: f64,
     /// The stable step 2/sqrt(λ_bound) and the viscous limit, whichever is
-    /// smaller (s; `critical_time_step`), recomputed at each rebuild of the
-    /// neighbour lists.
+    /// smaller (s; `critical_time_step`), at the start (and where a run
+    /// stopped because contacts lowered it).
     pub critical_dt: f64,
-    /// Scratch of `critical_time_step`: Gershgorin rows per grain (1/s²).
+    /// Gershgorin rows of each grain's intact bonds (1/s²), and scratch for its contacts'.
     stability_rows: Vec<[f64; 2]>,
+    contact_rows: Vec<[f64; 2]>,
     /// Set when a rebuild found dt above the accepted fraction of the stable step.
     time_step_breach: Option<Error>,
     pub(crate) ledger: Ledger,
@@ -318,6 +319,7 @@ impl Simulation {
             dt,
             critical_dt,
             stability_rows: Vec::new(),
+            contact_rows: Vec::new(),
             time_step_breach: None,
             ledger: Ledger::default(),
             initial_energy: 0.0,

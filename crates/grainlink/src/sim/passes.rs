@@ -50,7 +50,9 @@ impl Simulation {
         self.neighbours.advance(step2);
         if self.neighbours.stale(&self.grains.position, &self.platens) {
             self.neighbours.rebuild(&self.grains, &self.bonds, &self.first_bond, &self.platens, self.config.skin_fraction);
-            self.recheck_time_step();
+            // The bonds' rows of the stable step, in the grains' slots: after a
+            // rupture, a spatial sort or a restart (each makes the lists stale).
+            self.bond_rows_of_intact_bonds();
         }
         let g = &self.grains;
         self.found.clear();
@@ -65,6 +67,7 @@ impl Simulation {
         self.ledger.friction += self.contacts.update(&self.found, released);
         let (platens, candidates) = (&self.platens, &self.neighbours.platen_candidates);
         self.ledger.friction += self.platen_contacts.detect(platens, candidates, &g.position, &g.radius, released);
+        self.check_contact_stiffness(); // the stable step with this step's contacts
     }
 
     pub(super) fn clear_platen_loads(&mut self) {
