@@ -60,7 +60,8 @@ def test_nan_coordinates_are_refused_naming_the_grain():
 
 
 def test_a_time_step_above_the_limit_is_refused():
-    with pytest.raises(gl.InputError, match=r"time step dt = 1\.0+e-4 s is above the safe limit"):
+    # The limit is 0.4 × the stable step 2/sqrt(λ_bound) (docs/theory.md, time step): 1.452e-6 s here.
+    with pytest.raises(gl.InputError, match=r"time step dt = 1\.0+e-4 s is above the accepted limit 1\.45\d+e-6 s = 0\.4 × the stable step"):
         gl.Simulation(gl.Sample.from_arrays([[0, 0]], [R]), dt=1e-4)
 
 
