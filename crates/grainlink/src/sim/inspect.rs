@@ -354,9 +354,8 @@ pub fn viscous_time_step(c: &Config, g: &Grains) -> f64 {
 
 /// The stable time step (s) of the sample now (docs/theory.md § time step):
 /// 2/sqrt(λ_bound) with λ_bound the larger of the network's Gershgorin bound
-/// (`gershgorin_bound`: intact bonds, and as contacts the Verlet candidates
-/// `pairs` and `platen_pairs`, every pair that can touch before the lists are
-/// next rebuilt) and the bound of a lightest grain with six neighbours
+/// (`gershgorin_bound`: intact bonds, and the contacts `pairs` (grain slots)
+/// and `platen_pairs` (platen, grain slot)) and the bound of a lightest grain with six neighbours
 /// (`six_neighbour_bound`); and the viscous limit of the friction, whichever
 /// is smaller.
 #[allow(clippy::too_many_arguments)]
