@@ -18,8 +18,8 @@ create_exception!(_core, SimulationError, PyRuntimeError, "The run became unphys
 
 fn to_py(e: Error) -> PyErr {
     match e {
-        Error::NonFinite { .. } | Error::Diverged { .. } => SimulationError::new_err(e.to_string()),
-        Error::InvalidInput { .. } | Error::TimeStepTooLarge { .. } => InputError::new_err(e.to_string()),
+        Error::NonFinite { .. } | Error::Diverged { .. } | Error::TimeStepTooLarge { step: Some(_), .. } => SimulationError::new_err(e.to_string()),
+        Error::InvalidInput { .. } | Error::TimeStepTooLarge { step: None, .. } => InputError::new_err(e.to_string()),
     }
 }
 

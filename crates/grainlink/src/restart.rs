@@ -95,13 +95,15 @@ impl Simulation {
         }
         s.config.validate().map_err(|e| in_state("config", e))?;
         check(&s)?;
-        let critical_dt = crate::sim::critical_time_step(&s.config, &s.grains);
+        // The limit recomputed from the state (its bonds and the contacts it
+        // holds), not read from the file.
+        let critical_dt = crate::sim::critical_time_step(&s.config, &s.grains, &s.bonds, &s.contacts.pairs, &s.platen_contacts.list.pairs, &mut Vec::new());
         let limit = MAX_DT_FRACTION * critical_dt;
         if !(s.dt > 0.0 && s.dt <= limit) {
             return Err(Error::invalid(
                 "state.dt",
                 format!("{:e} s", s.dt),
-                format!("a time step > 0 within the stability limit {limit:e} s ({MAX_DT_FRACTION} × the critical step {critical_dt:e} s of the state's grains and config)"),
+                format!("a time step > 0 within the accepted limit {limit:e} s ({MAX_DT_FRACTION} × the stable step {critical_dt:e} s of the state's grains, bonds, contacts and config)"),
             ));
         }
         let mut sim = Simulation::assemble(s.config, s.grains, s.bonds, s.platens, s.dt, critical_dt, threads)?;

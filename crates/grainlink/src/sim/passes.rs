@@ -7,9 +7,9 @@ use super::Simulation;
 use super::bond_block::{Block, BondSource, Lanes, LANES};
 use super::hints::{grain_streams, Stream, AHEAD, HINTS_FROM};
 use crate::par::Disjoint;
-use crate::bond::{BondLaw, BondLoads, PairLoad, Poses};
+use crate::bond::{bond_pair_load, BondLaw, BondLoads, PairLoad, Poses};
 use crate::boundary::{platen_contact_kinematics, platen_grain_load};
-use crate::contact::{contact_pair_load, grain_contact_kinematics, tangential_mobility, ContactLaw};
+use crate::contact::{contact_pair_load, grain_contact_kinematics, penalty_normal_force, tangential_mobility, ContactLaw, ContactLoads};
 use crate::events::BondBroken;
 use crate::integrate::{damp_and_kick, kick_drift, kick_drift_chunk};
 use crate::math::{Rotation, Vec2};
@@ -50,6 +50,9 @@ impl Simulation {
         self.neighbours.advance(step2);
         if self.neighbours.stale(&self.grains.position, &self.platens) {
             self.neighbours.rebuild(&self.grains, &self.bonds, &self.first_bond, &self.platens, self.config.skin_fraction);
+            // The bonds' rows of the stable step, in the grains' slots: after a
+            // rupture, a spatial sort or a restart (each makes the lists stale).
+            self.bond_rows_of_intact_bonds();
         }
         let g = &self.grains;
         self.found.clear();
@@ -64,6 +67,7 @@ impl Simulation {
         self.ledger.friction += self.contacts.update(&self.found, released);
         let (platens, candidates) = (&self.platens, &self.neighbours.platen_candidates);
         self.ledger.friction += self.platen_contacts.detect(platens, candidates, &g.position, &g.radius, released);
+        self.check_contact_stiffness(); // the stable step with this step's contacts
     }
 
     pub(super) fn clear_platen_loads(&mut self) {
@@ -181,7 +185,7 @@ impl Simulation {
             p
         });
         let first = reduce(&self.partial);
-        let drift_ahead = drift_ahead && kick && first.b == 0.0;
+        let drift_ahead = drift_ahead && kick && first.b == 0.0 && self.time_step_breach.is_none();
         // One task per chunk of grains; it reads and writes its own grains only.
         let first_bond = &self.first_bond;
         let masses = Masses { inv_mass: &g.inv_mass, rotates: &g.rotates, radius: &g.radius, material: &g.material, density: &g.density, length: g.length };
@@ -284,21 +288,47 @@ impl Simulation {
     /// The rupture pass (MODEL.md §4, §6): every bond the bond pass flagged
     /// (its criterion gives ζ ≥ 0, or its damage is complete) breaks for
     /// good; events in bond id order, with the loads of this step.
+    ///
+    /// A broken bond carries no load: its load is taken off its grains'
+    /// forces and torques, which the next step's first half kick (and the
+    /// drivers' work over it) would otherwise still apply, a work the
+    /// ledger never saw (after a traction break at 1.5 kN, dt F/(2m) of
+    /// velocity and 8% of the bond's energy in the balance); in its place
+    /// goes the penalty repulsion of the contact that replaces it when the
+    /// grains overlap (a break under compression and shear), which the
+    /// contact carries from the next loads on. The bond's energy at the
+    /// break, less the contact's, is booked as lost (`rupture`); the step's
+    /// second half kick, with the bond intact at its end, is velocity Verlet's.
+    /// Runs without rupture do not come here: their bits are unchanged.
+    /// (With local damping the next kick's damping, known since the loads,
+    /// was taken with the bond's load in; its work differs by O(dt²).)
     pub(super) fn rupture_pass<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K) {
         let first = self.events.len();
-        let g = &self.grains;
         for n in 0..self.bonds.len() {
             if !std::mem::take(&mut self.bonds.fails[n]) || !self.bonds.intact[n] {
                 continue;
             }
+            let g = &self.grains;
             let kin = self.bonds.kinematics_of(n, g);
             let memory = self.bonds.memory_of(n);
             let (loads, _) = b.loads(&kin, &mut memory.clone(), k);
             let terms = k.terms(&loads);
             let (i, j) = (self.bonds.i[n] as usize, self.bonds.j[n] as usize);
+            let pl = bond_pair_load(&kin, &loads, g.position[i], g.position[j]);
+            // What the contact that replaces it will carry from the next
+            // loads on: the penalty repulsion of an overlap (conservative,
+            // its energy kept in the ledger below); it stays on.
+            let ck = grain_contact_kinematics(g.position[i], g.radius[i], g.velocity[i], g.angular_velocity[i], g.position[j], g.radius[j], g.velocity[j], g.angular_velocity[j]);
+            let repulsion = ContactLoads { normal_force: penalty_normal_force(c.normal_stiffness(), ck.overlap), ..Default::default() };
+            let kept = contact_pair_load(&ck, &repulsion, g.position[i], g.position[j]);
             let energy = b.elastic_energy(&kin, &memory);
             let overlap = g.radius[i] + g.radius[j] - (g.position[j] - g.position[i]).norm();
             self.ledger.rupture += energy - c.elastic_energy(overlap, 0.0);
+            let g = &mut self.grains;
+            g.force[i] += kept.force_i - pl.force_i;
+            g.force[j] -= kept.force_i - pl.force_i;
+            g.torque[i] += kept.torque_i - pl.torque_i;
+            g.torque[j] += kept.torque_j - pl.torque_j;
             self.bonds.intact[n] = false;
             self.neighbours.valid = false; // the pair may now touch as a contact
             self.events.push(BondBroken {
