@@ -1,5 +1,6 @@
 """Sensitivity of the intact 33-disc compression to each assumption the paper
-leaves open: friction law, platen friction, damping, loading velocity, dt.
+leaves open: friction law and its regularisation velocity, platen friction,
+damping, loading velocity, dt.
 
     python validation/delenne2002_sensitivity.py
 
@@ -16,9 +17,12 @@ from grainlink.samples import delenne2002
 
 BASE = CompressionSettings()
 VARIANTS = [
-    ("reference (viscous_coulomb, μ_platen 0.3, α 0.7, 0.01 m/s)", {}),
+    ("reference (viscous_coulomb v_reg 1e-4 m/s, μ_platen 0.3, α 0.7, 0.01 m/s)", {}),
     ("platen friction 0", {"platen_friction": 0.0}),
     ("platen friction 1.0", {"platen_friction": 1.0}),
+    ("v_reg × 0.1 (1e-5 m/s)", {"contact_law": laws.ViscousCoulomb(regularisation_velocity=1e-5)}),
+    ("v_reg × 10 (1e-3 m/s)", {"contact_law": laws.ViscousCoulomb(regularisation_velocity=1e-3)}),
+    ("v_reg × 100 (1e-2 m/s, the platen's speed)", {"contact_law": laws.ViscousCoulomb(regularisation_velocity=1e-2)}),
     ("cundall_strack, μ_platen 0.3", {"contact_law": laws.CundallStrack()}),
     ("cundall_strack, μ_platen 0", {"contact_law": laws.CundallStrack(), "platen_friction": 0.0}),
     ("cundall_strack, μ_platen 1.0", {"contact_law": laws.CundallStrack(), "platen_friction": 1.0}),
@@ -26,7 +30,7 @@ VARIANTS = [
     ("damping α 0.9", {"local_damping": 0.9}),
     ("velocity 0.005 m/s", {"speed": 0.005}),
     ("velocity 0.02 m/s", {"speed": 0.02}),
-    ("dt 0.05 dt_crit", {"dt_fraction": 0.05}),
+    ("dt halved (0.175 of the stable step)", {"dt_fraction": 0.175}),
     ("ruin at 10% of the peak", {"ruin_fraction": 0.1}),
 ]
 

@@ -66,9 +66,6 @@ impl ContactLaw for CundallStrack {
     fn tangential_stiffness(&self) -> f64 {
         self.tangential_stiffness
     }
-    fn tangential_viscosity(&self) -> f64 {
-        0.0
-    }
     fn validate(&self) -> Result<()> {
         for (name, v) in [("normal_stiffness", self.normal_stiffness), ("tangential_stiffness", self.tangential_stiffness)] {
             if !(v > 0.0 && v.is_finite()) {

@@ -65,8 +65,6 @@ pub trait ContactLaw: Sync + Send {
     fn normal_stiffness(&self) -> f64;
     /// Tangential stiffness (N/m), 0 when none.
     fn tangential_stiffness(&self) -> f64;
-    /// Tangential viscosity (N·s/m), 0 when none.
-    fn tangential_viscosity(&self) -> f64;
     fn validate(&self) -> Result<()>;
 }
 

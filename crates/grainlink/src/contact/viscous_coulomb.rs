@@ -75,9 +75,6 @@ impl ContactLaw for ViscousCoulomb {
     fn tangential_stiffness(&self) -> f64 {
         0.0
     }
-    fn tangential_viscosity(&self) -> f64 {
-        0.0 // the friction is held to what one step can resolve (regularised_coulomb_friction)
-    }
     fn validate(&self) -> Result<()> {
         if !(self.normal_stiffness > 0.0 && self.normal_stiffness.is_finite()) {
             return Err(Error::invalid("contact_law.normal_stiffness", self.normal_stiffness, "a finite stiffness > 0 (N/m)"));

@@ -199,8 +199,8 @@ impl Simulation {
     /// MAX_DT_FRACTION × 2/sqrt(λ). If it does, the run stops after this step
     /// with `Error::TimeStepTooLarge` (`step` set, the stable step of this
     /// step's bonds and contacts): it never goes on at a step the start would
-    /// have refused. O(contacts); the six-neighbour floor and the viscous
-    /// limit do not change during a run, and were checked at the start.
+    /// have refused. O(contacts); the six-neighbour floor does not change
+    /// during a run, and was checked at the start.
     pub(super) fn check_contact_stiffness(&mut self) {
         let lambda_accepted = (2.0 * MAX_DT_FRACTION / self.dt).powi(2);
         let contact = PairStiffness::of_contact(self.config.contact_law.as_dyn());
@@ -221,9 +221,9 @@ impl Simulation {
         let touched = pairs.iter().flat_map(|&(i, j)| [i, j]).chain(platen_pairs.iter().map(|&(_, k)| k));
         let lambda = touched.clone().fold(0.0f64, |m, k| m.max(row(k as usize)));
         if lambda > lambda_accepted && self.time_step_breach.is_none() {
-            // The stable step of this step's bonds and contacts (with the floor and the viscous limit).
+            // The stable step of this step's bonds and contacts (with the floor).
             let lambda = rows.iter().enumerate().fold(lambda, |m, (k, _)| m.max(row(k))).max(six_neighbour_bound(&self.config, g));
-            self.critical_dt = stable_time_step(lambda).min(viscous_time_step(&self.config, g));
+            self.critical_dt = stable_time_step(lambda);
             let limit = MAX_DT_FRACTION * self.critical_dt;
             self.time_step_breach = Some(Error::TimeStepTooLarge { dt: self.dt, limit, critical: self.critical_dt, fraction: MAX_DT_FRACTION, step: Some(self.step + 1) });
         }
@@ -474,27 +474,17 @@ pub fn stable_time_step(lambda: f64) -> f64 {
     2.0 / lambda.sqrt()
 }
 
-/// The explicit limit 2 m_min / (3 c_t) of the friction viscosity c_t (s; ∞ when none).
-pub fn viscous_time_step(c: &Config, g: &Grains) -> f64 {
-    let visc = c.contact_law.as_dyn().tangential_viscosity();
-    let m_min = (0..g.len()).map(|k| g.mass(k)).fold(f64::INFINITY, f64::min);
-    if visc > 0.0 {
-        2.0 * m_min / (3.0 * visc)
-    } else {
-        f64::INFINITY
-    }
-}
 
 /// The stable time step (s) of the sample now (docs/theory.md § time step):
 /// 2/sqrt(λ_bound) with λ_bound the larger of the network's Gershgorin bound
 /// (`gershgorin_bound`: intact bonds, and the contacts `pairs` (grain slots)
 /// and `platen_pairs` (platen, grain slot)) and the bound of a lightest grain with six neighbours
-/// (`six_neighbour_bound`); and the viscous limit of the friction, whichever
-/// is smaller.
+/// (`six_neighbour_bound`). The force–velocity friction adds no limit: it
+/// is held to what one step can take (`regularised_coulomb_friction`).
 #[allow(clippy::too_many_arguments)]
 pub fn critical_time_step(c: &Config, g: &Grains, bonds: &Bonds, pairs: &[(u32, u32)], platen_pairs: &[(u32, u32)], rows: &mut Vec<[f64; 2]>) -> f64 {
     let lambda = gershgorin_bound(c, g, bonds, pairs, platen_pairs, rows).max(six_neighbour_bound(c, g));
-    stable_time_step(lambda).min(viscous_time_step(c, g))
+    stable_time_step(lambda)
 }
 
 impl Simulation {
