@@ -71,3 +71,23 @@ mod tests {
         }
     }
 }
+
+/// Bonds at every pair of `grains` whose gap |C_iC_j| − (R_i + R_j) lies
+/// within ±`gap_tolerance` (m): the bonds of tangent discs, made where they
+/// touch. Bond ids count from 1 in pair order (grains by their order in the
+/// slice). O(N) by the cell list.
+pub fn bonds_at_contacts(grains: &[GrainSpec], gap_tolerance: f64) -> Vec<BondSpec> {
+    let position: Vec<Vec2> = grains.iter().map(|g| g.position).collect();
+    let radius: Vec<f64> = grains.iter().map(|g| g.radius).collect();
+    let mut pairs = Vec::new();
+    crate::detect::CellList::default().find_pairs(&position, &radius, gap_tolerance, &mut pairs);
+    pairs
+        .into_iter()
+        .filter(|&(i, j)| {
+            let (a, b) = (&grains[i as usize], &grains[j as usize]);
+            ((b.position - a.position).norm() - a.radius - b.radius).abs() <= gap_tolerance
+        })
+        .enumerate()
+        .map(|(k, (i, j))| BondSpec { id: k as u64 + 1, grain_i: grains[i as usize].id, grain_j: grains[j as usize].id })
+        .collect()
+}

@@ -47,14 +47,7 @@ pub fn hex_patch(rows: usize, cols: usize) -> (Vec<GrainSpec>, Vec<BondSpec>) {
             g.push(GrainSpec::new((r * cols + c + 1) as u64, Vec2::new(x, y + R), R));
         }
     }
-    let mut b = Vec::new();
-    for i in 0..g.len() {
-        for j in i + 1..g.len() {
-            if ((g[j].position - g[i].position).norm() - 2.0 * R).abs() < 1e-9 {
-                b.push(BondSpec { id: b.len() as u64 + 1, grain_i: g[i].id, grain_j: g[j].id });
-            }
-        }
-    }
+    let b = grainlink::generate::bonds_at_contacts(&g, 1e-9);
     (g, b)
 }
 
