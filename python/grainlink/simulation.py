@@ -52,6 +52,9 @@ class Energy:
     held_by_broken_bonds: float
     rupture: float
     external_work: float
+    #: Work of the bonds' loads beyond their elastic energy (the loads act
+    #: at the contact point, off the line of centres); an input like external_work.
+    bond_work: float
     balance_error: float
 
 

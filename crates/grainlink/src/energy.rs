@@ -16,6 +16,13 @@ pub struct Ledger {
     pub rupture: f64,
     /// Work done on the system by moving platens and driven grains.
     pub external_work: f64,
+    /// Work of the bonds' loads beyond their elastic energy: the paper's
+    /// loads act at the contact point, off the line of centres, and are not
+    /// the gradient of ½Ψ_n d_n² + ½Ψ_t d_t² + ½Ψ_γ γ²
+    /// (`bond::nonpotential_load`); an input like the external work. 0 in
+    /// restart files written before it.
+    #[serde(default)]
+    pub bond_work: f64,
 }
 
 /// A snapshot of every energy (J) and the balance.
@@ -37,6 +44,9 @@ pub struct EnergyReport {
     pub held_by_broken_bonds: f64,
     pub rupture: f64,
     pub external_work: f64,
-    /// (kinetic + elastic + gravity + dissipated) − (initial total + external work).
+    /// Work of the bonds' loads not accounted for by their elastic energy
+    /// (`Ledger::bond_work`).
+    pub bond_work: f64,
+    /// (kinetic + elastic + gravity + dissipated) − (initial total + external work + bond work).
     pub balance_error: f64,
 }

@@ -270,7 +270,7 @@ fn check(s: &SavedState) -> Result<()> {
         }
     }
     let l = s.ledger;
-    for (key, v) in [("friction", l.friction), ("damping", l.damping), ("damage", l.damage), ("rupture", l.rupture), ("external_work", l.external_work)] {
+    for (key, v) in [("friction", l.friction), ("damping", l.damping), ("damage", l.damage), ("rupture", l.rupture), ("external_work", l.external_work), ("bond_work", l.bond_work)] {
         if !v.is_finite() {
             return Err(bad(&format!("ledger.{key}"), v, "a finite energy (J)"));
         }

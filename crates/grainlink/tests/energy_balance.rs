@@ -44,3 +44,29 @@ fn the_energy_balance_closes_with_softening_bonds() {
     assert!(e.bond_damage > 0.0 && !sim.events.is_empty(), "{e:#?}");
     assert!(e.balance_error.abs() < 5e-3 * e.external_work, "{e:#?}");
 }
+
+/// What broke: with Cundall–Strack and local damping 0.3, post-rupture
+/// fragments spin (ω_i − ω_j ≈ 1.3e3 rad/s) while bonds still carry ~4 kN
+/// of compression; the paper's loads act at the contact point X, off the
+/// line of centres, and do work that ½Ψ_n d_n² + ½Ψ_t d_t² + ½Ψ_γ γ² does
+/// not hold (~5e-2 J here, 1e-3 J a step at its peak), which the balance
+/// showed as an error of 0.64% that did not shrink with dt. Booked as
+/// `bond_work`, the error is the scheme's: it shrinks with dt.
+#[test]
+fn the_bonds_nonpotential_work_is_booked_and_the_error_shrinks_with_dt() {
+    let run = |dt_fraction: f64| {
+        let (g, b) = hex_patch(4, 4);
+        let plat = platens_around(&g, 0.05);
+        let config = Config { contact_law: ContactLawKind::CundallStrack(CundallStrack::default()), local_damping: 0.3, dt_fraction, ..Config::default() };
+        let mut sim = Simulation::new(config, &g, &b, &plat, 1).unwrap();
+        sim.run((40_000.0 * 0.35 / dt_fraction) as u64).unwrap();
+        let e = sim.energy();
+        assert!(!sim.events.is_empty() && e.external_work > 0.1, "{e:#?}");
+        e
+    };
+    let (coarse, fine) = (run(0.35), run(0.175));
+    assert!(coarse.bond_work.abs() > 1e-2, "the bonds' non-potential work is booked: {coarse:#?}");
+    let rel = |e: &grainlink::energy::EnergyReport| e.balance_error.abs() / e.external_work;
+    assert!(rel(&coarse) < 2e-3, "{coarse:#?}");
+    assert!(rel(&fine) < 0.6 * rel(&coarse), "the error shrinks with dt: {} then {}", rel(&coarse), rel(&fine));
+}

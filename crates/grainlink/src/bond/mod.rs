@@ -31,6 +31,10 @@ pub struct BondKinematics {
     pub rotation: Angular,
     /// The bond's contact point X = (I_i + I_j)/2 (m).
     pub contact_point: Vec2,
+    /// I_iI_j · n (m): the gap between the material points along n.
+    pub normal_gap: f64,
+    /// 1 / |C_iC_j| (1/m).
+    pub inv_distance: f64,
 }
 
 /// The loads a bond carries (MODEL.md §3): f_n > 0 is traction.
@@ -97,7 +101,8 @@ pub fn bond_kinematics(i: &BondEnd, j: &BondEnd, reference_distance: f64) -> Bon
     let (ci, cj, thi, thj) = (i.centre, j.centre, i.angle, j.angle);
     let cij = cj - ci;
     let dist = cij.norm();
-    let normal = cij * (1.0 / dist);
+    let inv_distance = 1.0 / dist;
+    let normal = cij * inv_distance;
     let tangent = normal.perp();
     let ii = material_point(ci, i.radius, i.axis, i.rotation);
     let ij = material_point(cj, j.radius, j.axis, j.rotation);
@@ -108,6 +113,29 @@ pub fn bond_kinematics(i: &BondEnd, j: &BondEnd, reference_distance: f64) -> Bon
         tangential_displacement: (ij - ii).dot(tangent),
         rotation: thi - thj,
         contact_point: (ii + ij) * 0.5,
+        normal_gap: (ij - ii).dot(normal),
+        inv_distance,
+    }
+}
+
+/// The part of a bond's loads that is not the gradient of its elastic
+/// energy E(d_n, d_t, γ), as a pair load G (force on i, −force on j,
+/// torques): the loads act at X, off the line of centres, so their power
+/// P = F_i·(v_i − v_j) + τ_i ω_i + τ_j ω_j is not −dE/dt but
+/// P + dE/dt = G·V = f_n (ω_j − ω_i) n × (X − C_i) + f_t (I_iI_j·n)(ω̄ − φ̇),
+/// ω̄ = (ω_i + ω_j)/2, φ̇ = (v_j − v_i)·t / |C_iC_j| the turn of the line of
+/// centres. Third order in the deformation (zero at the reference), it is
+/// the work the bonds do that no elastic energy accounts for, booked to
+/// the ledger (`Ledger::bond_work`); it grows with the relative rotation
+/// rate (a compressed bond between grains spinning at 10³ rad/s).
+#[inline(always)]
+pub fn nonpotential_load(k: &BondKinematics, loads: &BondLoads, ci: Vec2) -> PairLoad {
+    let arm = k.normal.cross(k.contact_point - ci);
+    let shear = 0.5 * loads.tangential_force * k.normal_gap;
+    PairLoad {
+        force_i: k.tangent * (loads.tangential_force * k.normal_gap * k.inv_distance),
+        torque_i: shear - loads.normal_force * arm,
+        torque_j: shear + loads.normal_force * arm,
     }
 }
 

@@ -159,7 +159,7 @@ impl<A: Parts, B: Parts> Parts for (A, B) {
     }
 }
 
-/// Per-chunk partial results of one pass: four sums (added in chunk order),
+/// Per-chunk partial results of one pass: five sums (added in chunk order),
 /// a maximum, and a flag of the chunk's own (read per chunk, not reduced).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Partial {
@@ -167,6 +167,7 @@ pub struct Partial {
     pub b: f64,
     pub c: f64,
     pub d: f64,
+    pub e: f64,
     pub max: f64,
     pub flag: bool,
 }
@@ -191,6 +192,7 @@ pub fn reduce(partial: &[Partial]) -> Partial {
         r.b += p.b;
         r.c += p.c;
         r.d += p.d;
+        r.e += p.e;
         r.max = max_nan(r.max, p.max);
     }
     r

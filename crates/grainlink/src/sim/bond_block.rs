@@ -14,7 +14,7 @@
 //! they are added to the grains in bond order.
 
 use crate::par::Disjoint;
-use crate::bond::{bond_ends_unchecked, bond_kinematics, bond_pair_load, BondLaw, BondMemory, PairLoad, Poses};
+use crate::bond::{bond_ends_unchecked, bond_kinematics, bond_pair_load, nonpotential_load, BondLaw, BondMemory, PairLoad, Poses};
 use crate::math::Vec2;
 use crate::par::Partial;
 use crate::rupture::RuptureCriterion;
@@ -29,6 +29,15 @@ pub(super) struct Block {
     /// an array (lanes read and write them with whole vectors).
     memory: LaneMemory,
     out: Outputs,
+    /// The non-potential part of each lane's pair load (`nonpotential_load`).
+    nonpotential: NonPotential,
+}
+
+/// The non-potential loads of the lanes, by field.
+struct NonPotential {
+    force: [Vec2; LANES],
+    ti: [f64; LANES],
+    tj: [f64; LANES],
 }
 
 /// `BondMemory` of each lane, by field.
@@ -50,7 +59,8 @@ impl LaneMemory {
     }
 }
 
-/// What the lanes compute: the pair loads, the energy dissipated, whether the law fails.
+/// What the lanes compute: the pair loads, their non-potential part
+/// (`nonpotential_load`), the energy dissipated, whether the law fails.
 struct Outputs {
     force: [Vec2; LANES],
     ti: [f64; LANES],
@@ -62,7 +72,7 @@ struct Outputs {
 impl Default for Block {
     fn default() -> Self {
         let z = [0.0; LANES];
-        Block { memory: LaneMemory { damage: z, max_load_factor: z, final_load_factor: z }, out: Outputs { force: [Vec2::ZERO; LANES], ti: z, tj: z, dissipated: z, fails: [false; LANES] } }
+        Block { memory: LaneMemory { damage: z, max_load_factor: z, final_load_factor: z }, out: Outputs { force: [Vec2::ZERO; LANES], ti: z, tj: z, dissipated: z, fails: [false; LANES] }, nonpotential: NonPotential { force: [Vec2::ZERO; LANES], ti: z, tj: z } }
     }
 }
 
@@ -95,6 +105,13 @@ impl Block {
         PairLoad { force_i: o.force[l], torque_i: o.ti[l], torque_j: o.tj[l] }
     }
 
+    /// The non-potential part of lane `l`'s pair load (`nonpotential_load`), once evaluated.
+    #[inline(always)]
+    pub fn nonpotential(&self, l: usize) -> PairLoad {
+        let o = &self.nonpotential;
+        PairLoad { force_i: o.force[l], torque_i: o.ti[l], torque_j: o.tj[l] }
+    }
+
     /// Evaluates every lane of `r`; the memory, failure and dissipation of
     /// the lanes whose bond `counts` go back to their bonds and into `p`
     /// (the results of the others are not used: broken bonds, or bonds
@@ -117,14 +134,14 @@ impl Block {
         if B::DAMAGES {
             read_memory(&mut self.memory);
             let held;
-            (any, held) = simd::run(isa, #[inline(always)] || lanes::<B, K, true>(out, r.bi, r.bj, r.d0, r.base, &mut self.memory, g, &law, &criterion));
+            (any, held) = simd::run(isa, #[inline(always)] || lanes::<B, K, true>(out, &mut self.nonpotential, r.bi, r.bj, r.d0, r.base, &mut self.memory, g, &law, &criterion));
             full = !held;
             if full {
                 read_memory(&mut self.memory);
             }
         }
         if full {
-            (any, _) = simd::run(isa, #[inline(always)] || lanes::<B, K, false>(out, r.bi, r.bj, r.d0, r.base, &mut self.memory, g, &law, &criterion));
+            (any, _) = simd::run(isa, #[inline(always)] || lanes::<B, K, false>(out, &mut self.nonpotential, r.bi, r.bj, r.d0, r.base, &mut self.memory, g, &law, &criterion));
         }
         if B::DAMAGES || any {
             for l in 0..n {
@@ -155,6 +172,7 @@ impl Block {
 #[allow(clippy::too_many_arguments)]
 fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy, const BELOW_ONSET: bool>(
     out: &mut Outputs,
+    np: &mut NonPotential,
     bi: &[u32],
     bj: &[u32],
     d0: &[f64],
@@ -192,6 +210,8 @@ fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy, const BELOW_ONSET: bool>
         memory.set(l, m);
         let q = bond_pair_load(&kin, &bond_loads, a.centre, c.centre);
         (out.force[l], out.ti[l], out.tj[l], out.dissipated[l], out.fails[l]) = (q.force_i, q.torque_i, q.torque_j, dissipated, fails);
+        let nc = nonpotential_load(&kin, &bond_loads, a.centre);
+        (np.force[l], np.ti[l], np.tj[l]) = (nc.force_i, nc.torque_i, nc.torque_j);
         any |= fails;
         held &= holds;
     }

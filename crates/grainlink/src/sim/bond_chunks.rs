@@ -29,6 +29,8 @@ pub(crate) struct BondChunks {
     pub out_d0: Vec<f64>,
     /// Their loads, once evaluated this step.
     pub load: Vec<PairLoad>,
+    /// Their non-potential loads (`nonpotential_load`), once evaluated this step.
+    pub nonpotential: Vec<PairLoad>,
     /// outgoing[out_start[c]..out_start[c+1]] have i in chunk c.
     pub out_start: Vec<u32>,
     /// Indices into `outgoing` of the bonds whose j is in chunk c, in bond
@@ -54,6 +56,7 @@ impl BondChunks {
         }
         reserve_with_room(&mut self.out_d0, crossing);
         reserve_with_room(&mut self.load, crossing);
+        reserve_with_room(&mut self.nonpotential, crossing);
         self.outgoing.clear();
         self.out_start.clear();
         self.out_start.resize(chunks + 1, 0);
@@ -94,6 +97,8 @@ impl BondChunks {
         self.out_d0.extend(self.outgoing.iter().map(|b| bonds.reference_distance[at(b)]));
         self.load.clear();
         self.load.resize(self.outgoing.len(), PairLoad::default());
+        self.nonpotential.clear();
+        self.nonpotential.resize(self.outgoing.len(), PairLoad::default());
         self.grains = n;
     }
 }

@@ -120,6 +120,7 @@ impl Simulation {
             + e.bond_damage.abs()
             + e.rupture.abs()
             + e.external_work.abs()
+            + e.bond_work.abs()
             + self.initial_energy.abs();
         let r_min = self.grains.radius.iter().fold(f64::INFINITY, |a, &r| a.min(r));
         let floor = energy_noise_floor(self.grains.len(), self.config.contact_law.as_dyn().normal_stiffness(), r_min);
@@ -272,7 +273,8 @@ impl Simulation {
             held_by_broken_bonds: held,
             rupture: l.rupture,
             external_work: l.external_work,
-            balance_error: total - (self.initial_energy + l.external_work),
+            bond_work: l.bond_work,
+            balance_error: total - (self.initial_energy + l.external_work + l.bond_work),
         }
     }
 

@@ -171,7 +171,7 @@ impl Simulation {
         let ch = &mut self.chunks;
         let (outgoing, out_i, out_j, out_d0) = (&ch.outgoing, &ch.out_i, &ch.out_j, &ch.out_d0);
         let source = BondSource { poses: g.poses(), fails: &fails, memory: &memory };
-        crate::for_chunks!(par, self.partial, [ch.load], |o: usize, load: &mut [PairLoad]| {
+        crate::for_chunks!(par, self.partial, [ch.load, ch.nonpotential], |o: usize, (load, nonpotential): (&mut [PairLoad], &mut [PairLoad])| {
             let (law, criterion, mut p) = (*law, *criterion, Partial::default());
             let mut block = Block::default();
             for (s0, slots) in load.chunks_mut(LANES).enumerate() {
@@ -180,6 +180,7 @@ impl Simulation {
                 unsafe { block.evaluate(&source, lanes, |b| intact[b], &law, &criterion, isa, &mut p) };
                 for (l, slot) in slots.iter_mut().enumerate() {
                     *slot = block.load(l);
+                    nonpotential[s0 * LANES + l] = block.nonpotential(l);
                 }
             }
             p
@@ -191,6 +192,7 @@ impl Simulation {
         let masses = Masses { inv_mass: &g.inv_mass, rotates: &g.rotates, radius: &g.radius, material: &g.material, density: &g.density, length: g.length };
         let (radius, reference) = (&g.radius, &g.reference_position);
         let (load, out_start, incoming, in_start) = (&ch.load, &ch.out_start, &ch.incoming, &ch.in_start);
+        let nonpotential = &ch.nonpotential;
         // What the chunk tasks stream, for cache hints (`Stream`) on samples
         // too large for the caches.
         let hints = g.len() >= HINTS_FROM;
@@ -203,6 +205,8 @@ impl Simulation {
                 let (c, n) = (o / CHUNK, f.len());
                 let end = o + n;
                 let (law, criterion, mut p) = (*law, *criterion, Partial::default());
+                // The non-potential part of each grain's bond loads (its work is booked, not applied).
+                let (mut gf, mut gt) = ([Vec2::ZERO; CHUNK], [0.0; CHUNK]);
                 // Bonds from earlier chunks: first in bond order.
                 for &e in &incoming[in_start[c] as usize..in_start[c + 1] as usize] {
                     let b = outgoing[e as usize] as usize;
@@ -210,6 +214,9 @@ impl Simulation {
                         let (q, j) = (&load[e as usize], bj[b] as usize - o);
                         f[j] -= q.force_i;
                         t[j] += q.torque_j;
+                        let np = &nonpotential[e as usize];
+                        gf[j] -= np.force_i;
+                        gt[j] += np.torque_j;
                     }
                 }
                 // This chunk's bonds, by blocks of LANES, in the chunk's own
@@ -239,21 +246,25 @@ impl Simulation {
                     for l in 0..m {
                         let (i, j) = (gi[l] as usize - o, gj[l] as usize - o);
                         debug_assert!(i < n);
-                        let q = if j < n {
+                        let (q, np) = if j < n {
                             if !ok[l] {
                                 continue;
                             }
-                            let q = block.load(l);
+                            let (q, np) = (block.load(l), block.nonpotential(l));
                             f[j] -= q.force_i;
                             t[j] += q.torque_j;
-                            q
+                            gf[j] -= np.force_i;
+                            gt[j] += np.torque_j;
+                            (q, np)
                         } else {
                             e += 1;
                             if !ok[l] {
                                 continue;
                             }
-                            load[e - 1]
+                            (load[e - 1], nonpotential[e - 1])
                         };
+                        gf[i] += np.force_i;
+                        gt[i] += np.torque_i;
                         // SAFETY: the chunk's bonds have grain i in the chunk (bonds sorted by i, first_bond).
                         unsafe {
                             *f.get_unchecked_mut(i) += q.force_i;
@@ -265,6 +276,14 @@ impl Simulation {
                 let mut work = [[0.0; 2]; CHUNK];
                 let (now, next) = damp_and_kick(&masses, o, f, t, v, w, alpha, dt, kick, isa, &mut work);
                 (p.c, p.d) = (p.c + now, p.d + next);
+                // The non-potential loads' work over the two half kicks they
+                // enter, dt G·v with v the full-step velocity, their mean (½ of
+                // it before the first step, which has only the one kick).
+                let mut power = 0.0;
+                for l in 0..n {
+                    power += gf[l].dot(v[l]) + gt[l] * w[l];
+                }
+                p.e += if kick { dt } else { 0.5 * dt } * power;
                 // The next step's first half kick and drift, unless a bond of this chunk breaks.
                 if drift_ahead && p.b == 0.0 {
                     p.max = kick_drift_chunk(&masses, o, v, w, x, a, r, f, t, dt, gravity, isa);
@@ -275,6 +294,7 @@ impl Simulation {
         );
         let second = reduce(&self.partial);
         self.ledger.damage += first.a + second.a;
+        self.ledger.bond_work += second.e;
         self.any_fails |= first.b + second.b > 0.0;
         self.ledger.damping += second.c;
         self.pending_damping = second.d;
@@ -300,8 +320,10 @@ impl Simulation {
     /// break, less the contact's, is booked as lost (`rupture`); the step's
     /// second half kick, with the bond intact at its end, is velocity Verlet's.
     /// Runs without rupture do not come here: their bits are unchanged.
-    /// (With local damping the next kick's damping, known since the loads,
-    /// was taken with the bond's load in; its work differs by O(dt²).)
+    /// With local damping, the next kick's damping force was taken with the
+    /// bond's load in, and its work over that kick (`pending_damping`) with
+    /// the kick it would have made: the work is corrected to the kick the
+    /// changed loads make (`damping_work_change`).
     pub(super) fn rupture_pass<B: BondLaw, C: ContactLaw, K: RuptureCriterion>(&mut self, b: &B, c: &C, k: &K) {
         let first = self.events.len();
         for n in 0..self.bonds.len() {
@@ -324,6 +346,11 @@ impl Simulation {
             let energy = b.elastic_energy(&kin, &memory);
             let overlap = g.radius[i] + g.radius[j] - (g.position[j] - g.position[i]).norm();
             self.ledger.rupture += energy - c.elastic_energy(overlap, 0.0);
+            let (dfi, dti, dtj) = (kept.force_i - pl.force_i, kept.torque_i - pl.torque_i, kept.torque_j - pl.torque_j);
+            if self.config.local_damping > 0.0 {
+                let (alpha, dt) = (self.config.local_damping, self.dt);
+                self.pending_damping += damping_work_change(g, i, dfi, dti, alpha, dt) + damping_work_change(g, j, -dfi, dtj, alpha, dt);
+            }
             let g = &mut self.grains;
             g.force[i] += kept.force_i - pl.force_i;
             g.force[j] -= kept.force_i - pl.force_i;
@@ -358,6 +385,22 @@ impl Simulation {
             .map(|b| if self.bonds.intact[b] { law.loads_now(&self.bonds.kinematics_of(b, &self.grains), &self.bonds.memory_of(b), c) } else { BondLoads::default() })
             .collect()
     }
+}
+
+/// The change of the damping's work over the next first half kick of grain
+/// k (J) when its loads, damped already, change by (Δf, Δτ) after the work
+/// was computed: the damping force d is the same, the kick's end velocity
+/// moves by (dt/2) Δf/m, so the work (dt/4) d·(v + v') by (dt²/8) d·Δf/m.
+/// d is recovered from the damped load f = F − α|F| sign(v) (F and f have
+/// the same sign: F = f / (1 − α sign(v) sign(f))).
+fn damping_work_change(g: &Grains, k: usize, df: Vec2, dtorque: f64, alpha: f64, dt: f64) -> f64 {
+    let damping = |f: f64, v: f64| if v == 0.0 || f == 0.0 { 0.0 } else { f / (1.0 - alpha * v.signum() * f.signum()) - f };
+    let m = g.masses();
+    let (im, ii) = (g.inv_mass[k], m.inverse_inertia(k));
+    let (f, v) = (g.force[k], g.velocity[k]);
+    let d = if im > 0.0 { Vec2::new(damping(f.x, v.x), damping(f.y, v.y)) } else { Vec2::ZERO };
+    let dw = if ii > 0.0 { damping(g.torque[k], g.angular_velocity[k]) } else { 0.0 };
+    0.125 * dt * dt * (d.dot(df) * im + dw * dtorque * ii)
 }
 
 /// Sums one pair's loads on its grains.
