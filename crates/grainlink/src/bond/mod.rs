@@ -480,6 +480,34 @@ impl Bonds {
 mod tests {
     use super::*;
 
+    /// `nonpotential_load` is what the loads' power P has beyond −dE/dt:
+    /// G·V = P + dE/dt (dE/dt by central differences along the motion), for
+    /// a compressed, sheared and twisted bond between grains spinning apart.
+    #[test]
+    fn the_nonpotential_load_is_the_power_beyond_the_energy_rate() {
+        let (r, law, criterion) = (0.004, LinearElasticBrittle::default(), crate::rupture::Paraboloid::default());
+        let (vi, wi, vj, wj) = (Vec2::new(0.3, -0.2), 900.0, Vec2::new(-0.1, 0.4), -700.0);
+        let at = |h: f64| {
+            let (ci, thi) = (Vec2::new(0.0, 0.0) + vi * h, 0.02 + wi * h);
+            let (cj, thj) = (Vec2::new(2.0 * r - 2e-5, 1e-5) + vj * h, -0.015 + wj * h);
+            let a = BondEnd { centre: ci, radius: r, angle: thi, rotation: Rotation::from_angle(thi), axis: Vec2::new(1.0, 0.0) };
+            let b = BondEnd { centre: cj, radius: r, angle: thj, rotation: Rotation::from_angle(thj), axis: Vec2::new(-1.0, 0.0) };
+            let k = bond_kinematics(&a, &b, 2.0 * r);
+            let (loads, _) = law.loads(&k, &mut BondMemory::default(), &criterion);
+            (k, loads, ci, cj, law.elastic_energy(&k, &BondMemory::default()))
+        };
+        let (k, loads, ci, cj, _) = at(0.0);
+        assert!(loads.normal_force < -1e3 && loads.tangential_force.abs() > 1.0, "{loads:?}");
+        let q = bond_pair_load(&k, &loads, ci, cj);
+        let power = q.force_i.dot(vi - vj) + q.torque_i * wi + q.torque_j * wj;
+        let h = 1e-9;
+        let rate = (at(h).4 - at(-h).4) / (2.0 * h);
+        let g = nonpotential_load(&k, &loads, ci);
+        let nc = g.force_i.dot(vi - vj) + g.torque_i * wi + g.torque_j * wj;
+        assert!(nc.abs() > 1e-3 * power.abs(), "not negligible here: {nc} of {power} W");
+        assert!((nc - (power + rate)).abs() < 1e-4 * power.abs(), "G·V {nc} W, P + dE/dt {} W", power + rate);
+    }
+
     #[test]
     fn sorted_pairs_make_the_same_bonds_as_specs_and_bad_pairs_are_refused() {
         let (specs, bond_specs) = crate::generate::hexagonal_lattice(4, 5, 0.004);
