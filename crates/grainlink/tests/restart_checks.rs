@@ -60,7 +60,7 @@ fn a_grain_deleted_from_every_array_is_refused_by_the_bonds_naming_it() {
     assert!(expected.contains("below") && expected.contains("19"), "{expected}");
 }
 
-/// dt = 1 s (the stability limit here is ~3e-6 s): refused even though the
+/// dt = 1 s (the accepted limit here is ~1.5e-6 s): refused even though the
 /// file's own critical_dt is edited to agree; the limit is recomputed.
 #[test]
 fn an_edited_time_step_is_refused_against_the_recomputed_limit() {
@@ -69,8 +69,12 @@ fn an_edited_time_step_is_refused_against_the_recomputed_limit() {
     s["critical_dt"] = json!(100.0);
     let (key, expected) = refusal(&s);
     assert_eq!(key, "state.dt");
-    let critical = 2.0 * (paper_mass() / 200e6).sqrt(); // MODEL.md §6, k_max = 200e6 N/m
-    assert!(expected.contains("stability limit") && expected.contains(&format!("{:.3e}", 0.25 * critical)[..4]), "{expected}");
+    // The stable step of the paper's grains (docs/theory.md, time step: the
+    // six-neighbour floor), 2/sqrt(6 (2 k + 2√2 k_t)/m), k = 200e6 N/m in
+    // compression, k_t = 4.2e6 N/m; accepted up to 0.4 × it.
+    let lambda = 6.0 * (2.0 * 200e6 + 2.0 * 2f64.sqrt() * 4.2e6) / paper_mass();
+    let stable = 2.0 / lambda.sqrt();
+    assert!(expected.contains("accepted limit") && expected.contains(&format!("{:e}", 0.4 * stable)[..5]), "{expected}");
 }
 
 #[test]
