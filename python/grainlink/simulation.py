@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, fields
 from typing import Callable, Sequence
 
@@ -56,6 +57,27 @@ class Energy:
     #: at the contact point, off the line of centres); an input like external_work.
     bond_work: float
     balance_error: float
+
+
+def _non_finite(x, key: str = "") -> tuple[str, float] | None:
+    """The dotted key and value of the first NaN or infinity in ``x``."""
+    if isinstance(x, float) and not math.isfinite(x):
+        return key, x
+    items = x.items() if isinstance(x, dict) else enumerate(x) if isinstance(x, (list, tuple)) else ()
+    for k, v in items:
+        found = _non_finite(v, f"{key}.{k}" if key else str(k))
+        if found:
+            return found
+    return None
+
+
+def _config_json(config: dict) -> str:
+    """The engine's config as JSON, which has no NaN or infinity: one is
+    refused here, naming its key (``local_damping``, ``gravity.1``)."""
+    found = _non_finite(config)
+    if found:
+        raise InputError(f"invalid {found[0]}: got {found[1]}, expected a finite number")
+    return json.dumps(config, allow_nan=False)
 
 
 class Simulation:
@@ -121,7 +143,7 @@ class Simulation:
             config["friction"] = {"default": float(friction), "pairs": []}
         p = self.platens
         self._engine = _core.Engine(
-            json.dumps(config),
+            _config_json(config),
             sample.ids,
             sample.positions,
             sample.radii,

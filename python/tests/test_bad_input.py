@@ -221,3 +221,18 @@ def test_check_into_a_closed_pipe_exits_0(tmp_path):
     rc = subprocess.run(f"set -o pipefail; {sys.executable} -m grainlink.cli check {p} | head -c 1 >/dev/null", shell=True,
                         executable="/bin/bash").returncode
     assert rc == 0
+
+
+@pytest.mark.parametrize("args, key", [(["--damping", "nan"], "local_damping"), (["--grain-friction", "inf"], "grain_friction")])
+def test_compress_options_that_are_not_finite_name_their_key(args, key, tmp_path):
+    """--damping nan reached the engine as JSON and was refused as 'got expected value at line 1 column 68'."""
+    r = invoke("compress", *args, "--out", tmp_path / "out", "--quiet")
+    assert r.exit_code == 2 and f"invalid {key}: got" in r.output and "line 1 column" not in r.output, r.output
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_simulation_given_a_non_finite_parameter_names_it():
+    import grainlink as gl
+
+    with pytest.raises(gl.InputError, match=r"invalid gravity\.1: got inf, expected a finite number"):
+        gl.Simulation(gl.samples.delenne2002(), gravity=(0.0, float("inf")))
