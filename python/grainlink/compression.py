@@ -40,7 +40,7 @@ class CompressionSettings:
     grain_friction: float = 0.3
     contact_law: laws.Law | None = None
     local_damping: float = 0.7
-    dt_fraction: float = 0.35
+    dt_fraction: float = laws.engine_default("dt_fraction")
     ruin_fraction: float = 0.2
     max_displacement: float = 2e-3
     record_travel: float = 2e-7

@@ -16,7 +16,10 @@ def read_text(path: Path, what: str) -> str:
         raise InputError(f"invalid {what}: {path} is a folder, expected a file")
     if not path.is_file():
         raise InputError(f"invalid {what}: file {path} does not exist")
-    data = path.read_bytes()
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise InputError(f"invalid {what}: {path} cannot be read ({e.strerror})") from None
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as e:

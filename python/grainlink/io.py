@@ -95,10 +95,8 @@ def finite_json(obj: Any) -> Any:
     return obj
 
 
-def json_text(obj: Any, indent: int | None = 2) -> str:
+def json_text(obj: Any, indent: int = 2) -> str:
     """Strict JSON (no NaN or Infinity: they become null, see finite_json)."""
-    if indent is None:
-        return json.dumps(finite_json(obj), sort_keys=True, separators=(",", ":"), allow_nan=False)
     return json.dumps(finite_json(obj), indent=indent, sort_keys=False, allow_nan=False)
 
 

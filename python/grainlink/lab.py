@@ -114,7 +114,7 @@ def doublet(mode: str, material: BondMaterial | None = None, max_displacement: f
         raise InputError(f"invalid mode: got {mode!r}, expected one of {', '.join(MODES)}")
     if max_displacement is not None and not (isinstance(max_displacement, (int, float)) and 0 < max_displacement < float("inf")):
         unit = "rad" if mode == "torque" else "m"
-        raise InputError(f"invalid --max-displacement: got {max_displacement!r}, expected a finite displacement > 0 ({unit})")
+        raise InputError(f"invalid max_displacement (--max-displacement): got {max_displacement!r}, expected a finite displacement > 0 ({unit})")
     material = material or BondMaterial()
     sim = doublet_simulation(material)
     scale = _scales(material)[mode]

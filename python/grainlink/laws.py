@@ -105,6 +105,12 @@ if __doc__ is not None:  # None under python -OO
 __all__ = ["Law", "from_dict", *_CLASSES]
 
 
+def engine_default(key: str) -> Any:
+    """The engine's default of a top-level config key (its schema is the one
+    declaration): ``engine_default("dt_fraction")``."""
+    return _SCHEMA["properties"][key]["default"]
+
+
 def by_family(family: str) -> list[type[Law]]:
     """The law classes of one family (``bond_law``, ``criterion``, ``contact_law``)."""
     return [c for c in _CLASSES.values() if c.family == family]

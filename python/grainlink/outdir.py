@@ -74,19 +74,17 @@ class OutputFolder:
     """``--out`` of a command; see the module's docstring."""
 
     def __init__(self, path: str | os.PathLike, overwrite: bool = False, own: bool = False,
-                 inputs: Iterable[str | os.PathLike | None] = (), option: str = "--out") -> None:
+                 inputs: Iterable[str | os.PathLike | None] = ()) -> None:
         self.path = Path(os.path.abspath(path))
         self.shown = Path(path)
         self.overwrite = overwrite
         self.own = own
         self.inputs = [Path(p) for p in inputs if p]
-        self.option = option
         self.sibling: Path | None = None
-        self.work: Path | None = None
         self._replace = False
 
     def _refuse(self, why: str) -> None:
-        raise InputError(f"invalid {self.option}: {why}")
+        raise InputError(f"invalid --out: {why}")
 
     def _entries(self) -> list[str]:
         return sorted(e for e in os.listdir(self.path) if not TEMPORARY.match(e))
@@ -139,12 +137,10 @@ class OutputFolder:
             if self.sibling.exists():
                 shutil.rmtree(self.sibling)
             self.sibling.mkdir()
-            self.work = self.sibling
-        else:
-            self.path.mkdir(parents=True, exist_ok=True)
-            remove_stale_temporaries(self.path)
-            self.work = self.path
-        return self.work
+            return self.sibling
+        self.path.mkdir(parents=True, exist_ok=True)
+        remove_stale_temporaries(self.path)
+        return self.path
 
     def commit(self) -> Path:
         """Swaps the sibling in (the old folder removed after); nothing to do
@@ -161,7 +157,6 @@ class OutputFolder:
                 os.rename(self.sibling, self.path)
                 shutil.rmtree(old, ignore_errors=True)
         self.sibling = None
-        self.work = self.path
         return self.path
 
     def discard(self) -> None:

@@ -28,6 +28,7 @@ import numpy as np
 import grainlink
 from grainlink._core import InputError
 from grainlink.analysis import fragments
+from grainlink.inputs import read_text
 from grainlink.io import _interrupts_deferred, atomic_write_text, finite_json, write_csv, write_json
 from grainlink.outdir import OutputFolder
 from grainlink.simulation import Simulation
@@ -106,14 +107,7 @@ def read_state(path: Path, scenario) -> dict:
     def refuse(why):
         raise InputError(f"invalid --restart: {path} {why}")
 
-    if not path.is_file():
-        raise InputError(f"invalid --restart: file {path} does not exist")
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as e:
-        refuse(f"is not UTF-8 text (byte {e.start}), expected a grainlink run state")
-    except OSError as e:
-        refuse(f"cannot be read ({e.strerror})")
+    text = read_text(path, "--restart")
     try:
         state = json.loads(text, parse_constant=_no_constant)
     except ValueError as e:
@@ -238,7 +232,9 @@ class Run:
         self.sim = sim
         self.threads = threads
         self.restart = restart
-        self.digest = scenario_digest(scenario)
+        # What the state carries of the scenario, and its digest: computed once.
+        self.physical = finite_json(physical_scenario(scenario))
+        self.digest = _sha256(self.physical)
         r = runner_state or {}
         self.peak_force = r.get("peak_force", 0.0)
         # Checked by the scenario: a platen index in range, or no platen and no stop condition that needs one.
@@ -323,7 +319,7 @@ class Run:
         vtk.write_collection(self.out / "grains.pvd", [(t, f) for t, f, _ in self.snapshots])
         vtk.write_collection(self.out / "bonds.pvd", [(t, f) for t, _, f in self.snapshots])
 
-    def flush(self, final: bool = False, state: bool | None = None) -> None:
+    def flush(self, state: bool | None = None) -> None:
         """series.csv and events.csv, then (periodically, or when ``state``)
         state.json, then the manifest: a state is never ahead of the series."""
         write_csv(self.out / "series.csv", self.header, self.rows, prefix=self.prefix)
@@ -347,7 +343,7 @@ class Run:
         canonical JSON of every other key (the engine's part is parsed once:
         the engine writes non-finite floats as null)."""
         body = finite_json({"format": STATE_FORMAT, "grainlink_version": grainlink.__version__,
-                            "scenario_digest": self.digest, "scenario": physical_scenario(self.scenario),
+                            "scenario_digest": self.digest, "scenario": self.physical,
                             "runner": {"peak_force": self.peak_force}})
         body["engine"] = json.loads(self.sim.save_state())
         text = _canonical(body)
@@ -483,11 +479,7 @@ def _loop(run: Run, folder: OutputFolder, restart: Path | None, progress: bool, 
                 if time.perf_counter() - run.last_flush > run.model.output.flush_seconds:
                     run.flush()
                 reason = run.should_stop()
-        if reason:
-            run.stopped_by = reason
-            run.status = "finished"
-        else:
-            raise KeyboardInterrupt
+        run.status, run.stopped_by = ("finished", reason) if reason else ("interrupted", "interrupt")
     except KeyboardInterrupt:
         run.status = "interrupted"
         run.stopped_by = "interrupt"
@@ -505,7 +497,7 @@ def _loop(run: Run, folder: OutputFolder, restart: Path | None, progress: bool, 
     with _interrupts_deferred():  # a Ctrl-C now waits for the record to be whole and swapped in
         if not run.snapshots or run.snapshots[-1][0] != sim.time:
             run.snapshot()
-        run.flush(final=True, state=True)
+        run.flush(state=True)
         folder.commit()
     if run.status == "interrupted":
         raise KeyboardInterrupt

@@ -70,6 +70,8 @@ def delenne2002(
         if not (isinstance(d, (int, np.integer)) and 1 <= d <= n):
             raise InputError(f"invalid defect: got {d!r}, expected a disc number from 1 to {n}")
     keep = ~np.isin(numbers, np.array(removed, dtype=np.uint64))
+    if not keep.any():
+        raise InputError(f"invalid defect: got {defect!r}, which removes all {n} discs; expected at least one disc left")
     return Sample.from_arrays(centres[keep], np.full(int(keep.sum()), radius), ids=numbers[keep], bonds="contacts", gap_tolerance=gap_tolerance)
 
 

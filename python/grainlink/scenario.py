@@ -141,7 +141,7 @@ class LoadingSection(Strict):
 
 class TimeSection(Strict):
     dt: Union[float, Literal["auto"]] = Field("auto", description="Time step (s), or 'auto' (dt_fraction × the stable step).")
-    dt_fraction: float = Field(0.35, gt=0, le=0.4, description="Fraction of the stable step 2/sqrt(λ_bound) when dt is 'auto' (docs/theory.md, time step).")
+    dt_fraction: float = Field(laws.engine_default("dt_fraction"), gt=0, le=0.4, description="Fraction of the stable step 2/sqrt(λ_bound) when dt is 'auto' (docs/theory.md, time step).")
     threads: int = Field(1, ge=0, le=1024, description="Threads; 0: one per core (results are bitwise the same for any number).")
 
 
@@ -158,7 +158,7 @@ class StopSection(Strict):
     force_drop: Optional[float] = Field(None, gt=0, lt=1, description="Stop when, after a rupture, the watched platen's "
                                                                       "force falls below this fraction of its peak; needs a platen.")
     broken_bonds: Optional[int] = Field(None, ge=1, le=2**63 - 1, description="Stop once this many bonds have broken.")
-    max_energy_error: float = Field(0.5, ge=0, lt=1, description="Stop as diverged (exit 3) when the energy balance error "
+    max_energy_error: float = Field(laws.engine_default("max_energy_error"), ge=0, lt=1, description="Stop as diverged (exit 3) when the energy balance error "
                                     "exceeds this fraction of the energy in play (docs/guide.md, divergence checks); 0 is off.")
 
 
@@ -394,11 +394,6 @@ class Scenario:
         s = self.model.sample
         if s.generator == "delenne2002":
             kw = {"rows": s.rows} if s.rows else {}
-            removed = set([s.defect] if isinstance(s.defect, int) else (s.defect or []))
-            n_discs = sum(s.rows or samples.DELENNE2002_ROWS)
-            if len(removed) >= n_discs and all(isinstance(d, int) and 1 <= d <= n_discs for d in removed):
-                raise InputError(f"invalid scenario key sample.defect: got {s.defect}, which removes all {n_discs} discs; "
-                                 "expected at least one disc left")
             try:
                 sample = samples.delenne2002(s.defect, radius=s.radius, gap_tolerance=s.gap_tolerance, **kw)
             except InputError as e:

@@ -89,7 +89,7 @@ class Simulation:
     kg/m³ (default one aluminium, 2700); ``friction``: μ for every pair of materials (default 0.3) or a dict
     ``{(a, b): μ}`` over a default of 0.3; ``platens``: list of
     :class:`Platen`; ``length``: out-of-plane length L of the cylinders (m);
-    ``dt`` (s) or ``dt_fraction`` (at most 0.4) of the stable step; ``local_damping`` α
+    ``dt`` (s) or ``dt_fraction`` (at most 0.4; default the engine's, 0.35) of the stable step; ``local_damping`` α
     in [0, 1); ``gravity`` (m/s²); ``max_energy_error``: the run stops (SimulationError) when the energy balance error exceeds this fraction of the energy in play (default the engine's, 0.5; 0 is off); ``threads`` (0: one per core; the same bits for any number).
     """
 
@@ -105,7 +105,7 @@ class Simulation:
         platens: Sequence[Platen] = (),
         length: float = 0.06,
         dt: float | None = None,
-        dt_fraction: float = 0.35,
+        dt_fraction: float | None = None,
         local_damping: float = 0.0,
         gravity: tuple[float, float] = (0.0, 0.0),
         max_energy_error: float | None = None,
@@ -123,12 +123,13 @@ class Simulation:
         config: dict = {
             "length": length,
             "dt": dt,
-            "dt_fraction": dt_fraction,
             "local_damping": local_damping,
             "gravity": list(gravity),
         }
-        if max_energy_error is not None:
-            config["max_energy_error"] = max_energy_error
+        # Unset: the engine's default (its schema is the one declaration).
+        for key, value in (("dt_fraction", dt_fraction), ("max_energy_error", max_energy_error)):
+            if value is not None:
+                config[key] = value
         if materials is not None:
             config["materials"] = [m.to_dict() if isinstance(m, Material) else dict(m) for m in materials]
         for family, law in (("bond_law", bond_law), ("criterion", criterion), ("contact_law", contact_law)):

@@ -169,7 +169,7 @@ def test_a_material_file_that_is_a_folder_is_refused(tmp_path):
 def test_a_doublet_displacement_that_is_not_positive_is_refused(value, tmp_path):
     """It used to write `slope nan`."""
     r = invoke("doublet", "traction", "--max-displacement", value, "--out", tmp_path / "out")
-    assert r.exit_code == 2 and f"invalid --max-displacement: got {float(value)}" in r.output, r.output
+    assert r.exit_code == 2 and f"invalid max_displacement (--max-displacement): got {float(value)}" in r.output, r.output
     assert not (tmp_path / "out").exists()
 
 
