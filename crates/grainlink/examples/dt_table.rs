@@ -16,26 +16,10 @@
 //! random draws ("unstable": it grew past 1e3, or a bond broke). Prints a
 //! markdown table. An argument gives other fractions: `-- 0.3,0.4`.
 
-use grainlink::{BondSpec, Config, Error, GrainSpec, LinearElasticBrittle, Simulation, Vec2};
+use grainlink::{Config, Error, LinearElasticBrittle, Simulation, Vec2};
 use grainlink::bond::BondLawKind;
 
 const R: f64 = 0.004;
-
-/// Tangent discs of radius R in rows of the given counts, bottom up, rows
-/// √3 R apart, a row of one disc fewer than the row below shifted by R;
-/// every tangent pair bonded.
-fn rows_of_discs(counts: &[usize]) -> (Vec<GrainSpec>, Vec<BondSpec>) {
-    let mut g = Vec::new();
-    for (r, &n) in counts.iter().enumerate() {
-        let shift = if r % 2 == 1 { R } else { 0.0 };
-        for c in 0..n {
-            let p = Vec2::new(R + shift + 2.0 * R * c as f64, R + 3f64.sqrt() * R * r as f64);
-            g.push(GrainSpec::new(g.len() as u64 + 1, p, R));
-        }
-    }
-    let b = grainlink::generate::bonds_at_contacts(&g, 1e-9);
-    (g, b)
-}
 
 fn next_uniform(seed: &mut u64) -> f64 {
     *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -45,7 +29,7 @@ fn next_uniform(seed: &mut u64) -> f64 {
 /// The largest relative energy error over `duration` (s) at dt = `fraction`
 /// × the stable step; also the stable step (s).
 fn energy_error(counts: &[usize], law: LinearElasticBrittle, fraction: f64, seed: u64, duration: f64) -> (f64, f64) {
-    let (mut g, b) = rows_of_discs(counts);
+    let (mut g, b) = grainlink::generate::triangular_rows(counts, R);
     let mut s = seed;
     for x in g.iter_mut() {
         x.velocity = Vec2::new(0.1 * next_uniform(&mut s), 0.1 * next_uniform(&mut s));

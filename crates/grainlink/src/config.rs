@@ -97,7 +97,8 @@ pub struct Config {
     /// with an error when |balance error| exceeds this fraction of the energy
     /// in play, the largest so far at these checks of the sum of kinetic,
     /// elastic, |gravity potential|, dissipated (friction, damping, damage,
-    /// rupture), |external work| and |initial energy|. The fraction is at
+    /// rupture), |external work|, |bonds' non-potential work| and |initial
+    /// energy|, and never less than `sim::energy_noise_floor`. The fraction is at
     /// most 1 by construction; 0.5 (the default) means energy from nowhere
     /// as large as all the rest: the engine's tests stay below 0.017 and the
     /// paper's compression below 0.0011, an unstable run tends to 1. 0

@@ -19,8 +19,9 @@ pub struct Ledger {
     /// Work of the bonds' loads beyond their elastic energy: the paper's
     /// loads act at the contact point, off the line of centres, and are not
     /// the gradient of ½Ψ_n d_n² + ½Ψ_t d_t² + ½Ψ_γ γ²
-    /// (`bond::nonpotential_load`); an input like the external work. 0 in
-    /// restart files written before it.
+    /// (`bond::nonpotential_load`); an input like the external work. (The
+    /// serde default only lets a state of an older engine, which lacks it, be
+    /// read far enough to be refused by its engine version.)
     #[serde(default)]
     pub bond_work: f64,
 }

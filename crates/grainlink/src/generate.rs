@@ -91,3 +91,20 @@ pub fn bonds_at_contacts(grains: &[GrainSpec], gap_tolerance: f64) -> Vec<BondSp
         .map(|(k, (i, j))| BondSpec { id: k as u64 + 1, grain_i: grains[i as usize].id, grain_j: grains[j as usize].id })
         .collect()
 }
+
+/// Rows of tangent discs of radius `r` (m), bottom up, `counts[k]` discs in
+/// row k, rows √3 r apart and odd rows shifted by r (the paper's sample is
+/// rows 6, 5, 6, 5, 6, 5, MODEL.md §7); the lowest disc touches y = 0 and
+/// the leftmost x = 0; ids from 1 row by row; every tangent pair bonded.
+pub fn triangular_rows(counts: &[usize], r: f64) -> (Vec<GrainSpec>, Vec<BondSpec>) {
+    let mut g = Vec::new();
+    for (row, &n) in counts.iter().enumerate() {
+        let shift = if row % 2 == 1 { r } else { 0.0 };
+        for c in 0..n {
+            let p = Vec2::new(r + shift + 2.0 * r * c as f64, r + 3f64.sqrt() * r * row as f64);
+            g.push(GrainSpec::new(g.len() as u64 + 1, p, r));
+        }
+    }
+    let b = bonds_at_contacts(&g, 1e-9);
+    (g, b)
+}

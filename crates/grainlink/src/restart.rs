@@ -33,7 +33,8 @@ struct SavedState {
     critical_dt: f64,
     ledger: Ledger,
     initial_energy: f64,
-    /// The largest energy in play at the energy checks so far (J).
+    /// The largest energy in play at the energy checks so far (J). (The serde
+    /// default: an older state is read far enough to be refused by its version.)
     #[serde(default)]
     energy_scale: f64,
     loads_ready: bool,

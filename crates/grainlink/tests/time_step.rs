@@ -14,21 +14,7 @@ use grainlink::config::MAX_DT_FRACTION;
 /// delenne2002): rows 6, 5, 6, 5, 6, 5 of tangent discs of radius 4 mm,
 /// the rows of 5 shifted by R; every tangent pair bonded (77 bonds).
 fn paper_sample() -> (Vec<GrainSpec>, Vec<BondSpec>) {
-    let mut g = Vec::new();
-    for (r, &n) in [6usize, 5, 6, 5, 6, 5].iter().enumerate() {
-        let shift = if n == 5 { R } else { 0.0 };
-        for c in 0..n {
-            g.push(GrainSpec::new(g.len() as u64 + 1, Vec2::new(R + shift + 2.0 * R * c as f64, R + 3f64.sqrt() * R * r as f64), R));
-        }
-    }
-    let mut b = Vec::new();
-    for i in 0..g.len() {
-        for j in i + 1..g.len() {
-            if ((g[j].position - g[i].position).norm() - 2.0 * R).abs() < 1e-9 {
-                b.push(BondSpec { id: b.len() as u64 + 1, grain_i: g[i].id, grain_j: g[j].id });
-            }
-        }
-    }
+    let (g, b) = grainlink::generate::triangular_rows(&[6, 5, 6, 5, 6, 5], R);
     assert_eq!((g.len(), b.len()), (33, 77));
     (g, b)
 }

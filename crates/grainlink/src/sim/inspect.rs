@@ -101,7 +101,8 @@ impl Simulation {
     /// The energy balance (Config::max_energy_error): |balance error| at
     /// most that fraction of the energy in play, the largest so far at these
     /// checks of kinetic + elastic + |gravity potential| + dissipated +
-    /// |external work| + |initial energy| (J), and never less than the
+    /// |external work| + |bonds' non-potential work| + |initial energy| (J),
+    /// and never less than the
     /// `energy_noise_floor` (a sample at rest holds ~1e-28 J of round-off,
     /// which is no energy in play). O(N + M), every FINITE_CHECK_EVERY
     /// steps; 0 switches it off.
@@ -122,7 +123,7 @@ impl Simulation {
             + e.external_work.abs()
             + e.bond_work.abs()
             + self.initial_energy.abs();
-        let r_min = self.grains.radius.iter().fold(f64::INFINITY, |a, &r| a.min(r));
+        let r_min = self.step_limit2.sqrt(); // the smallest radius, kept for the step check
         let floor = energy_noise_floor(self.grains.len(), self.config.contact_law.as_dyn().normal_stiffness(), r_min);
         self.energy_scale = self.energy_scale.max(in_play).max(floor);
         let err = e.balance_error;

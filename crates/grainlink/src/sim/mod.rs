@@ -47,9 +47,8 @@ pub struct Simulation {
     pub time: f64,
     pub step: u64,
     pub dt: f64,
-    /// The stable step 2/sqrt(λ_bound) and the viscous limit, whichever is
-    /// smaller (s; `critical_time_step`), at the start (and where a run
-    /// stopped because contacts lowered it).
+    /// The stable step 2/sqrt(λ_bound) (s; `critical_time_step`), at the
+    /// start (and where a run stopped because contacts lowered it).
     pub critical_dt: f64,
     /// Gershgorin rows of each grain's intact bonds (1/s²), and scratch for its contacts'.
     stability_rows: Vec<[f64; 2]>,

@@ -15,7 +15,7 @@ use crate::integrate::{damp_and_kick, kick_drift, kick_drift_chunk};
 use crate::math::{Rotation, Vec2};
 use crate::par::{reduce, Partial, CHUNK};
 use crate::rupture::RuptureCriterion;
-use crate::state::{Grains, Masses};
+use crate::state::{inverse_inertia, Grains, Masses};
 
 impl Simulation {
     /// The first half kick and the drift (MODEL.md §6); the loads are reset to
@@ -119,7 +119,7 @@ impl Simulation {
             let (w, k) = (pc.pairs[c].0 as usize, pc.pairs[c].1 as usize);
             let p = &mut self.platens[w];
             let mut kin = platen_contact_kinematics(p, g.position[k], g.radius[k], g.velocity[k], g.angular_velocity[k]);
-            kin.tangential_mobility = tangential_mobility(0.0, 0.0, 0.0, g.inv_mass[k], g.masses().inverse_inertia(k), g.radius[k]);
+            kin.tangential_mobility = tangential_mobility(0.0, 0.0, 0.0, g.inv_mass[k], inverse_inertia(g.rotates[k], g.mass(k), g.radius[k]), g.radius[k]);
             let mu = fr[p.material as usize * nm + g.material[k] as usize];
             let loads = law.loads(&kin, mu, &mut pc.memory[c], dt);
             let pl = platen_grain_load(&kin, &loads, g.position[k]);
@@ -344,18 +344,14 @@ impl Simulation {
             let repulsion = ContactLoads { normal_force: penalty_normal_force(c.normal_stiffness(), ck.overlap), ..Default::default() };
             let kept = contact_pair_load(&ck, &repulsion, g.position[i], g.position[j]);
             let energy = b.elastic_energy(&kin, &memory);
-            let overlap = g.radius[i] + g.radius[j] - (g.position[j] - g.position[i]).norm();
-            self.ledger.rupture += energy - c.elastic_energy(overlap, 0.0);
+            self.ledger.rupture += energy - c.elastic_energy(ck.overlap, 0.0);
             let (dfi, dti, dtj) = (kept.force_i - pl.force_i, kept.torque_i - pl.torque_i, kept.torque_j - pl.torque_j);
             if self.config.local_damping > 0.0 {
                 let (alpha, dt) = (self.config.local_damping, self.dt);
                 self.pending_damping += damping_work_change(g, i, dfi, dti, alpha, dt) + damping_work_change(g, j, -dfi, dtj, alpha, dt);
             }
             let g = &mut self.grains;
-            g.force[i] += kept.force_i - pl.force_i;
-            g.force[j] -= kept.force_i - pl.force_i;
-            g.torque[i] += kept.torque_i - pl.torque_i;
-            g.torque[j] += kept.torque_j - pl.torque_j;
+            scatter(g, i, j, &PairLoad { force_i: dfi, torque_i: dti, torque_j: dtj });
             self.bonds.intact[n] = false;
             self.neighbours.valid = false; // the pair may now touch as a contact
             self.events.push(BondBroken {

@@ -146,9 +146,6 @@ impl Grains {
             if !seen.insert(s.id) {
                 return Err(Error::invalid("grain id", s.id, "ids unique among grains"));
             }
-            if !(s.radius > 0.0 && s.radius.is_finite()) {
-                return Err(Error::invalid(format!("radius of {}", who()), s.radius, "a finite radius > 0 (m)"));
-            }
             if !within(s.radius, bounds::LENGTH) {
                 let (r0, r1) = bounds::LENGTH;
                 return Err(Error::invalid(format!("radius of {}", who()), shown(s.radius), format!("a finite radius > 0 (m), from {r0:e} to {r1:e}")));
