@@ -48,11 +48,16 @@ impl Simulation {
     /// `step2`: the largest squared step of a grain since the last call (m²).
     pub(super) fn detect_contacts<C: ContactLaw>(&mut self, law: &C, step2: f64) {
         self.neighbours.advance(step2);
+        // A rupture, a spatial sort or a new engine (a restart) invalidates
+        // the lists; grains that moved only make them stale.
+        let invalid = !self.neighbours.valid;
         if self.neighbours.stale(&self.grains.position, &self.platens) {
             self.neighbours.rebuild(&self.grains, &self.bonds, &self.first_bond, &self.platens, self.config.skin_fraction);
-            // The bonds' rows of the stable step, in the grains' slots: after a
-            // rupture, a spatial sort or a restart (each makes the lists stale).
-            self.bond_rows_of_intact_bonds();
+            if invalid {
+                // The bonds' rows of the stable step, in the grains' slots:
+                // they change only when bonds or slots do.
+                self.bond_rows_of_intact_bonds();
+            }
         }
         let g = &self.grains;
         self.found.clear();
