@@ -15,7 +15,13 @@ fn kernels(c: &mut Criterion) {
     let law = LinearElasticBrittle::default();
     let criterion = Paraboloid::default();
     let r = 0.004;
-    let end = |x: f64, th: f64, a: f64| BondEnd { centre: Vec2::new(x, 0.0), radius: r, angle: th, rotation: Rotation::from_angle(th), axis: Vec2::from_angle(a) };
+    let end = |x: f64, th: f64, a: f64| BondEnd {
+        centre: Vec2::new(x, 0.0),
+        radius: r,
+        angle: th,
+        rotation: Rotation::from_angle(th),
+        axis: Vec2::from_angle(a),
+    };
     let (i, j) = (end(0.0, 1e-4, 0.0), end(2.0 * r + 1e-6, -2e-4, std::f64::consts::PI));
     c.bench_function("bond: kinematics + linear law + pair load", |b| {
         b.iter(|| {
@@ -28,7 +34,16 @@ fn kernels(c: &mut Criterion) {
     c.bench_function("contact: kinematics + Cundall-Strack", |b| {
         let mut memory = grainlink::ContactMemory::default();
         b.iter(|| {
-            let k = grain_contact_kinematics(Vec2::ZERO, r, Vec2::new(0.01, 0.0), 1.0, black_box(Vec2::new(2.0 * r - 1e-6, 1e-4)), r, Vec2::ZERO, -1.0);
+            let k = grain_contact_kinematics(
+                Vec2::ZERO,
+                r,
+                Vec2::new(0.01, 0.0),
+                1.0,
+                black_box(Vec2::new(2.0 * r - 1e-6, 1e-4)),
+                r,
+                Vec2::ZERO,
+                -1.0,
+            );
             black_box(contact.loads(&k, 0.3, &mut memory, 1e-6))
         })
     });
@@ -46,7 +61,17 @@ fn kernels(c: &mut Criterion) {
     let mut state = grainlink::state::Grains::from_specs(&grains, &[2700.0], 0.06).unwrap();
     c.bench_function("integrate: kick + drift + rotation cache, 10 000 discs", |b| {
         let mut partial = Vec::new();
-        b.iter(|| black_box(grainlink::integrate::kick_drift(&mut state, 1e-7, Vec2::ZERO, &[], &mut partial, false, grainlink::simd::InstructionSet::detect())))
+        b.iter(|| {
+            black_box(grainlink::integrate::kick_drift(
+                &mut state,
+                1e-7,
+                Vec2::ZERO,
+                &[],
+                &mut partial,
+                false,
+                grainlink::simd::InstructionSet::detect(),
+            ))
+        })
     });
     let config = grainlink::Config::default();
     let (g, bonds) = grainlink::generate::hexagonal_lattice(100, 100, r);

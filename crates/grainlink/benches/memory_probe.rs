@@ -38,7 +38,10 @@ struct Arrays {
 
 impl Arrays {
     fn new(n: usize) -> Self {
-        Arrays { read: (0..READ).map(|r| vec![1.0 + r as f64 * 1e-3; n]).collect(), written: (0..WRITTEN).map(|_| vec![0.5; n]).collect() }
+        Arrays {
+            read: (0..READ).map(|r| vec![1.0 + r as f64 * 1e-3; n]).collect(),
+            written: (0..WRITTEN).map(|_| vec![0.5; n]).collect(),
+        }
     }
 
     /// One sweep over every item (`ahead`: blocks ahead to prefetch, 0 none);
@@ -141,22 +144,45 @@ fn ns_per_item(n: usize, work: usize, ahead: usize, lag: Option<usize>, items: u
 fn main() {
     let benching = std::env::args().any(|a| a == "--bench");
     let mut works: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
-    let word = |prefix: &str| std::env::args().filter_map(|a| a.strip_prefix(prefix).map(|k| k.parse::<usize>().unwrap_or_else(|_| panic!("{prefix}K: K a whole number, got {a}")))).next();
+    let word = |prefix: &str| {
+        std::env::args()
+            .filter_map(|a| {
+                a.strip_prefix(prefix)
+                    .map(|k| k.parse::<usize>().unwrap_or_else(|_| panic!("{prefix}K: K a whole number, got {a}")))
+            })
+            .next()
+    };
     let ahead = word("ahead=").unwrap_or(0);
     let lag = word("two=");
     if works.is_empty() {
         works = if benching { vec![0, 8, 24] } else { vec![8] };
     }
-    let (sizes, items, repeat): (&[usize], usize, usize) = if benching { (&[1_000, 10_000, 100_000, 250_000, 1_000_000], 40_000_000, 3) } else { (&[1_000, 10_000], 200_000, 1) };
+    let (sizes, items, repeat): (&[usize], usize, usize) = if benching {
+        (&[1_000, 10_000, 100_000, 250_000, 1_000_000], 40_000_000, 3)
+    } else {
+        (&[1_000, 10_000], 200_000, 1)
+    };
     let steps = match lag {
         None => "one step a sweep".to_string(),
         Some(l) => format!("two steps a sweep, the second {l} items behind"),
     };
-    println!("{} bytes an item ({} arrays read, {} read and written), blocks of {}, software prefetch {} blocks ahead, {}", 8 * (READ + 2 * WRITTEN), READ, WRITTEN, BLOCK, ahead, steps);
+    println!(
+        "{} bytes an item ({} arrays read, {} read and written), blocks of {}, software prefetch {} blocks ahead, {}",
+        8 * (READ + 2 * WRITTEN),
+        READ,
+        WRITTEN,
+        BLOCK,
+        ahead,
+        steps
+    );
     for &work in &works {
         let ns: Vec<f64> = sizes.iter().map(|&n| ns_per_item(n, work, ahead, lag, items, repeat)).collect();
         let row: Vec<String> = sizes.iter().zip(&ns).map(|(n, t)| format!("{n}: {t:.1}")).collect();
         let (lo, hi) = ns.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &t| (lo.min(t), hi.max(t)));
-        println!("work {work:>2} square roots an item, ns an item-step at {}; slowest over fastest {:.2}x", row.join(", "), hi / lo);
+        println!(
+            "work {work:>2} square roots an item, ns an item-step at {}; slowest over fastest {:.2}x",
+            row.join(", "),
+            hi / lo
+        );
     }
 }

@@ -16,8 +16,8 @@
 //! random draws ("unstable": it grew past 1e3, or a bond broke). Prints a
 //! markdown table. An argument gives other fractions: `-- 0.3,0.4`.
 
-use grainlink::{Config, Error, LinearElasticBrittle, Simulation, Vec2};
 use grainlink::bond::BondLawKind;
+use grainlink::{Config, Error, LinearElasticBrittle, Simulation, Vec2};
 
 const R: f64 = 0.004;
 
@@ -65,7 +65,11 @@ fn energy_error(counts: &[usize], law: LinearElasticBrittle, fraction: f64, seed
 fn main() {
     let kinked = LinearElasticBrittle::default();
     let smooth = LinearElasticBrittle { tensile_stiffness: kinked.compressive_stiffness, ..kinked };
-    let fractions: Vec<f64> = std::env::args().nth(1).map_or(vec![0.05, 0.1, 0.2, 0.3, 0.35, 0.4, 0.45, 0.5, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6], |a| a.split(',').map(|x| x.parse().unwrap()).collect());
+    let fractions: Vec<f64> = std::env::args()
+        .nth(1)
+        .map_or(vec![0.05, 0.1, 0.2, 0.3, 0.35, 0.4, 0.45, 0.5, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6], |a| {
+            a.split(',').map(|x| x.parse().unwrap()).collect()
+        });
     let patch = [5usize; 5];
     let paper = [6usize, 5, 6, 5, 6, 5];
     let (_, crit_paper) = energy_error(&paper, kinked, 0.1, 1, 0.0);

@@ -2,13 +2,13 @@
 //! a bonded hexagonal lattice compressed between platens, contact detection
 //! live, timed over a number of steps.
 
+use crate::bond::{BondLawKind, Bonds};
 use crate::boundary::PlatenSpec;
 use crate::config::Config;
-use crate::bond::{BondLawKind, Bonds};
 use crate::generate::{hexagonal_lattice_grains, hexagonal_lattice_pairs};
-use crate::state::Grains;
 use crate::math::Vec2;
 use crate::sim::{InstructionSet, Simulation};
+use crate::state::Grains;
 use crate::Result;
 use serde::Serialize;
 use std::time::Instant;
@@ -64,7 +64,13 @@ pub fn state_digest(sim: &Simulation) -> String {
 /// the widest vector instructions the processor has, or `isa`; bonds follow `bond_law`
 /// (the paper's Eq. 4, or linear softening: its lanes also carry the
 /// damage memory).
-pub fn lattice_benchmark(discs: usize, steps: u64, threads: usize, isa: Option<InstructionSet>, bond_law: BondLawKind) -> Result<BenchReport> {
+pub fn lattice_benchmark(
+    discs: usize,
+    steps: u64,
+    threads: usize,
+    isa: Option<InstructionSet>,
+    bond_law: BondLawKind,
+) -> Result<BenchReport> {
     let side = ((discs as f64).sqrt().round() as usize).max(2);
     let r = 0.004;
     let t0 = Instant::now();
@@ -77,8 +83,20 @@ pub fn lattice_benchmark(discs: usize, steps: u64, threads: usize, isa: Option<I
     let bonds = Bonds::from_sorted_pairs(i, j, &grains, config.bond_law.damages())?;
     let top = r + r * 3f64.sqrt() * (side - 1) as f64 + r;
     let platens = [
-        PlatenSpec { point: Vec2::new(0.0, 0.0), normal: Vec2::new(0.0, 1.0), velocity: Vec2::ZERO, material: 0, control: Default::default() },
-        PlatenSpec { point: Vec2::new(0.0, top), normal: Vec2::new(0.0, -1.0), velocity: Vec2::new(0.0, -0.05), material: 0, control: Default::default() },
+        PlatenSpec {
+            point: Vec2::new(0.0, 0.0),
+            normal: Vec2::new(0.0, 1.0),
+            velocity: Vec2::ZERO,
+            material: 0,
+            control: Default::default(),
+        },
+        PlatenSpec {
+            point: Vec2::new(0.0, top),
+            normal: Vec2::new(0.0, -1.0),
+            velocity: Vec2::new(0.0, -0.05),
+            material: 0,
+            control: Default::default(),
+        },
     ];
     let mut sim = Simulation::from_parts(config, grains, bonds, &platens, threads)?;
     if let Some(isa) = isa {

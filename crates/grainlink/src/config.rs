@@ -193,8 +193,16 @@ impl Config {
         let de = &mut serde_json::Deserializer::from_str(s);
         let c: Config = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
-            let field = if path.is_empty() || path == "." { "config".to_string() } else { within_law(s, path, &e.inner().to_string()) };
-            Error::invalid(field, e.inner().to_string(), "a valid grainlink config (see the schema; JSON has no NaN or infinity)")
+            let field = if path.is_empty() || path == "." {
+                "config".to_string()
+            } else {
+                within_law(s, path, &e.inner().to_string())
+            };
+            Error::invalid(
+                field,
+                e.inner().to_string(),
+                "a valid grainlink config (see the schema; JSON has no NaN or infinity)",
+            )
         })?;
         c.validate()?;
         Ok(c)
@@ -203,18 +211,30 @@ impl Config {
     pub fn validate(&self) -> Result<()> {
         let (l0, l1) = bounds::LENGTH;
         if !within(self.length, bounds::LENGTH) {
-            return Err(Error::invalid("length", shown(self.length), format!("a finite out-of-plane length > 0 (m), from {l0:e} to {l1:e}")));
+            return Err(Error::invalid(
+                "length",
+                shown(self.length),
+                format!("a finite out-of-plane length > 0 (m), from {l0:e} to {l1:e}"),
+            ));
         }
         if self.materials.is_empty() {
             return Err(Error::invalid("materials", "[]", "at least one material"));
         }
         if self.materials.len() > bounds::MATERIALS {
-            return Err(Error::invalid("materials", format!("{} materials", self.materials.len()), format!("at most {}", bounds::MATERIALS)));
+            return Err(Error::invalid(
+                "materials",
+                format!("{} materials", self.materials.len()),
+                format!("at most {}", bounds::MATERIALS),
+            ));
         }
         let (d0, d1) = bounds::DENSITY;
         for (k, m) in self.materials.iter().enumerate() {
             if !within(m.density, bounds::DENSITY) {
-                return Err(Error::invalid(format!("materials[{k}].density"), shown(m.density), format!("a finite density > 0 (kg/m³), from {d0:e} to {d1:e}")));
+                return Err(Error::invalid(
+                    format!("materials[{k}].density"),
+                    shown(m.density),
+                    format!("a finite density > 0 (kg/m³), from {d0:e} to {d1:e}"),
+                ));
             }
         }
         let fr_ok = |v: f64| v >= 0.0 && v.is_finite();
@@ -223,11 +243,19 @@ impl Config {
         }
         for (k, p) in self.friction.pairs.iter().enumerate() {
             if !fr_ok(p.coefficient) {
-                return Err(Error::invalid(format!("friction.pairs[{k}].coefficient"), p.coefficient, "a finite coefficient ≥ 0"));
+                return Err(Error::invalid(
+                    format!("friction.pairs[{k}].coefficient"),
+                    p.coefficient,
+                    "a finite coefficient ≥ 0",
+                ));
             }
             for &m in &p.materials {
                 if m >= self.materials.len() {
-                    return Err(Error::invalid(format!("friction.pairs[{k}].materials"), m, format!("a material index below {}", self.materials.len())));
+                    return Err(Error::invalid(
+                        format!("friction.pairs[{k}].materials"),
+                        m,
+                        format!("a material index below {}", self.materials.len()),
+                    ));
                 }
             }
         }
@@ -240,19 +268,31 @@ impl Config {
             }
         }
         if !(self.dt_fraction > 0.0 && self.dt_fraction <= MAX_DT_FRACTION) {
-            return Err(Error::invalid("dt_fraction", self.dt_fraction, format!("a fraction in (0, {MAX_DT_FRACTION}]")));
+            return Err(Error::invalid(
+                "dt_fraction",
+                self.dt_fraction,
+                format!("a fraction in (0, {MAX_DT_FRACTION}]"),
+            ));
         }
         if !(0.0..1.0).contains(&self.local_damping) {
             return Err(Error::invalid("local_damping", self.local_damping, "a coefficient in [0, 1)"));
         }
         if !(self.skin_fraction > 0.0 && self.skin_fraction.is_finite()) {
-            return Err(Error::invalid("skin_fraction", self.skin_fraction, "a finite fraction > 0 of the smallest radius"));
+            return Err(Error::invalid(
+                "skin_fraction",
+                self.skin_fraction,
+                "a finite fraction > 0 of the smallest radius",
+            ));
         }
         if !(self.gravity[0].is_finite() && self.gravity[1].is_finite()) {
             return Err(Error::invalid("gravity", format!("{:?}", self.gravity), "finite components (m/s²)"));
         }
         if !(0.0..1.0).contains(&self.max_energy_error) {
-            return Err(Error::invalid("max_energy_error", self.max_energy_error, "a fraction in [0, 1) of the energy in play (0: no check)"));
+            return Err(Error::invalid(
+                "max_energy_error",
+                self.max_energy_error,
+                "a fraction in [0, 1) of the energy in play (0: no check)",
+            ));
         }
         Ok(())
     }

@@ -132,7 +132,15 @@ fn travel(phi: f64, psi: f64, dir: f64) -> f64 {
 pub fn deposit(n: usize, r_min: f64, r_max: f64, width: f64, seed: u64) -> (Vec<Vec2>, Vec<f64>) {
     let cell = 2.0 * r_max;
     let nx = ((width / cell).ceil() as usize).max(1);
-    let mut pile = Pile { pos: Vec::with_capacity(n), rad: Vec::with_capacity(n), cell, nx, cells: vec![Vec::new(); nx], top: vec![0.0; nx], width };
+    let mut pile = Pile {
+        pos: Vec::with_capacity(n),
+        rad: Vec::with_capacity(n),
+        cell,
+        nx,
+        cells: vec![Vec::new(); nx],
+        top: vec![0.0; nx],
+        width,
+    };
     let mut rng = SplitMix64::new(seed);
     let mut near = Vec::new();
     for _ in 0..n {
@@ -236,15 +244,28 @@ mod tests {
             }
         }
         for k in 0..pos.len() {
-            assert!(pos[k].x >= rad[k] * (1.0 - 1e-9) && pos[k].x <= width - rad[k] * (1.0 - 1e-9) && pos[k].y >= rad[k] * (1.0 - 1e-9));
+            assert!(
+                pos[k].x >= rad[k] * (1.0 - 1e-9)
+                    && pos[k].x <= width - rad[k] * (1.0 - 1e-9)
+                    && pos[k].y >= rad[k] * (1.0 - 1e-9)
+            );
             let on_floor = pos[k].y - rad[k] < 1e-9;
             let on_wall = pos[k].x - rad[k] < 1e-9 || width - pos[k].x - rad[k] < 1e-9;
-            assert!(on_floor || contacts[k] >= 2 || (on_wall && contacts[k] >= 1), "disc {k} floats: {} contacts", contacts[k]);
+            assert!(
+                on_floor || contacts[k] >= 2 || (on_wall && contacts[k] >= 1),
+                "disc {k} floats: {} contacts",
+                contacts[k]
+            );
         }
         // Packing fraction of the middle of the pile (away from floor, walls and top).
         let top = pos.iter().zip(&rad).map(|(p, r)| p.y + r).fold(0.0, f64::max);
         let (x0, x1, y0, y1) = (0.2 * width, 0.8 * width, 0.2 * top, 0.6 * top);
-        let area: f64 = pos.iter().zip(&rad).filter(|(p, _)| p.x > x0 && p.x < x1 && p.y > y0 && p.y < y1).map(|(_, r)| std::f64::consts::PI * r * r).sum();
+        let area: f64 = pos
+            .iter()
+            .zip(&rad)
+            .filter(|(p, _)| p.x > x0 && p.x < x1 && p.y > y0 && p.y < y1)
+            .map(|(_, r)| std::f64::consts::PI * r * r)
+            .sum();
         let phi = area / ((x1 - x0) * (y1 - y0));
         assert!(phi > 0.75 && phi < 0.9, "packing fraction {phi}");
     }

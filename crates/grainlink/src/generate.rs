@@ -12,7 +12,12 @@ use crate::state::GrainSpec;
 pub fn hexagonal_lattice(rows: usize, cols: usize, r: f64) -> (Vec<GrainSpec>, Vec<BondSpec>) {
     let grains = hexagonal_lattice_grains(rows, cols, r);
     let (i, j) = hexagonal_lattice_pairs(rows, cols);
-    let bonds = i.iter().zip(&j).enumerate().map(|(k, (&i, &j))| BondSpec { id: k as u64, grain_i: i as u64, grain_j: j as u64 }).collect();
+    let bonds = i
+        .iter()
+        .zip(&j)
+        .enumerate()
+        .map(|(k, (&i, &j))| BondSpec { id: k as u64, grain_i: i as u64, grain_j: j as u64 })
+        .collect();
     (grains, bonds)
 }
 
@@ -44,7 +49,8 @@ pub fn hexagonal_lattice_pairs(rows: usize, cols: usize) -> (Vec<u32>, Vec<u32>)
                 add(slot(row, col + 1));
             }
             if row + 1 < rows {
-                let (a, b) = if row % 2 == 0 { (col as isize - 1, col as isize) } else { (col as isize, col as isize + 1) };
+                let (a, b) =
+                    if row % 2 == 0 { (col as isize - 1, col as isize) } else { (col as isize, col as isize + 1) };
                 for c in [a, b] {
                     if c >= 0 && (c as usize) < cols {
                         add(slot(row + 1, c as usize));
@@ -63,7 +69,11 @@ mod tests {
     #[test]
     fn lattice_bonds_are_exactly_the_tangent_pairs() {
         let (g, b) = hexagonal_lattice(7, 9, 0.004);
-        let pairs = crate::detect::brute_force_pairs(&g.iter().map(|s| s.position).collect::<Vec<_>>(), &vec![0.004; g.len()], 1e-9);
+        let pairs = crate::detect::brute_force_pairs(
+            &g.iter().map(|s| s.position).collect::<Vec<_>>(),
+            &vec![0.004; g.len()],
+            1e-9,
+        );
         assert_eq!(b.len(), pairs.len());
         for s in &b {
             let d = (g[s.grain_j as usize].position - g[s.grain_i as usize].position).norm();
@@ -88,7 +98,11 @@ pub fn bonds_at_contacts(grains: &[GrainSpec], gap_tolerance: f64) -> Vec<BondSp
             ((b.position - a.position).norm() - a.radius - b.radius).abs() <= gap_tolerance
         })
         .enumerate()
-        .map(|(k, (i, j))| BondSpec { id: k as u64 + 1, grain_i: grains[i as usize].id, grain_j: grains[j as usize].id })
+        .map(|(k, (i, j))| BondSpec {
+            id: k as u64 + 1,
+            grain_i: grains[i as usize].id,
+            grain_j: grains[j as usize].id,
+        })
         .collect()
 }
 

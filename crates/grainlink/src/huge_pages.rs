@@ -57,7 +57,14 @@ unsafe impl GlobalAlloc for HugePages {
         // Map a huge page more than needed, then unmap the ends so that the
         // block starts at a 2 MiB boundary.
         let span = length + HUGE;
-        let p = libc::mmap(std::ptr::null_mut(), span, libc::PROT_READ | libc::PROT_WRITE, libc::MAP_PRIVATE | libc::MAP_ANONYMOUS, -1, 0);
+        let p = libc::mmap(
+            std::ptr::null_mut(),
+            span,
+            libc::PROT_READ | libc::PROT_WRITE,
+            libc::MAP_PRIVATE | libc::MAP_ANONYMOUS,
+            -1,
+            0,
+        );
         if p == libc::MAP_FAILED {
             return std::ptr::null_mut();
         }
@@ -135,7 +142,9 @@ mod tests {
     #[test]
     fn blocks_keep_their_contents_and_large_ones_start_on_a_huge_page() {
         let a = HugePages;
-        for &(size, grown) in &[(64usize, 3 << 20), (LARGE, LARGE + 1), (3 << 20, 5 << 20), (7 << 20, 1000), (HUGE, HUGE)] {
+        for &(size, grown) in
+            &[(64usize, 3 << 20), (LARGE, LARGE + 1), (3 << 20, 5 << 20), (7 << 20, 1000), (HUGE, HUGE)]
+        {
             unsafe {
                 let layout = Layout::from_size_align(size, 16).unwrap();
                 let p = a.alloc(layout);

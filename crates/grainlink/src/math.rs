@@ -216,7 +216,11 @@ mod tests {
         // the engine keeps beside it is larger (3e-11 here).
         let (mut r, mut theta, mut carry) = (Rotation::from_angle(0.3), 0.3f64, 0.0f64);
         for k in 0..1_000_000u64 {
-            let d = if k % 100_000 == 7 { 0.7 } else { 1e-4 + 9e-3 * ((k * 7919 % 1000) as f64 / 1000.0) * if k % 2 == 0 { 1.0 } else { -0.9 } };
+            let d = if k % 100_000 == 7 {
+                0.7
+            } else {
+                1e-4 + 9e-3 * ((k * 7919 % 1000) as f64 / 1000.0) * if k % 2 == 0 { 1.0 } else { -0.9 }
+            };
             r = r.turned(d);
             let y = d - carry;
             let t = theta + y;

@@ -4,11 +4,11 @@
 use crate::bond::Bonds;
 use crate::boundary::{Platen, PlatenContacts};
 use crate::config::{Config, MAX_DT_FRACTION};
-use crate::math::Vec2;
 use crate::contact::Contacts;
 use crate::energy::Ledger;
 use crate::error::{Error, Result};
 use crate::events::BondBroken;
+use crate::math::Vec2;
 use crate::sim::Simulation;
 use crate::state::Grains;
 
@@ -91,14 +91,31 @@ impl Simulation {
             return Err(Error::invalid("state.format", s.format, STATE_FORMAT));
         }
         if s.engine_version != ENGINE_VERSION {
-            let found = if s.engine_version.is_empty() { "none (a state of an older engine)".to_string() } else { s.engine_version.clone() };
-            return Err(Error::invalid("state.engine_version", found, format!("{ENGINE_VERSION}, the version of this engine: a state is restarted by the engine that wrote it")));
+            let found = if s.engine_version.is_empty() {
+                "none (a state of an older engine)".to_string()
+            } else {
+                s.engine_version.clone()
+            };
+            return Err(Error::invalid(
+                "state.engine_version",
+                found,
+                format!(
+                    "{ENGINE_VERSION}, the version of this engine: a state is restarted by the engine that wrote it"
+                ),
+            ));
         }
         s.config.validate().map_err(|e| in_state("config", e))?;
         check(&s)?;
         // The limit recomputed from the state (its bonds and the contacts it
         // holds), not read from the file.
-        let critical_dt = crate::sim::critical_time_step(&s.config, &s.grains, &s.bonds, &s.contacts.pairs, &s.platen_contacts.list.pairs, &mut Vec::new());
+        let critical_dt = crate::sim::critical_time_step(
+            &s.config,
+            &s.grains,
+            &s.bonds,
+            &s.contacts.pairs,
+            &s.platen_contacts.list.pairs,
+            &mut Vec::new(),
+        );
         let limit = MAX_DT_FRACTION * critical_dt;
         if !(s.dt > 0.0 && s.dt <= limit) {
             return Err(Error::invalid(
@@ -126,7 +143,9 @@ impl Simulation {
 /// A config error read from a state file, its key prefixed by `state.`.
 fn in_state(prefix: &str, e: Error) -> Error {
     match e {
-        Error::InvalidInput { field, value, expected } => Error::InvalidInput { field: format!("state.{prefix}.{field}"), value, expected },
+        Error::InvalidInput { field, value, expected } => {
+            Error::InvalidInput { field: format!("state.{prefix}.{field}"), value, expected }
+        }
         other => other,
     }
 }
@@ -139,7 +158,11 @@ fn bad(key: &str, value: impl std::fmt::Display, expected: impl Into<String>) ->
 fn lengths(prefix: &str, what: &str, n: usize, arrays: &[(&str, usize)]) -> Result<()> {
     for &(name, len) in arrays {
         if len != n {
-            return Err(bad(&format!("{prefix}.{name}"), format!("{len} values"), format!("{n}, one per {what} (as {prefix}.id)")));
+            return Err(bad(
+                &format!("{prefix}.{name}"),
+                format!("{len} values"),
+                format!("{n}, one per {what} (as {prefix}.id)"),
+            ));
         }
     }
     Ok(())
@@ -191,29 +214,57 @@ fn check(s: &SavedState) -> Result<()> {
         return Err(bad("grains.id", w[0], "ids unique among grains"));
     }
     if g.density != s.config.densities() {
-        return Err(bad("grains.density", format!("{:?}", g.density), format!("the densities of config.materials, {:?}", s.config.densities())));
+        return Err(bad(
+            "grains.density",
+            format!("{:?}", g.density),
+            format!("the densities of config.materials, {:?}", s.config.densities()),
+        ));
     }
     if g.length != s.config.length {
         return Err(bad("grains.length", g.length, format!("config.length, {}", s.config.length)));
     }
     let (r0, r1) = bounds::LENGTH;
-    each("grains.radius", &g.radius, &format!("a radius from {r0:e} to {r1:e} m"), |&r| within(r, bounds::LENGTH), |r| r.to_string())?;
+    each(
+        "grains.radius",
+        &g.radius,
+        &format!("a radius from {r0:e} to {r1:e} m"),
+        |&r| within(r, bounds::LENGTH),
+        |r| r.to_string(),
+    )?;
     let c = bounds::COORDINATE;
     let inside = |p: &Vec2| p.x.abs() <= c && p.y.abs() <= c;
     each("grains.position", &g.position, &format!("coordinates within ±{c:e} m"), inside, |p| format!("{p:?}"))?;
-    each("grains.reference_position", &g.reference_position, &format!("coordinates within ±{c:e} m"), inside, |p| format!("{p:?}"))?;
+    each("grains.reference_position", &g.reference_position, &format!("coordinates within ±{c:e} m"), inside, |p| {
+        format!("{p:?}")
+    })?;
     each("grains.velocity", &g.velocity, "finite (m/s)", fin2, |p| format!("{p:?}"))?;
     each("grains.force", &g.force, "finite (N)", fin2, |p| format!("{p:?}"))?;
     each("grains.angle", &g.angle, "finite (rad)", |a| a.is_finite(), |a| a.to_string())?;
     each("grains.angular_velocity", &g.angular_velocity, "finite (rad/s)", |a| a.is_finite(), |a| a.to_string())?;
     each("grains.torque", &g.torque, "finite (N·m)", |a| a.is_finite(), |a| a.to_string())?;
-    each("grains.rotation", &g.rotation, "(cos θ, sin θ) of unit length", |r| (r.cos * r.cos + r.sin * r.sin - 1.0).abs() < 1e-6, |r| format!("{r:?}"))?;
+    each(
+        "grains.rotation",
+        &g.rotation,
+        "(cos θ, sin θ) of unit length",
+        |r| (r.cos * r.cos + r.sin * r.sin - 1.0).abs() < 1e-6,
+        |r| format!("{r:?}"),
+    )?;
     let nm = s.config.materials.len();
-    each("grains.material", &g.material, &format!("an index below the number of materials ({nm})"), |&m| (m as usize) < nm, |m| m.to_string())?;
+    each(
+        "grains.material",
+        &g.material,
+        &format!("an index below the number of materials ({nm})"),
+        |&m| (m as usize) < nm,
+        |m| m.to_string(),
+    )?;
     for k in 0..n {
         let m = crate::math::disc_mass(g.density[g.material[k] as usize], g.radius[k], g.length);
         if !(g.inv_mass[k] == 0.0 || g.inv_mass[k] == 1.0 / m) {
-            return Err(bad(&format!("grains.inv_mass[{k}]"), g.inv_mass[k], format!("0 (driven) or 1/m = {:e} /kg of the grain's radius and material", 1.0 / m)));
+            return Err(bad(
+                &format!("grains.inv_mass[{k}]"),
+                g.inv_mass[k],
+                format!("0 (driven) or 1/m = {:e} /kg of the grain's radius and material", 1.0 / m),
+            ));
         }
     }
     // Bonds: one value per bond, grain slots in range, sorted by (i < j), ids unique.
@@ -223,16 +274,39 @@ fn check(s: &SavedState) -> Result<()> {
         return Err(bad("bonds.id", format!("{m} bonds"), format!("at most {}", u32::MAX)));
     }
     let memory = if s.config.bond_law.damages() { m } else { 0 };
-    lengths("bonds", "bond", m, &[("i", b.i.len()), ("j", b.j.len()), ("reference_distance", b.reference_distance.len()), ("intact", b.intact.len()), ("fails", b.fails.len())])?;
+    lengths(
+        "bonds",
+        "bond",
+        m,
+        &[
+            ("i", b.i.len()),
+            ("j", b.j.len()),
+            ("reference_distance", b.reference_distance.len()),
+            ("intact", b.intact.len()),
+            ("fails", b.fails.len()),
+        ],
+    )?;
     if b.memory.len() != memory {
-        return Err(bad("bonds.memory", format!("{} values", b.memory.len()), format!("{memory}: one per bond for a law with damage, none otherwise")));
+        return Err(bad(
+            "bonds.memory",
+            format!("{} values", b.memory.len()),
+            format!("{memory}: one per bond for a law with damage, none otherwise"),
+        ));
     }
     for k in 0..m {
         if !((b.i[k] as usize) < n && (b.j[k] as usize) < n && b.i[k] < b.j[k]) {
-            return Err(bad(&format!("bonds.i[{k}], bonds.j[{k}]"), format!("({}, {})", b.i[k], b.j[k]), format!("grain slots i < j below the number of grains ({n})")));
+            return Err(bad(
+                &format!("bonds.i[{k}], bonds.j[{k}]"),
+                format!("({}, {})", b.i[k], b.j[k]),
+                format!("grain slots i < j below the number of grains ({n})"),
+            ));
         }
         if k > 0 && (b.i[k - 1], b.j[k - 1]) >= (b.i[k], b.j[k]) {
-            return Err(bad(&format!("bonds.i[{k}], bonds.j[{k}]"), format!("({}, {}) after ({}, {})", b.i[k], b.j[k], b.i[k - 1], b.j[k - 1]), "bonds sorted by (i, j), each pair once"));
+            return Err(bad(
+                &format!("bonds.i[{k}], bonds.j[{k}]"),
+                format!("({}, {}) after ({}, {})", b.i[k], b.j[k], b.i[k - 1], b.j[k - 1]),
+                "bonds sorted by (i, j), each pair once",
+            ));
         }
     }
     let mut bond_ids = b.id.clone();
@@ -240,52 +314,110 @@ fn check(s: &SavedState) -> Result<()> {
     if let Some(w) = bond_ids.windows(2).find(|w| w[0] == w[1]) {
         return Err(bad("bonds.id", w[0], "ids unique among bonds"));
     }
-    each("bonds.reference_distance", &b.reference_distance, "a finite distance > 0 (m)", |&d| d > 0.0 && d.is_finite(), |d| d.to_string())?;
+    each(
+        "bonds.reference_distance",
+        &b.reference_distance,
+        "a finite distance > 0 (m)",
+        |&d| d > 0.0 && d.is_finite(),
+        |d| d.to_string(),
+    )?;
     b.check_strength_factors("state.bonds.strength_factor", &b.strength_factor)?;
     b.check_strength_factors("state.bonds.stiffness_factor", &b.stiffness_factor)?;
     if !b.stiffness_factor.is_empty() && s.config.bond_law.damages() {
         return Err(bad("bonds.stiffness_factor", format!("{} values", m), format!("none with bond_law {}: stiffness factors need a law linear in its stiffnesses (linear_elastic_brittle)", s.config.bond_law.name())));
     }
-    each("bonds.memory", &b.memory, "damage in [0, 1] and finite load factors", |x| (0.0..=1.0).contains(&x.damage) && x.max_load_factor.is_finite() && x.final_load_factor.is_finite(), |x| format!("{x:?}"))?;
+    each(
+        "bonds.memory",
+        &b.memory,
+        "damage in [0, 1] and finite load factors",
+        |x| (0.0..=1.0).contains(&x.damage) && x.max_load_factor.is_finite() && x.final_load_factor.is_finite(),
+        |x| format!("{x:?}"),
+    )?;
     // Contacts: grain pairs and (platen, grain) pairs in range, sorted, one value each.
     let np = s.platens.len();
-    for (key, list, first_below, what) in [("contacts", &s.contacts, n, "grain"), ("platen_contacts.list", &s.platen_contacts.list, np, "platen")] {
+    for (key, list, first_below, what) in
+        [("contacts", &s.contacts, n, "grain"), ("platen_contacts.list", &s.platen_contacts.list, np, "platen")]
+    {
         let c = list.pairs.len();
-        lengths(key, "contact", c, &[("memory", list.memory.len()), ("kinematics", list.kinematics.len()), ("loads", list.loads.len()), ("pair_load", list.pair_load.len())])?;
+        lengths(
+            key,
+            "contact",
+            c,
+            &[
+                ("memory", list.memory.len()),
+                ("kinematics", list.kinematics.len()),
+                ("loads", list.loads.len()),
+                ("pair_load", list.pair_load.len()),
+            ],
+        )?;
         let pairs_ok = |k: usize| {
             let (a, z) = list.pairs[k];
-            (a as usize) < first_below && (z as usize) < n && (key != "contacts" || a < z) && (k == 0 || list.pairs[k - 1] < list.pairs[k])
+            (a as usize) < first_below
+                && (z as usize) < n
+                && (key != "contacts" || a < z)
+                && (k == 0 || list.pairs[k - 1] < list.pairs[k])
         };
         if let Some(k) = (0..c).find(|&k| !pairs_ok(k)) {
-            return Err(bad(&format!("{key}.pairs[{k}]"), format!("{:?}", list.pairs[k]), format!("sorted unique pairs of a {what} slot (below {first_below}) and a grain slot (below {n})")));
+            return Err(bad(
+                &format!("{key}.pairs[{k}]"),
+                format!("{:?}", list.pairs[k]),
+                format!("sorted unique pairs of a {what} slot (below {first_below}) and a grain slot (below {n})"),
+            ));
         }
         each(&format!("{key}.memory"), &list.memory, "finite", |x| x.is_finite(), |x| format!("{x:?}"))?;
     }
     // Platens: as a spec would be checked.
     for (k, p) in s.platens.iter().enumerate() {
-        let spec = crate::boundary::PlatenSpec { point: p.point, normal: p.normal, velocity: p.velocity, material: p.material as usize, control: p.control };
+        let spec = crate::boundary::PlatenSpec {
+            point: p.point,
+            normal: p.normal,
+            velocity: p.velocity,
+            material: p.material as usize,
+            control: p.control,
+        };
         crate::boundary::Platen::from_spec(&spec, k, nm).map_err(|e| in_state(&format!("platens[{k}]"), e))?;
         if !(p.displacement.is_finite() && p.force.is_finite()) {
-            return Err(bad(&format!("platens[{k}]"), format!("displacement {:?}, force {:?}", p.displacement, p.force), "finite"));
+            return Err(bad(
+                &format!("platens[{k}]"),
+                format!("displacement {:?}, force {:?}", p.displacement, p.force),
+                "finite",
+            ));
         }
     }
     // Scalars, the ledger, the order of the grains.
-    for (key, v) in [("time", s.time), ("initial_energy", s.initial_energy), ("pending_damping", s.pending_damping), ("energy_scale", s.energy_scale)] {
+    for (key, v) in [
+        ("time", s.time),
+        ("initial_energy", s.initial_energy),
+        ("pending_damping", s.pending_damping),
+        ("energy_scale", s.energy_scale),
+    ] {
         if !v.is_finite() || (key == "time" && v < 0.0) || (key == "energy_scale" && v < 0.0) {
             return Err(bad(key, v, "a finite value (time and energy_scale ≥ 0)"));
         }
     }
     let l = s.ledger;
-    for (key, v) in [("friction", l.friction), ("damping", l.damping), ("damage", l.damage), ("rupture", l.rupture), ("external_work", l.external_work), ("bond_work", l.bond_work)] {
+    for (key, v) in [
+        ("friction", l.friction),
+        ("damping", l.damping),
+        ("damage", l.damage),
+        ("rupture", l.rupture),
+        ("external_work", l.external_work),
+        ("bond_work", l.bond_work),
+    ] {
         if !v.is_finite() {
             return Err(bad(&format!("ledger.{key}"), v, "a finite energy (J)"));
         }
     }
     if !s.input_slot.is_empty() {
         let mut seen = vec![false; n];
-        let ok = s.input_slot.len() == n && s.input_slot.iter().all(|&k| (k as usize) < n && !std::mem::replace(&mut seen[k as usize], true));
+        let ok = s.input_slot.len() == n
+            && s.input_slot.iter().all(|&k| (k as usize) < n && !std::mem::replace(&mut seen[k as usize], true));
         if !ok {
-            return Err(bad("input_slot", format!("{} values", s.input_slot.len()), format!("empty, or each grain slot below {n} once")));
+            return Err(bad(
+                "input_slot",
+                format!("{} values", s.input_slot.len()),
+                format!("empty, or each grain slot below {n} once"),
+            ));
         }
     }
     for (k, e) in s.events.iter().enumerate() {

@@ -29,14 +29,18 @@ impl std::str::FromStr for InstructionSet {
     type Err = crate::Error;
     /// By its name: "baseline", "avx2" or "avx512" (as in JSON).
     fn from_str(name: &str) -> crate::Result<Self> {
-        serde_json::from_value(serde_json::Value::String(name.to_string())).map_err(|_| crate::Error::invalid("instruction set", format!("{name:?}"), "baseline, avx2 or avx512"))
+        serde_json::from_value(serde_json::Value::String(name.to_string()))
+            .map_err(|_| crate::Error::invalid("instruction set", format!("{name:?}"), "baseline, avx2 or avx512"))
     }
 }
 
 impl InstructionSet {
     /// The widest this processor runs.
     pub fn detect() -> Self {
-        [InstructionSet::Avx512, InstructionSet::Avx2].into_iter().find(|s| s.available()).unwrap_or(InstructionSet::Baseline)
+        [InstructionSet::Avx512, InstructionSet::Avx2]
+            .into_iter()
+            .find(|s| s.available())
+            .unwrap_or(InstructionSet::Baseline)
     }
 
     /// Whether this processor runs it.

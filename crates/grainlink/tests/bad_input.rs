@@ -30,7 +30,8 @@ fn nan_coordinates_are_refused() {
 fn an_unknown_law_is_refused_naming_the_tag() {
     let err = Config::from_json(r#"{"bond_law": {"type": "hertz_mindlin"}}"#).unwrap_err().to_string();
     assert!(err.contains("hertz_mindlin") && err.contains("linear_elastic_brittle"), "{err}");
-    let err = Config::from_json(r#"{"criterion": {"type": "paraboloid", "tensile_strenght": 3}}"#).unwrap_err().to_string();
+    let err =
+        Config::from_json(r#"{"criterion": {"type": "paraboloid", "tensile_strenght": 3}}"#).unwrap_err().to_string();
     assert!(err.contains("tensile_strenght") && err.contains("tensile_strength"), "{err}");
 }
 
@@ -91,7 +92,9 @@ fn a_density_out_of_bounds_is_refused_naming_the_material() {
         let m = message(Simulation::new(config, &[GrainSpec::new(1, Vec2::ZERO, R)], &[], &[], 1));
         assert!(m.contains("invalid materials[1].density") && m.contains("1e12"), "{m}");
     }
-    let m = grainlink::state::Grains::from_specs(&[GrainSpec::new(1, Vec2::ZERO, R)], &[1e300], 0.06).unwrap_err().to_string();
+    let m = grainlink::state::Grains::from_specs(&[GrainSpec::new(1, Vec2::ZERO, R)], &[1e300], 0.06)
+        .unwrap_err()
+        .to_string();
     assert!(m.contains("materials[0].density"), "{m}");
 }
 
@@ -117,8 +120,14 @@ fn radii_and_coordinates_out_of_bounds_are_refused_naming_the_grain() {
 fn a_config_json_error_names_the_key_path() {
     let cases = [
         (r#"{"bond_law": {"type": "linear_elastic_brittle", "tensile_stiffness": NaN}}"#, "bond_law.tensile_stiffness"),
-        (r#"{"bond_law": {"type": "linear_elastic_brittle", "tensile_stiffness": "stiff"}}"#, "bond_law.tensile_stiffness"),
-        (r#"{"bond_law": {"type": "linear_elastic_brittle", "tensile_stiffness": 1e7, "shear_stiffness": [1]}}"#, "bond_law.shear_stiffness"),
+        (
+            r#"{"bond_law": {"type": "linear_elastic_brittle", "tensile_stiffness": "stiff"}}"#,
+            "bond_law.tensile_stiffness",
+        ),
+        (
+            r#"{"bond_law": {"type": "linear_elastic_brittle", "tensile_stiffness": 1e7, "shear_stiffness": [1]}}"#,
+            "bond_law.shear_stiffness",
+        ),
         (r#"{"materials": [{"name": "a", "density": 2700}, {"density": Infinity}]}"#, "materials[1].density"),
         (r#"{"gravity": [0, -Infinity]}"#, "gravity[1]"),
         (r#"{"local_damping": NaN}"#, "local_damping"),

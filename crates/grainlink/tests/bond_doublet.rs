@@ -38,10 +38,15 @@ fn traction_is_linear_and_breaks_at_1500_n() {
     let mut sim = doublet(Config::default(), HELD, HELD);
     let dt = sim.dt;
     sim.grains.velocity[1] = Vec2::new(v, 0.0);
-    let e = load_until_rupture(&mut sim, 10_000_000, |_| {}, |k, l| {
-        assert!((l.normal_force - 10.8e6 * k.normal_displacement).abs() <= 1e-9 * l.normal_force.abs().max(1.0));
-        assert!(l.tangential_force.abs() < 1e-6 && l.moment.abs() < 1e-9);
-    })
+    let e = load_until_rupture(
+        &mut sim,
+        10_000_000,
+        |_| {},
+        |k, l| {
+            assert!((l.normal_force - 10.8e6 * k.normal_displacement).abs() <= 1e-9 * l.normal_force.abs().max(1.0));
+            assert!(l.tangential_force.abs() < 1e-6 && l.moment.abs() < 1e-9);
+        },
+    )
     .expect("the bond breaks in traction");
     let increment = 10.8e6 * v * dt;
     assert!(e.normal_force >= 1500.0 && e.normal_force <= 1500.0 + increment, "f_n at rupture = {}", e.normal_force);
@@ -58,9 +63,14 @@ fn compression_is_stiffer_and_never_breaks() {
     sim.grains.velocity[1] = Vec2::new(-v, 0.0);
     // Down to d_n = −1e-4 m: f_n = −20 kN, over ten times the traction threshold.
     let steps = (1e-4 / (v * sim.dt)) as u64;
-    let e = load_until_rupture(&mut sim, steps, |_| {}, |k, l| {
-        assert!((l.normal_force - 200e6 * k.normal_displacement).abs() <= 1e-9 * l.normal_force.abs().max(1.0));
-    });
+    let e = load_until_rupture(
+        &mut sim,
+        steps,
+        |_| {},
+        |k, l| {
+            assert!((l.normal_force - 200e6 * k.normal_displacement).abs() <= 1e-9 * l.normal_force.abs().max(1.0));
+        },
+    );
     assert!(e.is_none());
     assert!(sim.bond_loads()[0].normal_force < -19_000.0);
 }
@@ -81,12 +91,19 @@ fn pure_shear_is_linear_and_breaks_at_900_n() {
         },
         |k, l| {
             assert!(k.normal_displacement.abs() < 1e-12);
-            assert!((l.tangential_force - 4.2e6 * k.tangential_displacement).abs() <= 1e-9 * l.tangential_force.abs().max(1.0));
+            assert!(
+                (l.tangential_force - 4.2e6 * k.tangential_displacement).abs()
+                    <= 1e-9 * l.tangential_force.abs().max(1.0)
+            );
         },
     )
     .expect("the bond breaks in shear");
     let increment = 4.2e6 * v * dt;
-    assert!(e.tangential_force >= 900.0 - 1e-6 && e.tangential_force <= 900.0 + increment, "f_t = {}", e.tangential_force);
+    assert!(
+        e.tangential_force >= 900.0 - 1e-6 && e.tangential_force <= 900.0 + increment,
+        "f_t = {}",
+        e.tangential_force
+    );
 }
 
 #[test]
@@ -98,10 +115,15 @@ fn pure_torque_is_linear_and_breaks_at_2_9_nm() {
     let dt = sim.dt;
     sim.grains.angular_velocity[0] = 0.5 * w;
     sim.grains.angular_velocity[1] = -0.5 * w;
-    let e = load_until_rupture(&mut sim, 10_000_000, |_| {}, |k, l| {
-        assert!(k.tangential_displacement.abs() < 1e-12 && k.normal_displacement.abs() < 1e-12);
-        assert!((l.moment - 101.0 * k.rotation).abs() <= 1e-9 * l.moment.abs().max(1e-3));
-    })
+    let e = load_until_rupture(
+        &mut sim,
+        10_000_000,
+        |_| {},
+        |k, l| {
+            assert!(k.tangential_displacement.abs() < 1e-12 && k.normal_displacement.abs() < 1e-12);
+            assert!((l.moment - 101.0 * k.rotation).abs() <= 1e-9 * l.moment.abs().max(1e-3));
+        },
+    )
     .expect("the bond breaks in torque");
     let increment = 101.0 * w * dt;
     assert!(e.moment >= 2.9 && e.moment <= 2.9 + increment, "M = {}", e.moment);

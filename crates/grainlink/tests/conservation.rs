@@ -29,7 +29,11 @@ fn momentum_and_angular_momentum_are_kept_to_round_off() {
         sim.run(1).unwrap();
         touched = touched.max(sim.contacts.len());
     }
-    assert!(touched > 0 && !sim.events.is_empty(), "the test must exercise contacts ({touched}) and rupture ({})", sim.events.len());
+    assert!(
+        touched > 0 && !sim.events.is_empty(),
+        "the test must exercise contacts ({touched}) and rupture ({})",
+        sim.events.len()
+    );
     let (p1, l1) = (sim.grains.momentum(), sim.grains.angular_momentum());
     let pscale = (0..sim.grains.len()).map(|k| sim.grains.mass(k)).sum::<f64>() * 4.0;
     assert!((p1 - p0).norm() < 1e-12 * pscale, "Δp = {:?}", p1 - p0);
@@ -57,7 +61,11 @@ fn a_damaging_law_keeps_momentum_across_the_chunks_the_step_cuts_the_grains_into
     let (p0, l0) = (sim.grains.momentum(), sim.grains.angular_momentum());
     sim.run(1_500).unwrap();
     let damaged = sim.bonds.memory.iter().zip(&sim.bonds.intact).filter(|(m, &ok)| ok && m.damage > 0.0).count();
-    assert!(damaged > 1_000 && !sim.events.is_empty(), "{damaged} bonds damaged and intact, {} broken", sim.events.len());
+    assert!(
+        damaged > 1_000 && !sim.events.is_empty(),
+        "{damaged} bonds damaged and intact, {} broken",
+        sim.events.len()
+    );
     let (p1, l1) = (sim.grains.momentum(), sim.grains.angular_momentum());
     // Scales: Σm × the largest speed, and that times the sample's size (0.5 m).
     let pscale = (0..sim.grains.len()).map(|k| sim.grains.mass(k)).sum::<f64>() * 15.0;
@@ -113,8 +121,12 @@ fn free_doublet_vibrates_with_the_analytic_period_and_keeps_energy() {
         .windows(2)
         .map(|w| (w[0].0, energy[w[0].1..w[1].1].iter().sum::<f64>() / (w[1].1 - w[0].1) as f64))
         .collect();
-    let (mt, me) = (means.iter().map(|p| p.0).sum::<f64>() / means.len() as f64, means.iter().map(|p| p.1).sum::<f64>() / means.len() as f64);
-    let slope = means.iter().map(|p| (p.0 - mt) * (p.1 - me)).sum::<f64>() / means.iter().map(|p| (p.0 - mt).powi(2)).sum::<f64>();
+    let (mt, me) = (
+        means.iter().map(|p| p.0).sum::<f64>() / means.len() as f64,
+        means.iter().map(|p| p.1).sum::<f64>() / means.len() as f64,
+    );
+    let slope = means.iter().map(|p| (p.0 - mt) * (p.1 - me)).sum::<f64>()
+        / means.iter().map(|p| (p.0 - mt).powi(2)).sum::<f64>();
     let drift = (slope * sim.time).abs();
     let wander = means.iter().map(|p| (p.1 - me).abs()).fold(0.0, f64::max);
     assert!(wander < 1e-3 * e0, "per-period energy wanders by {wander:e} J of {e0:e} J");
@@ -139,7 +151,12 @@ fn one_and_two_threads_give_bitwise_identical_runs() {
         let config = Config { local_damping: 0.2, ..Config::default() };
         let mut sim = Simulation::new(config, &g, &b, &plat, threads).unwrap();
         sim.run(1_500).unwrap();
-        assert!(sim.events.len() > 100 && sim.contacts.len() > 100, "{} events, {} contacts", sim.events.len(), sim.contacts.len());
+        assert!(
+            sim.events.len() > 100 && sim.contacts.len() > 100,
+            "{} events, {} contacts",
+            sim.events.len(),
+            sim.contacts.len()
+        );
         let bits: Vec<u64> = sim
             .grains
             .position

@@ -8,7 +8,13 @@ use grainlink::{Config, ContactLawKind, CundallStrack, GrainSpec, PlatenSpec, Si
 const G: f64 = 9.81;
 
 fn floor() -> PlatenSpec {
-    PlatenSpec { point: Vec2::ZERO, normal: Vec2::new(0.0, 1.0), velocity: Vec2::ZERO, material: 0, control: Default::default() }
+    PlatenSpec {
+        point: Vec2::ZERO,
+        normal: Vec2::new(0.0, 1.0),
+        velocity: Vec2::ZERO,
+        material: 0,
+        control: Default::default(),
+    }
 }
 
 /// A grain resting on the floor at its static overlap m g / k_n.
@@ -26,7 +32,8 @@ fn a_grain_sliding_on_a_platen_decelerates_at_mu_g() {
     for law in [ContactLawKind::default(), ContactLawKind::CundallStrack(CundallStrack::default())] {
         for hold in [true, false] {
             let config = Config { gravity: [0.0, -G], contact_law: law, ..Config::default() };
-            let mut sim = Simulation::new(config, &[resting_grain(Vec2::new(0.2, 0.0), hold)], &[], &[floor()], 1).unwrap();
+            let mut sim =
+                Simulation::new(config, &[resting_grain(Vec2::new(0.2, 0.0), hold)], &[], &[floor()], 1).unwrap();
             let (v0, t0) = (sim.grains.velocity[0].x, sim.time);
             // A free disc also spins up; its slip v − ωR falls at 3μg and ends
             // near 23 ms: measure over 10 ms.
@@ -35,7 +42,11 @@ fn a_grain_sliding_on_a_platen_decelerates_at_mu_g() {
             let slip = v1 - sim.grains.angular_velocity[0] * -R;
             assert!(slip > 0.02, "still sliding: slip {slip} m/s");
             let a = (v0 - v1) / (t1 - t0);
-            assert!((a - 0.3 * G).abs() < 0.02 * 0.3 * G, "{law:?}, rotation held {hold}: a = {a} m/s², μg = {}", 0.3 * G);
+            assert!(
+                (a - 0.3 * G).abs() < 0.02 * 0.3 * G,
+                "{law:?}, rotation held {hold}: a = {a} m/s², μg = {}",
+                0.3 * G
+            );
         }
     }
 }
@@ -73,7 +84,8 @@ fn elastic_frictional_grain_rests_below_the_friction_angle_and_slides_above() {
         let (x1, x2, _, v) = run(beta);
         assert!(x2 - x1 > 1e-6, "β = {beta}°: slides");
         // Started from rest 25 000 steps ago: a = v / t.
-        let t = 25_000.0 * Simulation::new(Config::default(), &[resting_grain(Vec2::ZERO, true)], &[], &[floor()], 1).unwrap().dt;
+        let t = 25_000.0
+            * Simulation::new(Config::default(), &[resting_grain(Vec2::ZERO, true)], &[], &[floor()], 1).unwrap().dt;
         let a = v / t;
         assert!((a - expected).abs() < 0.02 * expected, "β = {beta}°: a = {a}, expected {expected}");
     }
@@ -215,7 +227,11 @@ fn a_disc_squeezed_between_two_platens_sticks_below_the_sum_of_mu_fn() {
     let v = (sim.grains.position[0].x - x0) / (sim.time - t0);
     let creep = 1e-4 * (f / 2.0) / (0.3 * n);
     assert!((v - creep).abs() < 0.02 * creep, "creeps at {v} m/s, the law's {creep}");
-    assert!(sim.grains.angular_velocity[0].abs() * R < 0.02 * creep, "no rolling: ω = {}", sim.grains.angular_velocity[0]);
+    assert!(
+        sim.grains.angular_velocity[0].abs() * R < 0.02 * creep,
+        "no rolling: ω = {}",
+        sim.grains.angular_velocity[0]
+    );
     // Above 2μN (F = 180 N): it slides, at (F − 2μN)/m.
     let mut sim = squeezed_disc(180.0, 1e-6);
     sim.run(2_000).unwrap();

@@ -46,7 +46,9 @@ fn gravity_of_1e20_stops_at_step_1_naming_a_grain_and_its_step() {
     let mut sim = patch(Config { gravity: [0.0, -1e20], ..Config::default() });
     let err = sim.run(1000).unwrap_err();
     match &err {
-        Error::Diverged { step, subject, quantity, .. } => assert_eq!((*step, subject.as_str(), *quantity), (1, "grain id 1", "step")),
+        Error::Diverged { step, subject, quantity, .. } => {
+            assert_eq!((*step, subject.as_str(), *quantity), (1, "grain id 1", "step"))
+        }
         other => panic!("expected Diverged, got {other:?}"),
     }
     let m = err.to_string();
@@ -105,7 +107,9 @@ fn energy_from_nowhere_trips_the_energy_check_at_the_next_check() {
         sim.run(400)
     };
     match run(0.5) {
-        Err(Error::Diverged { step, subject, quantity, .. }) => assert_eq!((step, subject.as_str(), quantity), (256, "energy balance", "error")),
+        Err(Error::Diverged { step, subject, quantity, .. }) => {
+            assert_eq!((step, subject.as_str(), quantity), (256, "energy balance", "error"))
+        }
         other => panic!("expected Diverged, got {other:?}"),
     }
     run(0.0).unwrap();
@@ -158,5 +162,8 @@ fn a_kick_through_set_grain_velocity_is_booked_as_external_work() {
     sim.run(1000).unwrap();
     let e = sim.energy();
     assert!(e.balance_error.abs() < 0.05 * kick, "{e:?}");
-    assert!(sim.set_grain_velocity(99, Vec2::ZERO, 0.0).is_err() && sim.set_grain_velocity(3, Vec2::new(f64::NAN, 0.0), 0.0).is_err());
+    assert!(
+        sim.set_grain_velocity(99, Vec2::ZERO, 0.0).is_err()
+            && sim.set_grain_velocity(3, Vec2::new(f64::NAN, 0.0), 0.0).is_err()
+    );
 }

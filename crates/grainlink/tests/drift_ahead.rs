@@ -17,7 +17,21 @@ fn shaken(threads: usize) -> Simulation {
 fn bits(sim: &Simulation) -> (Vec<u64>, String, String) {
     let g = &sim.grains;
     let state = (0..g.len())
-        .flat_map(|k| [g.position[k].x, g.position[k].y, g.velocity[k].x, g.velocity[k].y, g.angle[k], g.angular_velocity[k], g.rotation[k].cos, g.rotation[k].sin, g.force[k].x, g.force[k].y, g.torque[k]])
+        .flat_map(|k| {
+            [
+                g.position[k].x,
+                g.position[k].y,
+                g.velocity[k].x,
+                g.velocity[k].y,
+                g.angle[k],
+                g.angular_velocity[k],
+                g.rotation[k].cos,
+                g.rotation[k].sin,
+                g.force[k].x,
+                g.force[k].y,
+                g.torque[k],
+            ]
+        })
         .map(f64::to_bits)
         .collect();
     (state, format!("{:?}", sim.events), format!("{:?}", sim.energy()))
@@ -33,7 +47,11 @@ fn a_run_gives_the_bits_of_one_step_runs_with_bonds_breaking_in_its_steps() {
         stepped.run(1).unwrap();
     }
     let breaking_steps = whole.events.iter().map(|e| e.step).collect::<std::collections::BTreeSet<_>>().len();
-    assert!(breaking_steps > 50 && whole.contacts.len() > 10, "bonds broke at {breaking_steps} steps, {} contacts", whole.contacts.len());
+    assert!(
+        breaking_steps > 50 && whole.contacts.len() > 10,
+        "bonds broke at {breaking_steps} steps, {} contacts",
+        whole.contacts.len()
+    );
     assert!(bits(&whole) == bits(&stepped), "run({steps}) and {steps} × run(1) differ");
     let mut two = shaken(2);
     two.run(steps).unwrap();

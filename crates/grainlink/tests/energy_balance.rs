@@ -57,7 +57,12 @@ fn the_bonds_nonpotential_work_is_booked_and_the_error_shrinks_with_dt() {
     let run = |dt_fraction: f64| {
         let (g, b) = hex_patch(4, 4);
         let plat = platens_around(&g, 0.05);
-        let config = Config { contact_law: ContactLawKind::CundallStrack(CundallStrack::default()), local_damping: 0.3, dt_fraction, ..Config::default() };
+        let config = Config {
+            contact_law: ContactLawKind::CundallStrack(CundallStrack::default()),
+            local_damping: 0.3,
+            dt_fraction,
+            ..Config::default()
+        };
         let mut sim = Simulation::new(config, &g, &b, &plat, 1).unwrap();
         sim.run((40_000.0 * 0.35 / dt_fraction) as u64).unwrap();
         let e = sim.energy();

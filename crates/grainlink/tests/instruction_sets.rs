@@ -19,11 +19,27 @@ fn crushed(bond_law: BondLawKind, isa: InstructionSet) -> Simulation {
     let grains: Vec<GrainSpec> = (0..p.len()).map(|k| GrainSpec::new(k as u64, p[k], r[k])).collect();
     let mut pairs = Vec::new();
     CellList::default().find_pairs(&p, &r, 1e-4, &mut pairs);
-    let bonds: Vec<BondSpec> = pairs.iter().enumerate().map(|(k, &(i, j))| BondSpec { id: k as u64, grain_i: i as u64, grain_j: j as u64 }).collect();
+    let bonds: Vec<BondSpec> = pairs
+        .iter()
+        .enumerate()
+        .map(|(k, &(i, j))| BondSpec { id: k as u64, grain_i: i as u64, grain_j: j as u64 })
+        .collect();
     let top = p.iter().zip(&r).map(|(c, r)| c.y + r).fold(0.0, f64::max);
     let platens = vec![
-        PlatenSpec { point: Vec2::new(0.0, 0.0), normal: Vec2::new(0.0, 1.0), velocity: Vec2::ZERO, material: 0, control: Default::default() },
-        PlatenSpec { point: Vec2::new(0.0, top), normal: Vec2::new(0.0, -1.0), velocity: Vec2::new(0.0, -3.0), material: 0, control: Default::default() },
+        PlatenSpec {
+            point: Vec2::new(0.0, 0.0),
+            normal: Vec2::new(0.0, 1.0),
+            velocity: Vec2::ZERO,
+            material: 0,
+            control: Default::default(),
+        },
+        PlatenSpec {
+            point: Vec2::new(0.0, top),
+            normal: Vec2::new(0.0, -1.0),
+            velocity: Vec2::new(0.0, -3.0),
+            material: 0,
+            control: Default::default(),
+        },
     ];
     let config = Config { bond_law, local_damping: 0.3, gravity: [0.0, -9.81], ..Config::default() };
     let mut sim = Simulation::new(config, &grains, &bonds, &platens, 1).unwrap();
@@ -37,7 +53,10 @@ fn bits(s: &Simulation) -> Vec<u64> {
     let g = &s.grains;
     let mut v: Vec<u64> = Vec::new();
     for k in 0..g.len() {
-        v.extend([g.position[k].x, g.position[k].y, g.angle[k], g.velocity[k].x, g.velocity[k].y, g.angular_velocity[k]].map(f64::to_bits));
+        v.extend(
+            [g.position[k].x, g.position[k].y, g.angle[k], g.velocity[k].x, g.velocity[k].y, g.angular_velocity[k]]
+                .map(f64::to_bits),
+        );
     }
     for m in &s.bonds.memory {
         v.extend([m.damage, m.max_load_factor, m.final_load_factor].map(f64::to_bits));
@@ -49,7 +68,10 @@ fn bits(s: &Simulation) -> Vec<u64> {
 
 #[test]
 fn every_instruction_set_gives_the_same_bits() {
-    let (sets, missing): (Vec<InstructionSet>, Vec<InstructionSet>) = [InstructionSet::Baseline, InstructionSet::Avx2, InstructionSet::Avx512].into_iter().partition(|s| s.available());
+    let (sets, missing): (Vec<InstructionSet>, Vec<InstructionSet>) =
+        [InstructionSet::Baseline, InstructionSet::Avx2, InstructionSet::Avx512]
+            .into_iter()
+            .partition(|s| s.available());
     if sets.len() == 1 {
         // Nothing to compare: say so rather than pass silently.
         eprintln!("every_instruction_set_gives_the_same_bits: SKIPPED, only the baseline instruction set runs on this processor (nothing compared)");

@@ -24,11 +24,17 @@
 
 mod common;
 use common::*;
-use grainlink::bond::{bond_kinematics, bond_pair_load, reference_axis, BondEnd, BondKinematics, BondLaw, BondLoads, BondMemory, PairLoad};
-use grainlink::contact::{contact_pair_load, grain_contact_kinematics, tangential_mobility, ContactKinematics, ContactLaw};
+use grainlink::bond::{
+    bond_kinematics, bond_pair_load, reference_axis, BondEnd, BondKinematics, BondLaw, BondLoads, BondMemory, PairLoad,
+};
+use grainlink::contact::{
+    contact_pair_load, grain_contact_kinematics, tangential_mobility, ContactKinematics, ContactLaw,
+};
 use grainlink::math::{disc_inertia, Rotation};
 use grainlink::rupture::RuptureCriterion;
-use grainlink::{BondLawKind, BondSpec, Config, ContactLawKind, ContactMemory, CriterionKind, GrainSpec, Simulation, Vec2};
+use grainlink::{
+    BondLawKind, BondSpec, Config, ContactLawKind, ContactMemory, CriterionKind, GrainSpec, Simulation, Vec2,
+};
 
 // ---------------------------------------------------------------- registry
 
@@ -40,7 +46,12 @@ fn tag<T: serde::Serialize>(law: &T) -> String {
 /// Every bond law with every criterion, from the registry.
 fn bond_laws_and_criteria() -> Vec<(BondLawKind, CriterionKind)> {
     let (laws, criteria) = (BondLawKind::all_defaults(), CriterionKind::all_defaults());
-    assert!(laws.len() >= 2 && criteria.len() >= 4, "the registry lists {} bond laws and {} criteria", laws.len(), criteria.len());
+    assert!(
+        laws.len() >= 2 && criteria.len() >= 4,
+        "the registry lists {} bond laws and {} criteria",
+        laws.len(),
+        criteria.len()
+    );
     laws.iter().flat_map(|&l| criteria.iter().map(move |&c| (l, c))).collect()
 }
 
@@ -150,7 +161,13 @@ impl Pair {
     /// from the reference positions.
     fn ends(&self) -> (BondEnd, BondEnd) {
         let axis = reference_axis(self.ref_i, self.ref_j, self.d0());
-        let end = |centre, radius, angle: f64, axis| BondEnd { centre, radius, angle, rotation: Rotation::from_angle(angle), axis };
+        let end = |centre, radius, angle: f64, axis| BondEnd {
+            centre,
+            radius,
+            angle,
+            rotation: Rotation::from_angle(angle),
+            axis,
+        };
         (end(self.ci, self.ri, self.thi, axis), end(self.cj, self.rj, self.thj, -axis))
     }
     fn kinematics(&self) -> BondKinematics {
@@ -160,7 +177,16 @@ impl Pair {
     /// Grain j's side as grain i and the other way round (the same bond
     /// stored as (j, i)).
     fn exchanged(&self) -> Pair {
-        Pair { ref_i: self.ref_j, ref_j: self.ref_i, ri: self.rj, rj: self.ri, ci: self.cj, cj: self.ci, thi: self.thj, thj: self.thi }
+        Pair {
+            ref_i: self.ref_j,
+            ref_j: self.ref_i,
+            ri: self.rj,
+            rj: self.ri,
+            ci: self.cj,
+            cj: self.ci,
+            thi: self.thj,
+            thj: self.thi,
+        }
     }
     /// The deformed state moved rigidly: turned by φ about `pivot`, then
     /// shifted; both grains turn by φ. The reference state, which fixes the
@@ -180,7 +206,13 @@ fn history(law: &BondLawKind, criterion: &CriterionKind, pair: &Pair, seed: &mut
     for _ in 0..3 {
         let step = level * (1.0 + next_uniform(seed));
         let q = random_pair(seed, step);
-        let p = Pair { ci: pair.ref_i + (q.ci - q.ref_i), cj: pair.ref_j + (q.cj - q.ref_j), thi: q.thi, thj: q.thj, ..*pair };
+        let p = Pair {
+            ci: pair.ref_i + (q.ci - q.ref_i),
+            cj: pair.ref_j + (q.cj - q.ref_j),
+            thi: q.thi,
+            thj: q.thj,
+            ..*pair
+        };
         m = evaluate(law, &p.kinematics(), m, criterion).memory;
     }
     m
@@ -216,7 +248,8 @@ fn bond_loads_balance_their_forces_and_moments_in_a_run() {
             let p = random_pair(&mut seed, level);
             let (a, b) = (GrainSpec::new(1, p.ref_i, p.ri), GrainSpec::new(2, p.ref_j, p.rj));
             let config = Config { bond_law: law, criterion, ..Config::default() };
-            let mut sim = Simulation::new(config, &[a, b], &[BondSpec { id: 1, grain_i: 1, grain_j: 2 }], &[], 1).unwrap();
+            let mut sim =
+                Simulation::new(config, &[a, b], &[BondSpec { id: 1, grain_i: 1, grain_j: 2 }], &[], 1).unwrap();
             let (si, sj) = (sim.grains.slot_of(1).unwrap(), sim.grains.slot_of(2).unwrap());
             (sim.grains.position[si], sim.grains.position[sj]) = (p.ci, p.cj);
             sim.grains.set_angle(si, p.thi);
@@ -230,14 +263,26 @@ fn bond_loads_balance_their_forces_and_moments_in_a_run() {
             loaded += 1;
             assert_eq!(fi + fj, Vec2::ZERO, "{} / {}: Σf", tag(&law), tag(&criterion));
             for pivot in [Vec2::ZERO, Vec2::new(0.3 * next_uniform(&mut seed), 0.3 * next_uniform(&mut seed))] {
-                let moment = (g.position[si] - pivot).cross(fi) + g.torque[si] + (g.position[sj] - pivot).cross(fj) + g.torque[sj];
+                let moment = (g.position[si] - pivot).cross(fi)
+                    + g.torque[si]
+                    + (g.position[sj] - pivot).cross(fj)
+                    + g.torque[sj];
                 let scale = fi.norm() * ((g.position[si] - pivot).norm() + (g.position[sj] - pivot).norm() + R);
                 worst = worst.max(moment.abs() / scale);
-                assert!(moment.abs() <= 1e-12 * scale, "{} / {}: moment {moment:e} N·m about {pivot:?}, scale {scale:e}", tag(&law), tag(&criterion));
+                assert!(
+                    moment.abs() <= 1e-12 * scale,
+                    "{} / {}: moment {moment:e} N·m about {pivot:?}, scale {scale:e}",
+                    tag(&law),
+                    tag(&criterion)
+                );
             }
         }
         assert!(loaded >= 30, "{} / {}: only {loaded} loaded pairs", tag(&law), tag(&criterion));
-        eprintln!("balance {} / {}: {loaded} loaded pairs, worst moment {worst:.1e} of |f| ℓ", tag(&law), tag(&criterion));
+        eprintln!(
+            "balance {} / {}: {loaded} loaded pairs, worst moment {worst:.1e} of |f| ℓ",
+            tag(&law),
+            tag(&criterion)
+        );
     }
 }
 
@@ -290,7 +335,8 @@ fn contact_loads_balance_their_forces_and_moments_in_a_run() {
                 loaded += 1;
                 assert_eq!(fi + fj, Vec2::ZERO, "{}: Σf", tag(&law));
                 let pivot = Vec2::new(0.1, -0.2);
-                let moment = (g.position[0] - pivot).cross(fi) + g.torque[0] + (g.position[1] - pivot).cross(fj) + g.torque[1];
+                let moment =
+                    (g.position[0] - pivot).cross(fi) + g.torque[0] + (g.position[1] - pivot).cross(fj) + g.torque[1];
                 let scale = fi.norm() * ((g.position[0] - pivot).norm() + (g.position[1] - pivot).norm() + R);
                 worst = worst.max(moment.abs() / scale);
                 assert!(moment.abs() <= 1e-12 * scale, "{}: moment {moment:e} N·m, scale {scale:e}", tag(&law));
@@ -319,7 +365,13 @@ fn a_platen_takes_the_reaction_of_its_contact_loads_in_a_run() {
             let mut g = GrainSpec::new(1, point + normal * (r - overlap), r);
             g.velocity = normal.perp() * (0.2 * next_uniform(&mut seed)) - normal * 0.01;
             g.angular_velocity = 40.0 * next_uniform(&mut seed);
-            let platen = grainlink::PlatenSpec { point, normal, velocity: normal.perp() * (0.1 * next_uniform(&mut seed)), material: 0, control: Default::default() };
+            let platen = grainlink::PlatenSpec {
+                point,
+                normal,
+                velocity: normal.perp() * (0.1 * next_uniform(&mut seed)),
+                material: 0,
+                control: Default::default(),
+            };
             let config = Config { contact_law: law, ..Config::default() };
             let mut sim = Simulation::new(config, &[g], &[], &[platen], 1).unwrap();
             for _ in 0..20 {
@@ -327,7 +379,11 @@ fn a_platen_takes_the_reaction_of_its_contact_loads_in_a_run() {
                 let (f, reaction) = (sim.grains.force[0], sim.platens[0].force);
                 if f.norm() > 0.0 {
                     loaded += 1;
-                    assert!(f.dot(normal) > 0.0 && f.perp().dot(normal).abs() > 0.0, "{}: pushed away and rubbed: {f:?}", tag(&law));
+                    assert!(
+                        f.dot(normal) > 0.0 && f.perp().dot(normal).abs() > 0.0,
+                        "{}: pushed away and rubbed: {f:?}",
+                        tag(&law)
+                    );
                 }
                 assert_eq!(f + reaction, Vec2::ZERO, "{}: grain {f:?}, platen {reaction:?}", tag(&law));
             }
@@ -364,7 +420,11 @@ fn bond_loads_are_objective() {
             let q = p.moved(phi, pivot, shift);
             let eq = evaluate(&law, &q.kinematics(), m, &criterion);
             let (l, lq) = (e.loads, eq.loads);
-            let d = [(l.normal_force - lq.normal_force) / 1500.0, (l.tangential_force - lq.tangential_force) / 1500.0, (l.moment - lq.moment) / 2.9];
+            let d = [
+                (l.normal_force - lq.normal_force) / 1500.0,
+                (l.tangential_force - lq.tangential_force) / 1500.0,
+                (l.moment - lq.moment) / 2.9,
+            ];
             let err = d.iter().fold(0.0f64, |a, x| a.max(x.abs()));
             worst = worst.max(err);
             assert!(err <= 1e-9, "{} / {}: loads {l:?} become {lq:?} under a rigid motion", tag(&law), tag(&criterion));
@@ -372,9 +432,18 @@ fn bond_loads_are_objective() {
             let pl = bond_pair_load(&p.kinematics(), &l, p.ci, p.cj);
             let plq = bond_pair_load(&q.kinematics(), &lq, q.ci, q.cj);
             let scale = pl.force_i.norm() + 1500.0;
-            assert!((plq.force_i - pl.force_i.rotated(phi)).norm() <= 1e-9 * scale, "F_i {:?} turned is not {:?}", pl.force_i, plq.force_i);
+            assert!(
+                (plq.force_i - pl.force_i.rotated(phi)).norm() <= 1e-9 * scale,
+                "F_i {:?} turned is not {:?}",
+                pl.force_i,
+                plq.force_i
+            );
             let tscale = scale * (p.ri + p.rj) + 2.9;
-            assert!((plq.torque_i - pl.torque_i).abs() <= 1e-9 * tscale && (plq.torque_j - pl.torque_j).abs() <= 1e-9 * tscale, "torques {pl:?} vs {plq:?}");
+            assert!(
+                (plq.torque_i - pl.torque_i).abs() <= 1e-9 * tscale
+                    && (plq.torque_j - pl.torque_j).abs() <= 1e-9 * tscale,
+                "torques {pl:?} vs {plq:?}"
+            );
         }
         eprintln!("objectivity {} / {}: worst load change {worst:.1e} of the thresholds", tag(&law), tag(&criterion));
     }
@@ -386,7 +455,8 @@ fn touch_kinematics(t: &Touch, contacts_per_body: u32) -> ContactKinematics {
     let mass = |r: f64| 2700.0 * std::f64::consts::PI * r * r * 0.06;
     let (mi, mj) = (mass(t.ri), mass(t.rj));
     let mut k = grain_contact_kinematics(t.ci, t.ri, t.vi, t.wi, t.cj, t.rj, t.vj, t.wj);
-    k.tangential_mobility = tangential_mobility(1.0 / mi, 1.0 / disc_inertia(mi, t.ri), t.ri, 1.0 / mj, 1.0 / disc_inertia(mj, t.rj), t.rj);
+    k.tangential_mobility =
+        tangential_mobility(1.0 / mi, 1.0 / disc_inertia(mi, t.ri), t.ri, 1.0 / mj, 1.0 / disc_inertia(mj, t.rj), t.rj);
     k.contacts_per_body = contacts_per_body;
     k
 }
@@ -435,21 +505,44 @@ fn contact_loads_are_objective() {
             let spin = 2.0 * next_uniform(&mut seed);
             let pos = |c: Vec2| pivot + (c - pivot).rotated(phi) + shift;
             let vel = |v: Vec2, c: Vec2| v.rotated(phi) + big_v + grainlink::math::spin_velocity(spin, pos(c) - pivot);
-            let q = Touch { ci: pos(t.ci), cj: pos(t.cj), vi: vel(t.vi, t.ci), vj: vel(t.vj, t.cj), wi: t.wi + spin, wj: t.wj + spin, ..t };
+            let q = Touch {
+                ci: pos(t.ci),
+                cj: pos(t.cj),
+                vi: vel(t.vi, t.ci),
+                vj: vel(t.vj, t.cj),
+                wi: t.wi + spin,
+                wj: t.wj + spin,
+                ..t
+            };
             let (k, kq) = (touch_kinematics(&t, n), touch_kinematics(&q, n));
             let (mut m, mut mq) = (m0, m0);
             let (a, b) = (l.loads(&k, MU, &mut m, CONTACT_DT), l.loads(&kq, MU, &mut mq, CONTACT_DT));
-            let tol = (1.0 + MU) * l.normal_stiffness() * 8.0 * f64::EPSILON * 1.5 + 1e-9 * (1.0 + MU) * a.normal_force + 1e-9;
+            let tol = (1.0 + MU) * l.normal_stiffness() * 8.0 * f64::EPSILON * 1.5
+                + 1e-9 * (1.0 + MU) * a.normal_force
+                + 1e-9;
             let err = ((a.normal_force - b.normal_force).abs()).max((a.tangential_force - b.tangential_force).abs());
             worst = worst.max(err);
             assert!(err <= tol, "{}: loads {a:?} become {b:?} under a rigid motion (tolerance {tol:e} N)", tag(&law));
             // The spring moves by f_t's change over k_t.
-            assert!((m.spring - mq.spring).abs() * l.tangential_stiffness() <= tol && (m.friction - mq.friction).abs() <= tol, "memory {m:?} vs {mq:?}");
+            assert!(
+                (m.spring - mq.spring).abs() * l.tangential_stiffness() <= tol
+                    && (m.friction - mq.friction).abs() <= tol,
+                "memory {m:?} vs {mq:?}"
+            );
             let (pa, pb) = (contact_pair_load(&k, &a, t.ci, t.cj), contact_pair_load(&kq, &b, q.ci, q.cj));
             // The forces also turn by rounded sines and cosines: 1e-15 of them more.
             let tol = tol + 1e-15 * pa.force_i.norm();
-            assert!((pb.force_i - pa.force_i.rotated(phi)).norm() <= 2.0 * tol, "F_i {:?} turned is not {:?}", pa.force_i, pb.force_i);
-            assert!((pb.torque_i - pa.torque_i).abs() <= 2.0 * tol * R && (pb.torque_j - pa.torque_j).abs() <= 2.0 * tol * R, "torques {pa:?} vs {pb:?}");
+            assert!(
+                (pb.force_i - pa.force_i.rotated(phi)).norm() <= 2.0 * tol,
+                "F_i {:?} turned is not {:?}",
+                pa.force_i,
+                pb.force_i
+            );
+            assert!(
+                (pb.torque_i - pa.torque_i).abs() <= 2.0 * tol * R
+                    && (pb.torque_j - pa.torque_j).abs() <= 2.0 * tol * R,
+                "torques {pa:?} vs {pb:?}"
+            );
         }
         eprintln!("objectivity {}: worst load change {worst:.1e} N", tag(&law));
     }
@@ -507,10 +600,20 @@ fn exchanging_i_and_j_of_a_contact_swaps_its_loads() {
             let (a, b) = (l.loads(&k, MU, &mut m, CONTACT_DT), l.loads(&kx, MU, &mut mx, CONTACT_DT));
             let tol = 1e-12 * (a.normal_force * (1.0 + MU) + 1.0);
             assert_eq!(a.normal_force, b.normal_force, "{}: f_n", tag(&law));
-            assert!((a.tangential_force - b.tangential_force).abs() <= tol, "{}: f_t {} vs {}", tag(&law), a.tangential_force, b.tangential_force);
+            assert!(
+                (a.tangential_force - b.tangential_force).abs() <= tol,
+                "{}: f_t {} vs {}",
+                tag(&law),
+                a.tangential_force,
+                b.tangential_force
+            );
             let (pa, pb) = (contact_pair_load(&k, &a, t.ci, t.cj), contact_pair_load(&kx, &b, x.ci, x.cj));
             assert!((pb.force_i + pa.force_i).norm() <= tol, "{}: {pa:?} vs {pb:?}", tag(&law));
-            assert!((pb.torque_i - pa.torque_j).abs() <= tol * R && (pb.torque_j - pa.torque_i).abs() <= tol * R, "{}: {pa:?} vs {pb:?}", tag(&law));
+            assert!(
+                (pb.torque_i - pa.torque_j).abs() <= tol * R && (pb.torque_j - pa.torque_i).abs() <= tol * R,
+                "{}: {pa:?} vs {pb:?}",
+                tag(&law)
+            );
         }
     }
 }
@@ -533,13 +636,25 @@ fn exchanging_i_and_j_in_a_run_changes_nothing_physical() {
             a.fixed_translation = true;
             c.velocity = Vec2::new(0.02, -0.01) * throw;
             c.angular_velocity = 3.0 * throw.sqrt();
-            let (grains, bond) = if reverse { (vec![c, a], BondSpec { id: 7, grain_i: 2, grain_j: 1 }) } else { (vec![a, c], BondSpec { id: 7, grain_i: 1, grain_j: 2 }) };
+            let (grains, bond) = if reverse {
+                (vec![c, a], BondSpec { id: 7, grain_i: 2, grain_j: 1 })
+            } else {
+                (vec![a, c], BondSpec { id: 7, grain_i: 1, grain_j: 2 })
+            };
             let config = Config { bond_law: law, criterion, ..Config::default() };
             let mut sim = Simulation::new(config, &grains, &[bond], &[], 1).unwrap();
             sim.run(3000).unwrap();
             let (s1, s2) = (sim.grains.slot_of(1).unwrap(), sim.grains.slot_of(2).unwrap());
             let g = &sim.grains;
-            (g.force[s1], g.force[s2], g.torque[s1], g.torque[s2], g.position[s2], sim.events.len(), sim.bonds.memory_of(0).damage)
+            (
+                g.force[s1],
+                g.force[s2],
+                g.torque[s1],
+                g.torque[s2],
+                g.position[s2],
+                sim.events.len(),
+                sim.bonds.memory_of(0).damage,
+            )
         };
         let (a, b) = (run(false), run(true));
         let who = format!("{} / {}, thrown at {:.2} m/s", tag(&law), tag(&criterion), 0.0224 * throw);
@@ -548,7 +663,10 @@ fn exchanging_i_and_j_in_a_run_changes_nothing_physical() {
             assert!(a.5 == 1 || a.6 > 0.0, "{who}: the bond breaks or is damaged");
         }
         assert!(close(a.0, b.0) && close(a.1, b.1) && close(a.4, b.4), "{who}: {a:?} vs {b:?}");
-        assert!((a.2 - b.2).abs() <= 1e-9 * a.2.abs().max(1e-12) && (a.3 - b.3).abs() <= 1e-9 * a.3.abs().max(1e-12), "{who}: {a:?} vs {b:?}");
+        assert!(
+            (a.2 - b.2).abs() <= 1e-9 * a.2.abs().max(1e-12) && (a.3 - b.3).abs() <= 1e-9 * a.3.abs().max(1e-12),
+            "{who}: {a:?} vs {b:?}"
+        );
         assert_eq!(a.5, b.5, "{who}: ruptures");
         assert!((a.6 - b.6).abs() <= 1e-9, "{who}: damage {} vs {}", a.6, b.6);
         eprintln!("exchange in a run, {who}: bitwise {}", format!("{a:?}") == format!("{b:?}"));
@@ -589,7 +707,12 @@ fn bond_loads_are_the_gradient_of_the_elastic_energy() {
             let k = p.kinematics();
             let e = evaluate(&law, &k, m0, &criterion);
             damaged += (e.memory.damage > 0.0) as usize;
-            let energy = |dn: f64, dt: f64, g: f64| law.elastic_energy(&BondKinematics { normal_displacement: dn, tangential_displacement: dt, rotation: g, ..k }, &e.memory);
+            let energy = |dn: f64, dt: f64, g: f64| {
+                law.elastic_energy(
+                    &BondKinematics { normal_displacement: dn, tangential_displacement: dt, rotation: g, ..k },
+                    &e.memory,
+                )
+            };
             let (dn, dt, g) = (k.normal_displacement, k.tangential_displacement, k.rotation);
             let u_max = law.elastic_energy(&k, &BondMemory::default());
             let checks = [
@@ -600,13 +723,23 @@ fn bond_loads_are_the_gradient_of_the_elastic_energy() {
             for (name, f, (fd, rounding)) in checks {
                 let tol = 1e-6 * f.abs() + rounding;
                 worst = worst.max((fd - f).abs() / tol);
-                assert!((fd - f).abs() <= tol, "{} / {}: {name} = {f:e}, ∂U = {fd:e} (tolerance {tol:e}) at {k:?}, {:?}", tag(&law), tag(&criterion), e.memory);
+                assert!(
+                    (fd - f).abs() <= tol,
+                    "{} / {}: {name} = {f:e}, ∂U = {fd:e} (tolerance {tol:e}) at {k:?}, {:?}",
+                    tag(&law),
+                    tag(&criterion),
+                    e.memory
+                );
             }
         }
         if law.damages() {
             assert!(damaged > 50, "{} / {}: only {damaged} damaged states drawn", tag(&law), tag(&criterion));
         }
-        eprintln!("energy {} / {}: worst error {worst:.2} of its tolerance, {damaged} damaged", tag(&law), tag(&criterion));
+        eprintln!(
+            "energy {} / {}: worst error {worst:.2} of its tolerance, {damaged} damaged",
+            tag(&law),
+            tag(&criterion)
+        );
     }
 }
 
@@ -629,12 +762,27 @@ fn contact_loads_are_the_gradient_of_the_elastic_energy() {
             let k = touch_kinematics(&t, n);
             let f = l.loads(&k, MU, &mut m, CONTACT_DT);
             let (fd, rounding) = central_difference(|x| l.elastic_energy(x, &m), k.overlap, 1e-4 * k.overlap, 0.0);
-            assert!((fd - f.normal_force).abs() <= 1e-6 * f.normal_force + rounding, "{}: f_n = {}, ∂U/∂δ = {fd}", tag(&law), f.normal_force);
+            assert!(
+                (fd - f.normal_force).abs() <= 1e-6 * f.normal_force + rounding,
+                "{}: f_n = {}, ∂U/∂δ = {fd}",
+                tag(&law),
+                f.normal_force
+            );
             let h = 1e-4 * m.spring.abs().max(1e-12);
-            let (fs, rounding) = central_difference(|s| l.elastic_energy(k.overlap, &ContactMemory { spring: s, ..m }), m.spring, h, 0.0);
+            let (fs, rounding) = central_difference(
+                |s| l.elastic_energy(k.overlap, &ContactMemory { spring: s, ..m }),
+                m.spring,
+                h,
+                0.0,
+            );
             if l.tangential_stiffness() > 0.0 {
                 springs += (m.spring != 0.0) as usize;
-                assert!((fs - f.tangential_force).abs() <= 1e-6 * f.tangential_force.abs() + rounding, "{}: f_t = {}, ∂U/∂s = {fs} at {m:?}", tag(&law), f.tangential_force);
+                assert!(
+                    (fs - f.tangential_force).abs() <= 1e-6 * f.tangential_force.abs() + rounding,
+                    "{}: f_t = {}, ∂U/∂s = {fs} at {m:?}",
+                    tag(&law),
+                    f.tangential_force
+                );
             } else {
                 assert_eq!(fs, 0.0, "{}: no tangential stiffness, yet the energy depends on the spring", tag(&law));
             }
@@ -674,9 +822,18 @@ fn the_speed_path_is_the_full_law_to_the_bit() {
         }
         assert!(held > 1000, "{} / {}: the speed path held {held} times", tag(&law), tag(&criterion));
         if law.damages() {
-            assert!(damaged > 1000 && not_held > 0, "{} / {}: {damaged} damaged, {not_held} past the speed path", tag(&law), tag(&criterion));
+            assert!(
+                damaged > 1000 && not_held > 0,
+                "{} / {}: {damaged} damaged, {not_held} past the speed path",
+                tag(&law),
+                tag(&criterion)
+            );
         }
-        eprintln!("speed path {} / {}: held {held}, fell back {not_held}, damaged {damaged}", tag(&law), tag(&criterion));
+        eprintln!(
+            "speed path {} / {}: held {held}, fell back {not_held}, damaged {damaged}",
+            tag(&law),
+            tag(&criterion)
+        );
     }
 }
 
@@ -726,7 +883,12 @@ fn the_bond_loop_gives_the_full_laws_bits() {
                 let e = evaluate(&law, &k, before[n], &criterion);
                 past |= !e.fast_holds;
                 if law.damages() {
-                    assert_eq!(memory_bits(&sim.bonds.memory_of(n)), memory_bits(&e.memory), "{who}: memory of bond {n} at step {}", sim.step);
+                    assert_eq!(
+                        memory_bits(&sim.bonds.memory_of(n)),
+                        memory_bits(&e.memory),
+                        "{who}: memory of bond {n} at step {}",
+                        sim.step
+                    );
                 }
                 let (i, j) = (sim.bonds.i[n] as usize, sim.bonds.j[n] as usize);
                 add(&mut force, &mut torque, i, j, &bond_pair_load(&k, &e.loads, gr.position[i], gr.position[j]));
@@ -738,14 +900,32 @@ fn the_bond_loop_gives_the_full_laws_bits() {
             (all_below, some_past) = (all_below + !past as usize, some_past + past as usize);
             for k in 0..gr.len() {
                 // == on values: a sum 0 + (−0) is +0 in one order of zeros and −0 in another.
-                assert!(gr.force[k] == force[k] && gr.torque[k] == torque[k], "{who}: grain slot {k} at step {}: {:?}, {} against the full law's {:?}, {}", sim.step, gr.force[k], gr.torque[k], force[k], torque[k]);
+                assert!(
+                    gr.force[k] == force[k] && gr.torque[k] == torque[k],
+                    "{who}: grain slot {k} at step {}: {:?}, {} against the full law's {:?}, {}",
+                    sim.step,
+                    gr.force[k],
+                    gr.torque[k],
+                    force[k],
+                    torque[k]
+                );
             }
         }
-        assert!(!sim.events.is_empty() && compared > 200, "{who}: {} ruptures, {compared} steps compared", sim.events.len());
+        assert!(
+            !sim.events.is_empty() && compared > 200,
+            "{who}: {} ruptures, {compared} steps compared",
+            sim.events.len()
+        );
         if law.damages() {
-            assert!(all_below > 10 && some_past > 10, "{who}: {all_below} steps with every bond below its onset, {some_past} past it");
+            assert!(
+                all_below > 10 && some_past > 10,
+                "{who}: {all_below} steps with every bond below its onset, {some_past} past it"
+            );
         }
-        eprintln!("bond loop {who}: {compared} steps compared ({all_below} all on the speed path), {} ruptures", sim.events.len());
+        eprintln!(
+            "bond loop {who}: {compared} steps compared ({all_below} all on the speed path), {} ruptures",
+            sim.events.len()
+        );
     }
 }
 
@@ -765,7 +945,20 @@ fn state_bits(sim: &Simulation) -> Vec<u64> {
     let g = &sim.grains;
     let mut v = Vec::new();
     for k in 0..g.len() {
-        v.extend([g.position[k].x, g.position[k].y, g.angle[k], g.velocity[k].x, g.velocity[k].y, g.angular_velocity[k], g.force[k].x, g.force[k].y, g.torque[k]].map(f64::to_bits));
+        v.extend(
+            [
+                g.position[k].x,
+                g.position[k].y,
+                g.angle[k],
+                g.velocity[k].x,
+                g.velocity[k].y,
+                g.angular_velocity[k],
+                g.force[k].x,
+                g.force[k].y,
+                g.torque[k],
+            ]
+            .map(f64::to_bits),
+        );
     }
     for p in &sim.platens {
         v.extend([p.point.x, p.point.y, p.force.x, p.force.y].map(f64::to_bits));
@@ -778,7 +971,10 @@ fn state_bits(sim: &Simulation) -> Vec<u64> {
         v.extend([m.spring, m.sliding_velocity, m.friction].map(f64::to_bits));
     }
     let e = sim.energy();
-    v.extend([e.kinetic, e.elastic_bonds, e.friction, e.damping, e.bond_damage, e.rupture, e.balance_error].map(f64::to_bits));
+    v.extend(
+        [e.kinetic, e.elastic_bonds, e.friction, e.damping, e.bond_damage, e.rupture, e.balance_error]
+            .map(f64::to_bits),
+    );
     v
 }
 
@@ -800,7 +996,8 @@ fn a_restart_in_the_middle_of_a_loading_path_goes_on_bitwise() {
     for (law, criterion) in bond_laws_and_criteria() {
         for contact in contact_laws() {
             let who = format!("{} / {} / {}", tag(&law), tag(&criterion), tag(&contact));
-            let config = Config { bond_law: law, criterion, contact_law: contact, local_damping: 0.3, ..Config::default() };
+            let config =
+                Config { bond_law: law, criterion, contact_law: contact, local_damping: 0.3, ..Config::default() };
             let make = || Simulation::new(config.clone(), &g, &b, &platens_around(&g, 0.1), 1).unwrap();
             let mut straight = make();
             straight.run(total).unwrap();
@@ -810,13 +1007,23 @@ fn a_restart_in_the_middle_of_a_loading_path_goes_on_bitwise() {
             assert!(memories > 0, "{who}: platen contacts hold memory at the restart");
             let loaded = part.bond_loads().iter().filter(|l| l.normal_force.abs() > 100.0).count();
             assert!(loaded > 0, "{who}: bonds loaded at the restart");
-            let softening = part.bonds.memory.iter().zip(&part.bonds.intact).filter(|(m, &ok)| ok && m.damage > 0.0 && m.damage < 1.0).count();
+            let softening = part
+                .bonds
+                .memory
+                .iter()
+                .zip(&part.bonds.intact)
+                .filter(|(m, &ok)| ok && m.damage > 0.0 && m.damage < 1.0)
+                .count();
             assert!(!law.damages() || softening > 0, "{who}: bonds partly damaged at the restart");
             let saved = part.save_state();
             drop(part);
             let mut restored = Simulation::from_state(&saved, 1).unwrap();
             restored.run(total - first).unwrap();
-            assert!(law.damages() || !straight.events.is_empty(), "{who}: ruptures ({}) happened", straight.events.len());
+            assert!(
+                law.damages() || !straight.events.is_empty(),
+                "{who}: ruptures ({}) happened",
+                straight.events.len()
+            );
             assert!(state_bits(&straight) == state_bits(&restored), "{who}: the restored run differs");
             assert_eq!(straight.events, restored.events, "{who}");
             assert_eq!(straight.energy(), restored.energy(), "{who}: the whole ledger");

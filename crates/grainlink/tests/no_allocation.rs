@@ -97,7 +97,11 @@ fn steps_allocate_nothing_but_the_spatial_sorts_tables_which_they_free() {
         assert!(rebuilt >= 3, "the window has rebuilds ({rebuilt})");
         assert!(sim.platen_contacts.list.pairs.len() > 10, "grains touch the platens");
         assert_eq!(sim.events.len(), 0, "no bond breaks (events would grow their list)");
-        assert_eq!((n, held), (setup, 0), "{threads} thread(s): allocations and bytes held after 600 steps with {rebuilt} rebuilds");
+        assert_eq!(
+            (n, held),
+            (setup, 0),
+            "{threads} thread(s): allocations and bytes held after 600 steps with {rebuilt} rebuilds"
+        );
 
         let mut sim = compressed_patch(threads, 100);
         let step = sim.step;

@@ -21,7 +21,11 @@ fn bits(sim: &Simulation) -> Vec<u64> {
 fn a_restored_run_is_bitwise_the_uninterrupted_one() {
     // Through rupture, frictional contacts with history (Cundall–Strack springs) and damping.
     let (g, b) = hex_patch(5, 5);
-    let config = Config { contact_law: ContactLawKind::CundallStrack(CundallStrack::default()), local_damping: 0.3, ..Config::default() };
+    let config = Config {
+        contact_law: ContactLawKind::CundallStrack(CundallStrack::default()),
+        local_damping: 0.3,
+        ..Config::default()
+    };
     let make = || Simulation::new(config.clone(), &g, &b, &platens_around(&g, 0.1), 1).unwrap();
     let mut straight = make();
     straight.run(30_000).unwrap();

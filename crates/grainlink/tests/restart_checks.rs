@@ -56,7 +56,13 @@ fn a_grain_deleted_from_every_array_is_refused_by_the_bonds_naming_it() {
         }
     }
     let (key, expected) = refusal(&s);
-    assert!(key.starts_with("state.bonds.i[") || key.starts_with("state.contacts") || key.starts_with("state.platen_contacts") || key == "state.input_slot", "{key}");
+    assert!(
+        key.starts_with("state.bonds.i[")
+            || key.starts_with("state.contacts")
+            || key.starts_with("state.platen_contacts")
+            || key == "state.input_slot",
+        "{key}"
+    );
     assert!(expected.contains("below") && expected.contains("19"), "{expected}");
 }
 
@@ -74,7 +80,10 @@ fn an_edited_time_step_is_refused_against_the_recomputed_limit() {
     // compression, k_t = 4.2e6 N/m; accepted up to 0.4 × it.
     let lambda = 6.0 * (2.0 * 200e6 + 2.0 * 2f64.sqrt() * 4.2e6) / paper_mass();
     let stable = 2.0 / lambda.sqrt();
-    assert!(expected.contains("accepted limit") && expected.contains(&format!("{:e}", 0.4 * stable)[..5]), "{expected}");
+    assert!(
+        expected.contains("accepted limit") && expected.contains(&format!("{:e}", 0.4 * stable)[..5]),
+        "{expected}"
+    );
 }
 
 #[test]

@@ -48,7 +48,11 @@ fn the_balance_does_not_jump_when_a_bond_breaks_in_traction() {
         assert!(e.normal_force > 1500.0 && e.energy > 0.1, "{e:?}");
         let (jump, drift) = ((at - before).abs(), (later - before).abs());
         eprintln!("v = {v} m/s: balance change {:.2e} over the rupture step, {:.2e} 100 steps on, of the {:.4} J the bond held", jump / e.energy, drift / e.energy, e.energy);
-        assert!(jump < 1e-3 * e.energy && drift < 1e-3 * e.energy, "v = {v}: balance {before:e} → {at:e} → {later:e} J, bond held {} J", e.energy);
+        assert!(
+            jump < 1e-3 * e.energy && drift < 1e-3 * e.energy,
+            "v = {v}: balance {before:e} → {at:e} → {later:e} J, bond held {} J",
+            e.energy
+        );
         // The free grain moves freely after the break: no force on it.
         assert_eq!(sim.grains.force[0], Vec2::ZERO);
         let kick = sim.dt * e.normal_force / (2.0 * paper_mass());
@@ -62,5 +66,8 @@ fn the_balance_does_not_jump_when_a_bond_breaks_in_traction() {
 fn the_rupture_term_of_the_ledger_is_the_energy_the_bond_held() {
     let (_, _, _, e, sim) = traction_break(3.0, 10);
     let r = sim.energy();
-    assert!((r.rupture - e.energy).abs() < 1e-12 * e.energy && (r.held_by_broken_bonds - e.energy).abs() < 1e-12 * e.energy, "{r:#?}");
+    assert!(
+        (r.rupture - e.energy).abs() < 1e-12 * e.energy && (r.held_by_broken_bonds - e.energy).abs() < 1e-12 * e.energy,
+        "{r:#?}"
+    );
 }

@@ -15,11 +15,31 @@ fn packing() -> (Vec<GrainSpec>, Vec<BondSpec>, Vec<PlatenSpec>) {
     let grains: Vec<GrainSpec> = (0..p.len()).map(|k| GrainSpec::new(7 * k as u64 + 3, p[k], r[k])).collect();
     let mut pairs = Vec::new();
     CellList::default().find_pairs(&p, &r, 1e-4, &mut pairs);
-    let bonds = pairs.iter().enumerate().map(|(k, &(i, j))| BondSpec { id: 1000 + k as u64, grain_i: grains[i as usize].id, grain_j: grains[j as usize].id }).collect();
+    let bonds = pairs
+        .iter()
+        .enumerate()
+        .map(|(k, &(i, j))| BondSpec {
+            id: 1000 + k as u64,
+            grain_i: grains[i as usize].id,
+            grain_j: grains[j as usize].id,
+        })
+        .collect();
     let top = p.iter().zip(&r).map(|(c, r)| c.y + r).fold(0.0, f64::max);
     let platens = vec![
-        PlatenSpec { point: Vec2::new(0.0, 0.0), normal: Vec2::new(0.0, 1.0), velocity: Vec2::ZERO, material: 0, control: Default::default() },
-        PlatenSpec { point: Vec2::new(0.0, top), normal: Vec2::new(0.0, -1.0), velocity: Vec2::new(0.0, -3.0), material: 0, control: Default::default() },
+        PlatenSpec {
+            point: Vec2::new(0.0, 0.0),
+            normal: Vec2::new(0.0, 1.0),
+            velocity: Vec2::ZERO,
+            material: 0,
+            control: Default::default(),
+        },
+        PlatenSpec {
+            point: Vec2::new(0.0, top),
+            normal: Vec2::new(0.0, -1.0),
+            velocity: Vec2::new(0.0, -3.0),
+            material: 0,
+            control: Default::default(),
+        },
     ];
     (grains, bonds, platens)
 }
@@ -55,7 +75,8 @@ fn sorting_changes_neither_ids_nor_results() {
     // fragments fly and collide, any change of rounding — the same run with
     // its grains given in reverse order, unsorted, too — grows ~10× per 100
     // steps: the dynamics is chaotic, so only this early window is compared.)
-    let ids_by_slot_order = |s: &Simulation| -> Vec<u64> { s.bond_slots_by_id().iter().map(|&k| s.bonds.id[k as usize]).collect() };
+    let ids_by_slot_order =
+        |s: &Simulation| -> Vec<u64> { s.bond_slots_by_id().iter().map(|&k| s.bonds.id[k as usize]).collect() };
     let before = ids_by_slot_order(&sorted); // kept by the engine until the next sort
     plain.run(600).unwrap();
     sorted.run(600).unwrap();
@@ -64,13 +85,24 @@ fn sorting_changes_neither_ids_nor_results() {
     assert!(before.windows(2).all(|w| w[0] < w[1]), "bond slots in increasing id order");
     // Bonds keep their ids and grains; the same bonds broke.
     let pairs = |s: &Simulation| -> BTreeSet<(u64, u64, u64)> {
-        (0..s.bonds.len()).map(|k| (s.bonds.id[k], s.grains.id[s.bonds.i[k] as usize].min(s.grains.id[s.bonds.j[k] as usize]), s.grains.id[s.bonds.i[k] as usize].max(s.grains.id[s.bonds.j[k] as usize]))).collect()
+        (0..s.bonds.len())
+            .map(|k| {
+                (
+                    s.bonds.id[k],
+                    s.grains.id[s.bonds.i[k] as usize].min(s.grains.id[s.bonds.j[k] as usize]),
+                    s.grains.id[s.bonds.i[k] as usize].max(s.grains.id[s.bonds.j[k] as usize]),
+                )
+            })
+            .collect()
     };
     assert_eq!(pairs(&plain), pairs(&sorted));
     assert_eq!(pairs(&plain).len(), b.len());
     assert!(plain.events.len() >= 5, "bonds broke under the platen");
     assert_eq!(broken(&plain), broken(&sorted));
-    assert_eq!(plain.events.iter().map(|e| e.step).collect::<Vec<_>>(), sorted.events.iter().map(|e| e.step).collect::<Vec<_>>());
+    assert_eq!(
+        plain.events.iter().map(|e| e.step).collect::<Vec<_>>(),
+        sorted.events.iter().map(|e| e.step).collect::<Vec<_>>()
+    );
     // Only the order of additions differs: positions agree to rounding
     // (1e-12 m against grains of 3–5 mm).
     let worst = by_id(&plain).iter().zip(by_id(&sorted)).map(|(a, b)| (a.1 - b.1).norm()).fold(0.0, f64::max);
@@ -82,7 +114,11 @@ fn sorting_changes_neither_ids_nor_results() {
 #[test]
 fn a_sorted_run_is_bitwise_deterministic() {
     let bits = |s: &Simulation| -> Vec<u64> {
-        by_id(s).iter().flat_map(|(_, p)| [p.x.to_bits(), p.y.to_bits()]).chain(s.grains.angular_velocity.iter().map(|w| w.to_bits())).collect()
+        by_id(s)
+            .iter()
+            .flat_map(|(_, p)| [p.x.to_bits(), p.y.to_bits()])
+            .chain(s.grains.angular_velocity.iter().map(|w| w.to_bits()))
+            .collect()
     };
     let mut straight = make(100, 1);
     straight.run(1000).unwrap();

@@ -39,11 +39,18 @@ fn a_bond_of_strength_factor_k_breaks_at_k_times_the_uniform_load() {
     assert!((1500.0..=1500.0 + inc).contains(&uniform), "uniform: {uniform} N");
     for k in [0.55, 1.8] {
         let (f, inc) = traction_rupture_force(Config::default(), Some(k));
-        assert!(f >= k * 1500.0 && f <= k * 1500.0 + inc, "k = {k}: {f} N, expected {} N + at most {inc} N", k * 1500.0);
+        assert!(
+            f >= k * 1500.0 && f <= k * 1500.0 + inc,
+            "k = {k}: {f} N, expected {} N + at most {inc} N",
+            k * 1500.0
+        );
     }
     // Mohr–Coulomb's tension cut-off scales the same way (its criterion is
     // homogeneous of degree 0 in loads and strengths).
-    let mc = Config { criterion: CriterionKind::MohrCoulomb(MohrCoulomb { tensile_strength: 1000.0, ..MohrCoulomb::default() }), ..Config::default() };
+    let mc = Config {
+        criterion: CriterionKind::MohrCoulomb(MohrCoulomb { tensile_strength: 1000.0, ..MohrCoulomb::default() }),
+        ..Config::default()
+    };
     let (f, inc) = traction_rupture_force(mc, Some(2.5));
     assert!(f >= 2500.0 && f <= 2500.0 + inc, "Mohr–Coulomb, k = 2.5: {f} N");
 }
@@ -54,7 +61,8 @@ fn a_bond_of_strength_factor_k_breaks_at_k_times_the_uniform_load() {
 /// step that crosses the onset).
 #[test]
 fn the_softening_law_peaks_at_k_times_the_strength() {
-    let config = Config { bond_law: grainlink::BondLawKind::LinearSoftening(LinearSoftening::default()), ..Config::default() };
+    let config =
+        Config { bond_law: grainlink::BondLawKind::LinearSoftening(LinearSoftening::default()), ..Config::default() };
     for k in [1.0, 1.6] {
         let mut sim = doublet(config.clone(), HELD, HELD);
         sim.set_bond_strength_factors(&[k]).unwrap();
@@ -76,7 +84,8 @@ fn the_scaled_criterion_is_the_criterion_of_scaled_strengths() {
     let p = grainlink::Paraboloid::default();
     let l = grainlink::bond::BondLoads { normal_force: 700.0, tangential_force: -500.0, moment: 1.1 };
     let k = 1.37;
-    let big = grainlink::Paraboloid { tensile_strength: k * 1500.0, shear_strength: k * 900.0, moment_strength: k * 2.9 };
+    let big =
+        grainlink::Paraboloid { tensile_strength: k * 1500.0, shear_strength: k * 900.0, moment_strength: k * 2.9 };
     let s = StrengthScaled::new(p, k);
     assert!((s.zeta(&s.terms(&l)) - big.zeta(&big.terms(&l))).abs() < 1e-14);
     assert!((s.load_factor(&l) - big.load_factor(&l)).abs() < 1e-14);
@@ -87,7 +96,18 @@ fn the_scaled_criterion_is_the_criterion_of_scaled_strengths() {
 fn bits(sim: &Simulation) -> Vec<u64> {
     let g = &sim.grains;
     let mut v: Vec<(u64, [u64; 5])> = (0..g.len())
-        .map(|k| (g.id[k], [g.position[k].x.to_bits(), g.position[k].y.to_bits(), g.velocity[k].x.to_bits(), g.velocity[k].y.to_bits(), g.angular_velocity[k].to_bits()]))
+        .map(|k| {
+            (
+                g.id[k],
+                [
+                    g.position[k].x.to_bits(),
+                    g.position[k].y.to_bits(),
+                    g.velocity[k].x.to_bits(),
+                    g.velocity[k].y.to_bits(),
+                    g.angular_velocity[k].to_bits(),
+                ],
+            )
+        })
         .collect();
     v.sort_by_key(|r| r.0);
     v.into_iter().flat_map(|r| r.1).collect()
@@ -104,7 +124,10 @@ fn factors(m: usize, seed: u64) -> Vec<f64> {
 #[test]
 fn factors_of_one_are_the_uniform_bits() {
     let (g, b) = hex_patch(6, 6);
-    let make = || Simulation::new(Config { local_damping: 0.3, ..Config::default() }, &g, &b, &platens_around(&g, 0.2), 1).unwrap();
+    let make = || {
+        Simulation::new(Config { local_damping: 0.3, ..Config::default() }, &g, &b, &platens_around(&g, 0.2), 1)
+            .unwrap()
+    };
     let mut uniform = make();
     let mut ones = make();
     ones.set_bond_strength_factors(&vec![1.0; b.len()]).unwrap();
@@ -128,7 +151,9 @@ fn factors_follow_their_bonds_through_sorts_threads_and_restarts() {
         s.set_bond_strength_factors(&k).unwrap();
         s
     };
-    let by_id = |s: &Simulation| -> Vec<f64> { s.bond_slots_by_id().iter().map(|&b| s.bonds.strength_factor[b as usize]).collect() };
+    let by_id = |s: &Simulation| -> Vec<f64> {
+        s.bond_slots_by_id().iter().map(|&b| s.bonds.strength_factor[b as usize]).collect()
+    };
     let mut straight = make(1);
     assert!(straight.input_slots().is_some(), "sorted in space at the start");
     assert!(straight.bonds.stiffness_factor.is_empty());
@@ -157,7 +182,13 @@ fn factors_follow_their_bonds_through_sorts_threads_and_restarts() {
 #[test]
 fn bad_factors_are_refused_naming_the_key() {
     let mut sim = doublet(Config::default(), HELD, HELD);
-    for (bad, says) in [(vec![0.0], "bonds.strength_factor[0]"), (vec![f64::NAN], "bonds.strength_factor[0]"), (vec![-1.0], "bonds.strength_factor[0]"), (vec![f64::INFINITY], "bonds.strength_factor[0]"), (vec![1.0, 1.0], "one per bond")] {
+    for (bad, says) in [
+        (vec![0.0], "bonds.strength_factor[0]"),
+        (vec![f64::NAN], "bonds.strength_factor[0]"),
+        (vec![-1.0], "bonds.strength_factor[0]"),
+        (vec![f64::INFINITY], "bonds.strength_factor[0]"),
+        (vec![1.0, 1.0], "one per bond"),
+    ] {
         let e = sim.set_bond_strength_factors(&bad).unwrap_err().to_string();
         assert!(e.contains(says) && e.contains("finite factor > 0") || e.contains("one per bond (1)"), "{bad:?}: {e}");
     }
@@ -174,13 +205,17 @@ fn bad_factors_are_refused_naming_the_key() {
 #[test]
 fn every_instruction_set_gives_the_same_bits_with_factors() {
     use grainlink::sim::InstructionSet;
-    let sets: Vec<InstructionSet> = [InstructionSet::Baseline, InstructionSet::Avx2, InstructionSet::Avx512].into_iter().filter(|s| s.available()).collect();
+    let sets: Vec<InstructionSet> = [InstructionSet::Baseline, InstructionSet::Avx2, InstructionSet::Avx512]
+        .into_iter()
+        .filter(|s| s.available())
+        .collect();
     assert!(sets.contains(&InstructionSet::Baseline));
     if sets.len() == 1 {
         eprintln!("every_instruction_set_gives_the_same_bits_with_factors: SKIPPED, only the baseline runs here (nothing compared)");
         return;
     }
-    for law in [grainlink::BondLawKind::default(), grainlink::BondLawKind::LinearSoftening(LinearSoftening::default())] {
+    for law in [grainlink::BondLawKind::default(), grainlink::BondLawKind::LinearSoftening(LinearSoftening::default())]
+    {
         let run = |isa: InstructionSet| {
             // `shaken_patch`'s sample and settings, with this law.
             let (mut g, b) = hex_patch(70, 70);
@@ -200,7 +235,12 @@ fn every_instruction_set_gives_the_same_bits_with_factors() {
         assert!(!first.1.is_empty() || first.3 > 0, "bonds broke or were damaged ({})", law.name());
         for &isa in &sets[1..] {
             let other = run(isa);
-            assert!(first.0 == other.0 && first.1 == other.1 && first.2 == other.2 && first.3 == other.3, "{isa:?} differs from {:?} ({})", sets[0], law.name());
+            assert!(
+                first.0 == other.0 && first.1 == other.1 && first.2 == other.2 && first.3 == other.3,
+                "{isa:?} differs from {:?} ({})",
+                sets[0],
+                law.name()
+            );
         }
     }
 }
@@ -230,14 +270,20 @@ fn a_stiffness_factor_c_gives_c_times_the_load_at_the_same_displacement() {
             steps += 1;
             if sim.events.is_empty() {
                 let (k, l) = (sim.bonds.kinematics_of(0, &sim.grains), sim.bond_loads()[0]);
-                assert!((l.normal_force - c * 10.8e6 * k.normal_displacement).abs() <= 1e-9 * l.normal_force.abs().max(1.0));
+                assert!(
+                    (l.normal_force - c * 10.8e6 * k.normal_displacement).abs() <= 1e-9 * l.normal_force.abs().max(1.0)
+                );
                 let e = sim.energy().elastic_bonds;
                 assert!((e - 0.5 * c * 10.8e6 * k.normal_displacement.powi(2)).abs() <= 1e-9 * e.max(1e-12));
             }
             assert!(steps < 50_000_000);
         }
         let e = sim.events[0];
-        assert!(e.normal_force >= 1500.0 && e.normal_force <= 1500.0 + c * 10.8e6 * v * sim.dt, "c = {c}: {} N", e.normal_force);
+        assert!(
+            e.normal_force >= 1500.0 && e.normal_force <= 1500.0 + c * 10.8e6 * v * sim.dt,
+            "c = {c}: {} N",
+            e.normal_force
+        );
         let u = 0.5 * e.normal_force * e.normal_force / (c * 10.8e6);
         assert!((e.energy - u).abs() < 1e-9 * u);
     }
@@ -248,9 +294,13 @@ fn a_stiffness_factor_c_gives_c_times_the_load_at_the_same_displacement() {
 /// with both factors goes on bitwise through a restart file.
 #[test]
 fn stiffness_factors_are_checked_and_restart_bitwise() {
-    let soft = Config { bond_law: grainlink::BondLawKind::LinearSoftening(LinearSoftening::default()), ..Config::default() };
+    let soft =
+        Config { bond_law: grainlink::BondLawKind::LinearSoftening(LinearSoftening::default()), ..Config::default() };
     let e = doublet(soft, HELD, HELD).set_bond_stiffness_factors(&[2.0]).unwrap_err().to_string();
-    assert!(e.contains("bonds.stiffness_factor") && e.contains("linear_softening") && e.contains("linear_elastic_brittle"), "{e}");
+    assert!(
+        e.contains("bonds.stiffness_factor") && e.contains("linear_softening") && e.contains("linear_elastic_brittle"),
+        "{e}"
+    );
     let mut sim = doublet(Config::default(), HELD, HELD);
     for bad in [0.0, -1.0, f64::NAN] {
         let e = sim.set_bond_stiffness_factors(&[bad]).unwrap_err().to_string();
@@ -261,7 +311,9 @@ fn stiffness_factors_are_checked_and_restart_bitwise() {
 
     let (g, b) = hex_patch(6, 6);
     let make = || {
-        let mut s = Simulation::new(Config { local_damping: 0.3, ..Config::default() }, &g, &b, &platens_around(&g, 0.2), 1).unwrap();
+        let mut s =
+            Simulation::new(Config { local_damping: 0.3, ..Config::default() }, &g, &b, &platens_around(&g, 0.2), 1)
+                .unwrap();
         s.set_bond_strength_factors(&factors(b.len(), 5)).unwrap();
         s.set_bond_stiffness_factors(&factors(b.len(), 6)).unwrap();
         s

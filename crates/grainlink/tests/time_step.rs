@@ -6,9 +6,9 @@
 mod common;
 use common::*;
 use grainlink::bond::BondLawKind;
+use grainlink::config::MAX_DT_FRACTION;
 use grainlink::sim::{gershgorin_bound, stable_time_step};
 use grainlink::{BondSpec, Config, Error, GrainSpec, LinearElasticBrittle, Simulation, Vec2};
-use grainlink::config::MAX_DT_FRACTION;
 
 /// The paper's sample (MODEL.md §7; python/grainlink/samples.py
 /// delenne2002): rows 6, 5, 6, 5, 6, 5 of tangent discs of radius 4 mm,
@@ -58,12 +58,17 @@ fn true_lambda_max(g: &[GrainSpec], b: &[BondSpec]) -> f64 {
     };
     let mass = |p: usize| {
         let m = 2700.0 * std::f64::consts::PI * g[p / 3].radius * g[p / 3].radius * 0.06;
-        if p % 3 == 2 { 0.5 * m * g[p / 3].radius * g[p / 3].radius } else { m }
+        if p % 3 == 2 {
+            0.5 * m * g[p / 3].radius * g[p / 3].radius
+        } else {
+            m
+        }
     };
     let mut a = vec![0.0; n * n];
     for p in 0..n {
         for q in p..n {
-            let mut e = |sp: f64, sq: f64| if p == q { energy_at(&[(p, sp + sq)]) } else { energy_at(&[(p, sp), (q, sq)]) };
+            let mut e =
+                |sp: f64, sq: f64| if p == q { energy_at(&[(p, sp + sq)]) } else { energy_at(&[(p, sp), (q, sq)]) };
             let k = (e(1.0, 1.0) - e(1.0, -1.0) - e(-1.0, 1.0) + e(-1.0, -1.0)) / (4.0 * h[p % 3] * h[q % 3]);
             a[p * n + q] = k / (mass(p) * mass(q)).sqrt();
             a[q * n + p] = a[p * n + q];
@@ -71,7 +76,10 @@ fn true_lambda_max(g: &[GrainSpec], b: &[BondSpec]) -> f64 {
     }
     // Cyclic Jacobi: rotate off-diagonal entries to zero until they are negligible.
     for _sweep in 0..50 {
-        let off: f64 = (0..n).flat_map(|p| (0..n).filter(move |&q| q != p).map(move |q| (p, q))).map(|(p, q)| a[p * n + q] * a[p * n + q]).sum();
+        let off: f64 = (0..n)
+            .flat_map(|p| (0..n).filter(move |&q| q != p).map(move |q| (p, q)))
+            .map(|(p, q)| a[p * n + q] * a[p * n + q])
+            .sum();
         let diag: f64 = (0..n).map(|p| a[p * n + p] * a[p * n + p]).sum();
         if off <= 1e-24 * diag {
             break;
@@ -121,7 +129,10 @@ fn former_critical() -> f64 {
 /// eigen-solves (0.415–0.435 allowed).
 #[test]
 fn the_gershgorin_bound_is_above_the_largest_eigenvalue() {
-    let pair = (vec![GrainSpec::new(1, Vec2::ZERO, R), GrainSpec::new(2, Vec2::new(2.0 * R, 0.0), R)], vec![BondSpec { id: 1, grain_i: 1, grain_j: 2 }]);
+    let pair = (
+        vec![GrainSpec::new(1, Vec2::ZERO, R), GrainSpec::new(2, Vec2::new(2.0 * R, 0.0), R)],
+        vec![BondSpec { id: 1, grain_i: 1, grain_j: 2 }],
+    );
     let lambda = true_lambda_max(&pair.0, &pair.1);
     let analytic = 2.0 * 200e6 / paper_mass();
     assert!((lambda - analytic).abs() < 1e-6 * analytic, "pair: λ_max {lambda:e}, 2Ψ_n/m {analytic:e}");
@@ -134,7 +145,10 @@ fn the_gershgorin_bound_is_above_the_largest_eigenvalue() {
     for (name, (g, b)) in [("5×5 patch", hex_patch(5, 5)), ("paper's sample", paper_sample())] {
         let lambda = true_lambda_max(&g, &b);
         let ratio = stable_time_step(lambda) / former_critical();
-        eprintln!("{name}: λ_max {lambda:e} 1/s², limit {ratio:.4} × the former critical step, bound / λ_max {:.3}", network_bound(&g, &b, smooth()) / lambda);
+        eprintln!(
+            "{name}: λ_max {lambda:e} 1/s², limit {ratio:.4} × the former critical step, bound / λ_max {:.3}",
+            network_bound(&g, &b, smooth()) / lambda
+        );
         assert!((0.415..0.435).contains(&ratio), "{name}: limit {ratio} × the former critical step");
         for law in [LinearElasticBrittle::default(), smooth()] {
             let bound = network_bound(&g, &b, law);
@@ -187,7 +201,12 @@ fn the_energy_of_a_free_patch_stays_bounded_at_the_accepted_and_default_steps() 
             let at_max = energy_error(&sample, law, MAX_DT_FRACTION);
             assert!(at_max < 0.25, "{name}, {law:?}: {at_max} at the largest accepted dt");
             let at_default = energy_error(&sample, law, Config::default().dt_fraction);
-            eprintln!("{name}, Ψ_n⁺ = {:e} N/m: {:.2}% at 0.4, {:.2}% at the default", law.tensile_stiffness, 100.0 * at_max, 100.0 * at_default);
+            eprintln!(
+                "{name}, Ψ_n⁺ = {:e} N/m: {:.2}% at 0.4, {:.2}% at the default",
+                law.tensile_stiffness,
+                100.0 * at_max,
+                100.0 * at_default
+            );
             assert!(at_default < default_tolerance, "{name}, {law:?}: {at_default} at the default dt");
         }
     }
@@ -217,7 +236,10 @@ fn a_step_above_the_accepted_fraction_is_refused() {
         }
         other => panic!("expected TimeStepTooLarge, got {:?}", other.err()),
     }
-    assert!(matches!(Simulation::new(Config { dt_fraction: 0.41, ..Config::default() }, &g, &b, &[], 1), Err(Error::InvalidInput { .. })));
+    assert!(matches!(
+        Simulation::new(Config { dt_fraction: 0.41, ..Config::default() }, &g, &b, &[], 1),
+        Err(Error::InvalidInput { .. })
+    ));
     assert!(Simulation::new(Config { dt_fraction: 0.4, ..Config::default() }, &g, &b, &[], 1).is_ok());
 }
 
@@ -252,7 +274,11 @@ fn a_run_stops_when_contacts_lower_the_stable_step_below_the_accepted_one() {
     match sim.run(20_000) {
         Err(e @ Error::TimeStepTooLarge { step: Some(step), critical, .. }) => {
             assert!(step == sim.step && step > 100, "stopped at step {step}");
-            assert!((critical / start - expected).abs() < 1e-9, "stable step {critical:e} s from {start:e} s, ratio {} expected {expected}", critical / start);
+            assert!(
+                (critical / start - expected).abs() < 1e-9,
+                "stable step {critical:e} s from {start:e} s, ratio {} expected {expected}",
+                critical / start
+            );
             assert!(e.to_string().contains(&format!("at step {step}")), "{e}");
             assert_eq!(sim.contacts.len(), 9, "stopped when the nine touch");
         }

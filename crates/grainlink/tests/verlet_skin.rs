@@ -19,14 +19,24 @@ fn shaken(skin_fraction: f64) -> Simulation {
 
 fn bits(sim: &Simulation) -> (Vec<u64>, String, String, usize) {
     let g = &sim.grains;
-    let state = (0..g.len()).flat_map(|k| [g.position[k].x, g.position[k].y, g.velocity[k].x, g.velocity[k].y, g.angle[k], g.angular_velocity[k]]).map(f64::to_bits).collect();
+    let state = (0..g.len())
+        .flat_map(|k| {
+            [g.position[k].x, g.position[k].y, g.velocity[k].x, g.velocity[k].y, g.angle[k], g.angular_velocity[k]]
+        })
+        .map(f64::to_bits)
+        .collect();
     (state, format!("{:?}", sim.events), format!("{:?}", sim.energy()), sim.contacts.len())
 }
 
 #[test]
 fn the_skin_and_the_rebuilds_change_no_bit() {
     let runs: Vec<Simulation> = [0.02, 0.3, 1.5].into_iter().map(shaken).collect();
-    assert!(runs[0].events.len() > 50 && runs[0].contacts.len() > 10, "{} ruptures, {} contacts", runs[0].events.len(), runs[0].contacts.len());
+    assert!(
+        runs[0].events.len() > 50 && runs[0].contacts.len() > 10,
+        "{} ruptures, {} contacts",
+        runs[0].events.len(),
+        runs[0].contacts.len()
+    );
     for (s, run) in runs.iter().enumerate().skip(1) {
         assert!(bits(run) == bits(&runs[0]), "skin {s} differs from the thinnest");
     }

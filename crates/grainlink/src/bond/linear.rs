@@ -67,7 +67,12 @@ impl LinearElasticBrittle {
 
 impl BondLaw for LinearElasticBrittle {
     #[inline]
-    fn loads<K: crate::rupture::RuptureCriterion + ?Sized>(&self, k: &BondKinematics, _memory: &mut BondMemory, _criterion: &K) -> (BondLoads, f64) {
+    fn loads<K: crate::rupture::RuptureCriterion + ?Sized>(
+        &self,
+        k: &BondKinematics,
+        _memory: &mut BondMemory,
+        _criterion: &K,
+    ) -> (BondLoads, f64) {
         (self.elastic_loads(k), 0.0)
     }
 

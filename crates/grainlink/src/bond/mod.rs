@@ -172,13 +172,23 @@ pub trait BondLaw: Sync + Send {
     const DAMAGES: bool = false;
     /// Loads carried by an intact bond, and the energy dissipated this step
     /// by damage (J).
-    fn loads<K: crate::rupture::RuptureCriterion + ?Sized>(&self, k: &BondKinematics, memory: &mut BondMemory, criterion: &K) -> (BondLoads, f64);
+    fn loads<K: crate::rupture::RuptureCriterion + ?Sized>(
+        &self,
+        k: &BondKinematics,
+        memory: &mut BondMemory,
+        criterion: &K,
+    ) -> (BondLoads, f64);
     /// `loads` by a shorter way that holds while a bond stays below the
     /// onset of damage, and whether it held: if so, the same values and
     /// memory as `loads` to the bit; if not, they are not to be used (the
     /// bond loop then runs `loads`). The default is `loads`, which always holds.
     #[inline]
-    fn loads_below_onset<K: crate::rupture::RuptureCriterion + ?Sized>(&self, k: &BondKinematics, memory: &mut BondMemory, criterion: &K) -> (BondLoads, f64, bool) {
+    fn loads_below_onset<K: crate::rupture::RuptureCriterion + ?Sized>(
+        &self,
+        k: &BondKinematics,
+        memory: &mut BondMemory,
+        criterion: &K,
+    ) -> (BondLoads, f64, bool) {
         let (loads, dissipated) = self.loads(k, memory, criterion);
         (loads, dissipated, true)
     }
@@ -288,7 +298,12 @@ impl BondLawKind {
     }
     /// The loads of a bond of these kinematics and memory (the memory is not
     /// changed: laws give the same loads again on the memory they updated).
-    pub fn loads_now(&self, k: &BondKinematics, memory: &BondMemory, criterion: &dyn crate::rupture::RuptureCriterion) -> BondLoads {
+    pub fn loads_now(
+        &self,
+        k: &BondKinematics,
+        memory: &BondMemory,
+        criterion: &dyn crate::rupture::RuptureCriterion,
+    ) -> BondLoads {
         let mut m = *memory;
         each_bond_law!(self, l => l.loads(k, &mut m, criterion).0)
     }
@@ -306,12 +321,17 @@ impl BondLawKind {
 /// errors in the engine's declarations, not in any input.
 pub fn variants_with_defaults<T: JsonSchema + serde::de::DeserializeOwned>() -> Vec<T> {
     let schema = schemars::schema_for!(T);
-    let branches = schema.as_value()["oneOf"].as_array().unwrap_or_else(|| panic!("the schema of {} is no oneOf of tagged variants", T::schema_name()));
+    let branches = schema.as_value()["oneOf"]
+        .as_array()
+        .unwrap_or_else(|| panic!("the schema of {} is no oneOf of tagged variants", T::schema_name()));
     branches
         .iter()
         .map(|branch| {
-            let tag = branch["properties"]["type"]["const"].as_str().unwrap_or_else(|| panic!("a variant of {} without a `type` tag: {branch}", T::schema_name()));
-            serde_json::from_value(serde_json::json!({ "type": tag })).unwrap_or_else(|e| panic!("{} `{tag}` has no default parameters: {e}", T::schema_name()))
+            let tag = branch["properties"]["type"]["const"]
+                .as_str()
+                .unwrap_or_else(|| panic!("a variant of {} without a `type` tag: {branch}", T::schema_name()));
+            serde_json::from_value(serde_json::json!({ "type": tag }))
+                .unwrap_or_else(|e| panic!("{} `{tag}` has no default parameters: {e}", T::schema_name()))
         })
         .collect()
 }
@@ -363,7 +383,11 @@ pub struct Bonds {
 /// kinematics; its elastic energy is `factor` × the law's likewise.
 #[inline(always)]
 pub fn stiffness_scaled_loads(loads: &BondLoads, factor: f64) -> BondLoads {
-    BondLoads { normal_force: loads.normal_force * factor, tangential_force: loads.tangential_force * factor, moment: loads.moment * factor }
+    BondLoads {
+        normal_force: loads.normal_force * factor,
+        tangential_force: loads.tangential_force * factor,
+        moment: loads.moment * factor,
+    }
 }
 
 /// The body-frame directions of a bond's material points (MODEL.md §1): the
@@ -388,7 +412,13 @@ pub struct Poses<'a> {
 impl Grains {
     /// The fields bond kinematics read.
     pub fn poses(&self) -> Poses<'_> {
-        Poses { position: &self.position, radius: &self.radius, angle: &self.angle, rotation: &self.rotation, reference_position: &self.reference_position }
+        Poses {
+            position: &self.position,
+            radius: &self.radius,
+            angle: &self.angle,
+            rotation: &self.rotation,
+            reference_position: &self.reference_position,
+        }
     }
 }
 
@@ -408,7 +438,11 @@ pub fn bond_ends(g: &Grains, i: usize, j: usize, reference_distance: f64) -> (Bo
 /// grains, whose arrays all have one item per grain.)
 #[inline(always)]
 pub unsafe fn bond_ends_unchecked(g: Poses<'_>, i: usize, j: usize, reference_distance: f64) -> (BondEnd, BondEnd) {
-    let axis = reference_axis(*g.reference_position.get_unchecked(i), *g.reference_position.get_unchecked(j), reference_distance);
+    let axis = reference_axis(
+        *g.reference_position.get_unchecked(i),
+        *g.reference_position.get_unchecked(j),
+        reference_distance,
+    );
     (BondEnd::at(g, i, axis), BondEnd::at(g, j, -axis))
 }
 
@@ -465,7 +499,10 @@ impl Bonds {
             if w[0].0 == w[1].0 && w[0].1 == w[1].1 {
                 return Err(Error::invalid(
                     "bonds",
-                    format!("ids {} and {} join the same grains {} and {}", w[0].2, w[1].2, grains.id[w[0].0 as usize], grains.id[w[0].1 as usize]),
+                    format!(
+                        "ids {} and {} join the same grains {} and {}",
+                        w[0].2, w[1].2, grains.id[w[0].0 as usize], grains.id[w[0].1 as usize]
+                    ),
                     "at most one bond per pair of grains",
                 ));
             }
@@ -500,10 +537,18 @@ impl Bonds {
         for k in 0..m {
             let (a, b) = (i[k] as usize, j[k] as usize);
             if !(a < b && b < n) {
-                return Err(Error::invalid(format!("grains of bond {k}"), format!("slots {a} and {b}"), format!("slots i < j below {n}")));
+                return Err(Error::invalid(
+                    format!("grains of bond {k}"),
+                    format!("slots {a} and {b}"),
+                    format!("slots i < j below {n}"),
+                ));
             }
             if k > 0 && (i[k - 1], j[k - 1]) >= (i[k], j[k]) {
-                return Err(Error::invalid(format!("bond {k}"), format!("({a}, {b}) after ({}, {})", i[k - 1], j[k - 1]), "pairs sorted, each once"));
+                return Err(Error::invalid(
+                    format!("bond {k}"),
+                    format!("({a}, {b}) after ({}, {})", i[k - 1], j[k - 1]),
+                    "pairs sorted, each once",
+                ));
             }
             reference_distance.push(checked_reference_distance(grains, a, b, k as u64)?);
         }
@@ -546,7 +591,11 @@ impl Bonds {
     /// in the error): each finite and > 0.
     pub fn check_strength_factors(&self, key: &str, factors: &[f64]) -> Result<()> {
         if !factors.is_empty() && factors.len() != self.len() {
-            return Err(Error::invalid(key, format!("{} values", factors.len()), format!("one per bond ({}), or none", self.len())));
+            return Err(Error::invalid(
+                key,
+                format!("{} values", factors.len()),
+                format!("one per bond ({}), or none", self.len()),
+            ));
         }
         if let Some((k, v)) = factors.iter().enumerate().find(|(_, v)| !(v.is_finite() && **v > 0.0)) {
             return Err(Error::invalid(format!("{key}[{k}]"), v, "a finite factor > 0 (dimensionless)"));
@@ -588,8 +637,20 @@ mod tests {
         let at = |h: f64| {
             let (ci, thi) = (Vec2::new(0.0, 0.0) + vi * h, 0.02 + wi * h);
             let (cj, thj) = (Vec2::new(2.0 * r - 2e-5, 1e-5) + vj * h, -0.015 + wj * h);
-            let a = BondEnd { centre: ci, radius: r, angle: thi, rotation: Rotation::from_angle(thi), axis: Vec2::new(1.0, 0.0) };
-            let b = BondEnd { centre: cj, radius: r, angle: thj, rotation: Rotation::from_angle(thj), axis: Vec2::new(-1.0, 0.0) };
+            let a = BondEnd {
+                centre: ci,
+                radius: r,
+                angle: thi,
+                rotation: Rotation::from_angle(thi),
+                axis: Vec2::new(1.0, 0.0),
+            };
+            let b = BondEnd {
+                centre: cj,
+                radius: r,
+                angle: thj,
+                rotation: Rotation::from_angle(thj),
+                axis: Vec2::new(-1.0, 0.0),
+            };
             let k = bond_kinematics(&a, &b, 2.0 * r);
             let (loads, _) = law.loads(&k, &mut BondMemory::default(), &criterion);
             (k, loads, ci, cj, law.elastic_energy(&k, &BondMemory::default()))
@@ -622,20 +683,41 @@ mod tests {
 
     #[test]
     fn a_law_is_found_by_its_type_with_its_defaults_and_an_unknown_name_is_refused_naming_the_laws() {
-        for law in [BondLawKind::LinearElasticBrittle(LinearElasticBrittle::default()), BondLawKind::LinearSoftening(LinearSoftening::default())] {
+        for law in [
+            BondLawKind::LinearElasticBrittle(LinearElasticBrittle::default()),
+            BondLawKind::LinearSoftening(LinearSoftening::default()),
+        ] {
             assert_eq!(BondLawKind::by_name(&law.name()).unwrap(), law);
         }
         assert_eq!(BondLawKind::default().name(), "linear_elastic_brittle");
-        assert_eq!(BondLawKind::all_defaults(), [BondLawKind::LinearElasticBrittle(LinearElasticBrittle::default()), BondLawKind::LinearSoftening(LinearSoftening::default())]);
+        assert_eq!(
+            BondLawKind::all_defaults(),
+            [
+                BondLawKind::LinearElasticBrittle(LinearElasticBrittle::default()),
+                BondLawKind::LinearSoftening(LinearSoftening::default())
+            ]
+        );
         let e = BondLawKind::by_name("brittle").unwrap_err().to_string();
-        assert!(e.contains("bond law") && e.contains("\"brittle\"") && e.contains("linear_elastic_brittle") && e.contains("linear_softening"), "{e}");
+        assert!(
+            e.contains("bond law")
+                && e.contains("\"brittle\"")
+                && e.contains("linear_elastic_brittle")
+                && e.contains("linear_softening"),
+            "{e}"
+        );
     }
 
     #[test]
     fn reference_state_has_zero_kinematics() {
         let ci = Vec2::new(0.0, 0.0);
         let cj = Vec2::new(0.003, 0.004);
-        let end = |c: Vec2, r: f64, a: f64| BondEnd { centre: c, radius: r, angle: 0.0, rotation: Rotation::from_angle(0.0), axis: Vec2::from_angle(a) };
+        let end = |c: Vec2, r: f64, a: f64| BondEnd {
+            centre: c,
+            radius: r,
+            angle: 0.0,
+            rotation: Rotation::from_angle(0.0),
+            axis: Vec2::from_angle(a),
+        };
         let k = bond_kinematics(&end(ci, 0.002, (cj - ci).angle()), &end(cj, 0.003, (ci - cj).angle()), 0.005);
         assert!(k.normal_displacement.abs() < 1e-18);
         assert!(k.tangential_displacement.abs() < 1e-18);
@@ -647,7 +729,13 @@ mod tests {
         // i at origin, j at (2R, 0): t = +y; move j by +u along y (small), no rotation.
         let r = 0.004;
         let u = 1e-6;
-        let end = |c: Vec2, a: f64| BondEnd { centre: c, radius: r, angle: 0.0, rotation: Rotation::from_angle(0.0), axis: Vec2::from_angle(a) };
+        let end = |c: Vec2, a: f64| BondEnd {
+            centre: c,
+            radius: r,
+            angle: 0.0,
+            rotation: Rotation::from_angle(0.0),
+            axis: Vec2::from_angle(a),
+        };
         let k = bond_kinematics(&end(Vec2::ZERO, 0.0), &end(Vec2::new(2.0 * r, u), std::f64::consts::PI), 2.0 * r);
         // d_t = I_iI_j · t, I_j ≈ (r, u), I_i = (r, 0), t ≈ (−u/2r, 1)
         assert!((k.tangential_displacement - u).abs() < 1e-3 * u);

@@ -92,7 +92,12 @@ impl BondLaw for LinearSoftening {
     /// the bond loop runs in vector lanes (the values are those of the
     /// branches: the onset's κ_f is computed for every bond, kept at the onset).
     #[inline]
-    fn loads<K: RuptureCriterion + ?Sized>(&self, k: &BondKinematics, m: &mut BondMemory, criterion: &K) -> (BondLoads, f64) {
+    fn loads<K: RuptureCriterion + ?Sized>(
+        &self,
+        k: &BondKinematics,
+        m: &mut BondMemory,
+        criterion: &K,
+    ) -> (BondLoads, f64) {
         let elastic = self.elastic().elastic_loads(k);
         let s = criterion.load_factor(&elastic);
         let old = *m;
@@ -100,7 +105,8 @@ impl BondLaw for LinearSoftening {
         // Onset: fix κ_f so the work to failure is G_f along this direction.
         let onset = grows && old.max_load_factor <= 1.0 && s > 1.0;
         let onset_energy = self.elastic().potential(k) / (s * s);
-        let final_load_factor = if onset { (self.fracture_energy / onset_energy).max(1.0) } else { old.final_load_factor };
+        let final_load_factor =
+            if onset { (self.fracture_energy / onset_energy).max(1.0) } else { old.final_load_factor };
         let max_load_factor = if grows { s } else { old.max_load_factor };
         let d = if max_load_factor > 1.0 { Self::damage(max_load_factor, final_load_factor) } else { 0.0 };
         let dissipated = (d - old.damage) * self.damageable_energy(k);
@@ -118,7 +124,12 @@ impl BondLaw for LinearSoftening {
     /// this step) there is no damage: the loads are Eq. (4)'s, nothing is
     /// dissipated, and the memory only follows κ; no division, no onset.
     #[inline]
-    fn loads_below_onset<K: RuptureCriterion + ?Sized>(&self, k: &BondKinematics, m: &mut BondMemory, criterion: &K) -> (BondLoads, f64, bool) {
+    fn loads_below_onset<K: RuptureCriterion + ?Sized>(
+        &self,
+        k: &BondKinematics,
+        m: &mut BondMemory,
+        criterion: &K,
+    ) -> (BondLoads, f64, bool) {
         let elastic = self.elastic().elastic_loads(k);
         let s = criterion.load_factor(&elastic);
         let max_load_factor = if s > m.max_load_factor { s } else { m.max_load_factor };
@@ -208,22 +219,47 @@ mod tests {
             lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
         };
         let (mut held, mut not_held) = (0, 0);
-        for criterion in [CriterionKind::default(), CriterionKind::LinearSum(Default::default()), CriterionKind::SeparateThresholds(Default::default()), CriterionKind::MohrCoulomb(Default::default())] {
+        for criterion in [
+            CriterionKind::default(),
+            CriterionKind::LinearSum(Default::default()),
+            CriterionKind::SeparateThresholds(Default::default()),
+            CriterionKind::MohrCoulomb(Default::default()),
+        ] {
             let c = criterion.as_dyn();
             for _ in 0..20_000 {
                 // Up to 1.5× the threshold in each mode (f_n^r / Ψ_n = 139 µm, …).
-                let k = BondKinematics { normal_displacement: uniform(-3e-5, 2.1e-4), tangential_displacement: uniform(-3.2e-4, 3.2e-4), rotation: uniform(-0.04, 0.04), ..Default::default() };
+                let k = BondKinematics {
+                    normal_displacement: uniform(-3e-5, 2.1e-4),
+                    tangential_displacement: uniform(-3.2e-4, 3.2e-4),
+                    rotation: uniform(-0.04, 0.04),
+                    ..Default::default()
+                };
                 let below = uniform(0.0, 1.0) < 0.7;
                 let max = if below { uniform(0.0, 1.0) } else { uniform(1.0, 3.0) };
-                let m0 = if below { BondMemory { damage: 0.0, max_load_factor: max, final_load_factor: 0.0 } } else { BondMemory { damage: LinearSoftening::damage(max, 4.0), max_load_factor: max, final_load_factor: 4.0 } };
+                let m0 = if below {
+                    BondMemory { damage: 0.0, max_load_factor: max, final_load_factor: 0.0 }
+                } else {
+                    BondMemory {
+                        damage: LinearSoftening::damage(max, 4.0),
+                        max_load_factor: max,
+                        final_load_factor: 4.0,
+                    }
+                };
                 let (mut full, mut short) = (m0, m0);
                 let (loads, dissipated) = law.loads(&k, &mut full, c);
                 let (short_loads, short_dissipated, holds) = law.loads_below_onset(&k, &mut short, c);
                 assert_eq!(holds, full.max_load_factor <= 1.0, "{k:?} {m0:?}");
                 if holds {
                     held += 1;
-                    assert_eq!([loads.normal_force, loads.tangential_force, loads.moment, dissipated].map(f64::to_bits), [short_loads.normal_force, short_loads.tangential_force, short_loads.moment, short_dissipated].map(f64::to_bits));
-                    assert_eq!([full.damage, full.max_load_factor, full.final_load_factor].map(f64::to_bits), [short.damage, short.max_load_factor, short.final_load_factor].map(f64::to_bits));
+                    assert_eq!(
+                        [loads.normal_force, loads.tangential_force, loads.moment, dissipated].map(f64::to_bits),
+                        [short_loads.normal_force, short_loads.tangential_force, short_loads.moment, short_dissipated]
+                            .map(f64::to_bits)
+                    );
+                    assert_eq!(
+                        [full.damage, full.max_load_factor, full.final_load_factor].map(f64::to_bits),
+                        [short.damage, short.max_load_factor, short.final_load_factor].map(f64::to_bits)
+                    );
                 } else {
                     not_held += 1;
                 }

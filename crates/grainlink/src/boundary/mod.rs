@@ -67,17 +67,29 @@ impl Platen {
     pub fn from_spec(s: &PlatenSpec, k: usize, materials: usize) -> Result<Self> {
         let n = s.normal.norm();
         if !(n > 0.0 && n.is_finite()) || !s.point.is_finite() || !s.velocity.is_finite() {
-            return Err(Error::invalid(format!("platen {k}"), format!("{s:?}"), "finite point and velocity and a non-zero normal"));
+            return Err(Error::invalid(
+                format!("platen {k}"),
+                format!("{s:?}"),
+                "finite point and velocity and a non-zero normal",
+            ));
         }
         if let PlatenControl::Force { target, gain, max_speed } = s.control {
             for (name, v) in [("target", target), ("gain", gain), ("max_speed", max_speed)] {
                 if !v.is_finite() || (name != "target" && v <= 0.0) {
-                    return Err(Error::invalid(format!("platen {k} force control {name}"), v, "finite (gain and max_speed > 0)"));
+                    return Err(Error::invalid(
+                        format!("platen {k} force control {name}"),
+                        v,
+                        "finite (gain and max_speed > 0)",
+                    ));
                 }
             }
         }
         if s.material >= materials {
-            return Err(Error::invalid(format!("material of platen {k}"), s.material, format!("an index below {materials}")));
+            return Err(Error::invalid(
+                format!("material of platen {k}"),
+                s.material,
+                format!("an index below {materials}"),
+            ));
         }
         Ok(Platen {
             point: s.point,
@@ -125,7 +137,15 @@ pub fn platen_contact_kinematics(p: &Platen, c: Vec2, r: f64, v: Vec2, w: f64) -
     let overlap = r - p.distance(c);
     let x = c - normal * (r - 0.5 * overlap);
     let vp = v + spin_velocity(w, x - c);
-    ContactKinematics { normal, tangent, overlap, tangential_velocity: (vp - p.velocity).dot(tangent), contact_point: x, tangential_mobility: 0.0, contacts_per_body: 1 }
+    ContactKinematics {
+        normal,
+        tangent,
+        overlap,
+        tangential_velocity: (vp - p.velocity).dot(tangent),
+        contact_point: x,
+        tangential_mobility: 0.0,
+        contacts_per_body: 1,
+    }
 }
 
 /// Force on the grain of a grain–platen contact and its torque: the grain
@@ -149,7 +169,14 @@ impl PlatenContacts {
     /// Finds the grains touching a platen among the `candidates` (platen,
     /// grain) pairs, sorted, and carries the memories over; returns the
     /// energy `released` by the contacts that ended (J).
-    pub fn detect(&mut self, platens: &[Platen], candidates: &[(u32, u32)], position: &[Vec2], radius: &[f64], released: impl Fn(&crate::contact::ContactMemory) -> f64) -> f64 {
+    pub fn detect(
+        &mut self,
+        platens: &[Platen],
+        candidates: &[(u32, u32)],
+        position: &[Vec2],
+        radius: &[f64],
+        released: impl Fn(&crate::contact::ContactMemory) -> f64,
+    ) -> f64 {
         self.found.clear();
         for &(w, k) in candidates {
             if platens[w as usize].distance(position[k as usize]) < radius[k as usize] {

@@ -31,7 +31,13 @@ impl Default for CundallStrack {
 /// (s_trial − s'): what the trapezoidal work leaves once the spring's
 /// energy change is taken out.
 #[inline]
-pub fn elastic_frictional_force(stiffness: f64, friction: f64, normal_force: f64, elongation: f64, increment: f64) -> (f64, f64, f64) {
+pub fn elastic_frictional_force(
+    stiffness: f64,
+    friction: f64,
+    normal_force: f64,
+    elongation: f64,
+    increment: f64,
+) -> (f64, f64, f64) {
     let trial = elongation + increment;
     let f = stiffness * trial;
     let cap = friction * normal_force;
@@ -52,8 +58,13 @@ impl ContactLaw for CundallStrack {
             memory.spring = 0.0;
             return ContactLoads::default();
         }
-        let (f_t, s, diss) =
-            elastic_frictional_force(self.tangential_stiffness, friction, f_n, memory.spring, k.tangential_velocity * dt);
+        let (f_t, s, diss) = elastic_frictional_force(
+            self.tangential_stiffness,
+            friction,
+            f_n,
+            memory.spring,
+            k.tangential_velocity * dt,
+        );
         memory.spring = s;
         ContactLoads { normal_force: f_n, tangential_force: f_t, dissipated: diss }
     }
@@ -67,7 +78,9 @@ impl ContactLaw for CundallStrack {
         self.tangential_stiffness
     }
     fn validate(&self) -> Result<()> {
-        for (name, v) in [("normal_stiffness", self.normal_stiffness), ("tangential_stiffness", self.tangential_stiffness)] {
+        for (name, v) in
+            [("normal_stiffness", self.normal_stiffness), ("tangential_stiffness", self.tangential_stiffness)]
+        {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(Error::invalid(format!("contact_law.{name}"), v, "a finite stiffness > 0 (N/m)"));
             }

@@ -65,7 +65,14 @@ impl ContactMemory {
 /// pushed at its rim: 3/m). A platen, a driven translation or rotation adds
 /// nothing (its inverse mass or inertia is 0).
 #[inline]
-pub fn tangential_mobility(inv_mass_i: f64, inv_inertia_i: f64, arm_i: f64, inv_mass_j: f64, inv_inertia_j: f64, arm_j: f64) -> f64 {
+pub fn tangential_mobility(
+    inv_mass_i: f64,
+    inv_inertia_i: f64,
+    arm_i: f64,
+    inv_mass_j: f64,
+    inv_inertia_j: f64,
+    arm_j: f64,
+) -> f64 {
     inv_mass_i + arm_i * arm_i * inv_inertia_i + inv_mass_j + arm_j * arm_j * inv_inertia_j
 }
 
@@ -119,11 +126,7 @@ pub fn penalty_energy(normal_stiffness: f64, overlap: f64) -> f64 {
 #[inline]
 pub fn contact_pair_load(k: &ContactKinematics, l: &ContactLoads, ci: Vec2, cj: Vec2) -> PairLoad {
     let f = k.normal * (-l.normal_force) + k.tangent * l.tangential_force;
-    PairLoad {
-        force_i: f,
-        torque_i: (k.contact_point - ci).cross(f),
-        torque_j: (k.contact_point - cj).cross(-f),
-    }
+    PairLoad { force_i: f, torque_i: (k.contact_point - ci).cross(f), torque_j: (k.contact_point - cj).cross(-f) }
 }
 
 /// The built-in contact laws, chosen by `type`.
@@ -181,7 +184,15 @@ pub fn grain_contact_kinematics(
     let x = ci + normal * (ri - 0.5 * overlap);
     let vpi = vi + crate::math::spin_velocity(wi, x - ci);
     let vpj = vj + crate::math::spin_velocity(wj, x - cj);
-    ContactKinematics { normal, tangent, overlap, tangential_velocity: (vpj - vpi).dot(tangent), contact_point: x, tangential_mobility: 0.0, contacts_per_body: 1 }
+    ContactKinematics {
+        normal,
+        tangent,
+        overlap,
+        tangential_velocity: (vpj - vpi).dot(tangent),
+        contact_point: x,
+        tangential_mobility: 0.0,
+        contacts_per_body: 1,
+    }
 }
 
 /// Contacts between grains found this step, in canonical sorted order
@@ -213,7 +224,8 @@ impl Contacts {
     /// Returns the energy `released(memory)` summed over the contacts that
     /// ended (the tangential spring they still held, J).
     pub fn update(&mut self, found: &[(u32, u32)], released: impl Fn(&ContactMemory) -> f64) -> f64 {
-        let lost = carry_memory(found, &mut self.pairs, &mut self.memory, &mut self.old_pairs, &mut self.old_memory, released);
+        let lost =
+            carry_memory(found, &mut self.pairs, &mut self.memory, &mut self.old_pairs, &mut self.old_memory, released);
         let n = self.pairs.len();
         self.kinematics.resize(n, ContactKinematics::default());
         self.loads.resize(n, ContactLoads::default());

@@ -57,7 +57,13 @@ pub fn predicted_sliding_velocity(w: f64, memory: &ContactMemory, a: f64) -> f64
 /// the grain crept at about a·F/2. Backward Euler holds it at the law's own
 /// creep v_reg·F/(μ f_n).
 #[inline]
-pub fn regularised_coulomb_friction(friction: f64, normal_force: f64, regularisation_velocity: f64, u: f64, a: f64) -> f64 {
+pub fn regularised_coulomb_friction(
+    friction: f64,
+    normal_force: f64,
+    regularisation_velocity: f64,
+    u: f64,
+    a: f64,
+) -> f64 {
     let cap = friction * normal_force;
     if cap <= 0.0 {
         return 0.0;
@@ -110,7 +116,11 @@ impl ContactLaw for ViscousCoulomb {
     }
     fn validate(&self) -> Result<()> {
         if !(self.normal_stiffness > 0.0 && self.normal_stiffness.is_finite()) {
-            return Err(Error::invalid("contact_law.normal_stiffness", self.normal_stiffness, "a finite stiffness > 0 (N/m)"));
+            return Err(Error::invalid(
+                "contact_law.normal_stiffness",
+                self.normal_stiffness,
+                "a finite stiffness > 0 (N/m)",
+            ));
         }
         let v = self.regularisation_velocity;
         if !(v > 0.0 && v.is_finite()) {
@@ -138,7 +148,13 @@ mod tests {
         // Sliding steadily at 10 m/s, far above v_reg + μ f_n·a: |f_t| = μ f_n.
         let l = ViscousCoulomb::default();
         let mut m = ContactMemory { sliding_velocity: -10.0, friction: -60.0, ..Default::default() };
-        let k = ContactKinematics { overlap: 1e-6, tangential_velocity: -10.0, tangential_mobility: 370.0, contacts_per_body: 1, ..Default::default() };
+        let k = ContactKinematics {
+            overlap: 1e-6,
+            tangential_velocity: -10.0,
+            tangential_mobility: 370.0,
+            contacts_per_body: 1,
+            ..Default::default()
+        };
         let f = l.loads(&k, 0.3, &mut m, 1e-6);
         assert!((f.tangential_force + 0.3 * 200.0).abs() < 1e-9);
         assert!(f.dissipated > 0.0);

@@ -20,7 +20,14 @@ impl CellList {
     }
 
     /// As `find_pairs`, keeping only the pairs for which `keep(i, j)` holds.
-    pub fn find_pairs_where(&mut self, position: &[Vec2], radius: &[f64], margin: f64, keep: impl Fn(u32, u32) -> bool, out: &mut Vec<(u32, u32)>) {
+    pub fn find_pairs_where(
+        &mut self,
+        position: &[Vec2],
+        radius: &[f64],
+        margin: f64,
+        keep: impl Fn(u32, u32) -> bool,
+        out: &mut Vec<(u32, u32)>,
+    ) {
         out.clear();
         let n = position.len();
         if n < 2 {
@@ -143,7 +150,8 @@ mod tests {
     #[test]
     fn extents_far_beyond_the_grains_give_a_bounded_grid_and_the_same_pairs() {
         for far in [Vec2::new(0.0, 1e140), Vec2::new(1e300, 0.0), Vec2::new(1e300, -1e300), Vec2::new(3.0, 1e12)] {
-            let mut position: Vec<Vec2> = (0..50).map(|k| Vec2::new(0.0021 * (k % 7) as f64, 0.0021 * (k / 7) as f64)).collect();
+            let mut position: Vec<Vec2> =
+                (0..50).map(|k| Vec2::new(0.0021 * (k % 7) as f64, 0.0021 * (k / 7) as f64)).collect();
             position.push(far);
             position.push(far + Vec2::new(0.0015, 0.0));
             let radius = vec![0.001; position.len()];
@@ -154,8 +162,17 @@ mod tests {
             assert!(cells.cell_start.len() <= 3 * (4 * position.len() + 4) + 8, "{} cells", cells.cell_start.len());
         }
         // Non-finite centres, radii or margin (the binding's find_pairs takes any): no panic, a bounded grid.
-        let position = vec![Vec2::new(f64::NAN, 0.0), Vec2::new(f64::INFINITY, 1.0), Vec2::new(0.0, f64::NEG_INFINITY), Vec2::ZERO];
-        for (radius, margin) in [(vec![0.001; 4], 0.0), (vec![f64::NAN, 1e300, -1.0, f64::INFINITY], f64::NAN), (vec![0.001; 4], f64::INFINITY)] {
+        let position = vec![
+            Vec2::new(f64::NAN, 0.0),
+            Vec2::new(f64::INFINITY, 1.0),
+            Vec2::new(0.0, f64::NEG_INFINITY),
+            Vec2::ZERO,
+        ];
+        for (radius, margin) in [
+            (vec![0.001; 4], 0.0),
+            (vec![f64::NAN, 1e300, -1.0, f64::INFINITY], f64::NAN),
+            (vec![0.001; 4], f64::INFINITY),
+        ] {
             let mut cells = CellList::default();
             let mut out = Vec::new();
             cells.find_pairs(&position, &radius, margin, &mut out);

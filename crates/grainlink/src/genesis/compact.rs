@@ -45,7 +45,15 @@ pub struct CompactionSettings {
 
 impl Default for CompactionSettings {
     fn default() -> Self {
-        CompactionSettings { confining_stress: 1e5, tolerance: 0.02, overlap_ratio: 1e-4, kinetic_ratio: 1e-2, initial_packing: 0.35, max_steps: 1_000_000, seed: 0 }
+        CompactionSettings {
+            confining_stress: 1e5,
+            tolerance: 0.02,
+            overlap_ratio: 1e-4,
+            kinetic_ratio: 1e-2,
+            initial_packing: 0.35,
+            max_steps: 1_000_000,
+            seed: 0,
+        }
     }
 }
 
@@ -273,7 +281,11 @@ pub fn compact(radii: &[f64], region: &Region, settings: &CompactionSettings) ->
             }
             tries += 1;
             if tries > 100_000 {
-                return Err(Error::invalid(format!("region (disc {k} of radius {r:e} m)"), "no room", "a region where a disc of the sample fits"));
+                return Err(Error::invalid(
+                    format!("region (disc {k} of radius {r:e} m)"),
+                    "no room",
+                    "a region where a disc of the sample fits",
+                ));
             }
         }
     }
@@ -370,8 +382,15 @@ pub fn compact(radii: &[f64], region: &Region, settings: &CompactionSettings) ->
                 let mean = 0.5 * (last.stress[0] + last.stress[1]);
                 return Err(Error::invalid(
                     "compaction",
-                    format!("mean stress {mean:.4e} Pa, wall stress {:.4e} Pa, kinetic/elastic {:.2e} after {steps} steps", last.wall_force / perimeter, kinetic / last.elastic.max(f64::MIN_POSITIVE)),
-                    format!("{target:e} Pa within {} and a static packing; try fewer discs or a lower confining stress", settings.tolerance),
+                    format!(
+                        "mean stress {mean:.4e} Pa, wall stress {:.4e} Pa, kinetic/elastic {:.2e} after {steps} steps",
+                        last.wall_force / perimeter,
+                        kinetic / last.elastic.max(f64::MIN_POSITIVE)
+                    ),
+                    format!(
+                        "{target:e} Pa within {} and a static packing; try fewer discs or a lower confining stress",
+                        settings.tolerance
+                    ),
                 ));
             }
         }

@@ -65,7 +65,9 @@ impl Region {
             Region::Polygon(v) => v.iter().fold((v[0], v[0]), |(lo, hi), p| {
                 (Vec2::new(lo.x.min(p.x), lo.y.min(p.y)), Vec2::new(hi.x.max(p.x), hi.y.max(p.y)))
             }),
-            Region::Disc { centre, radius } => (*centre - Vec2::new(*radius, *radius), *centre + Vec2::new(*radius, *radius)),
+            Region::Disc { centre, radius } => {
+                (*centre - Vec2::new(*radius, *radius), *centre + Vec2::new(*radius, *radius))
+            }
         }
     }
 
@@ -169,7 +171,14 @@ mod tests {
     #[test]
     fn contains_follows_a_concave_polygon() {
         // An L shape: the notch (1.5, 1.5) is outside.
-        let l = Region::polygon(vec![Vec2::new(0.0, 0.0), Vec2::new(2.0, 0.0), Vec2::new(2.0, 1.0), Vec2::new(1.0, 1.0), Vec2::new(1.0, 2.0), Vec2::new(0.0, 2.0)]);
+        let l = Region::polygon(vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(2.0, 0.0),
+            Vec2::new(2.0, 1.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(1.0, 2.0),
+            Vec2::new(0.0, 2.0),
+        ]);
         assert!(l.contains(Vec2::new(0.5, 1.5)) && l.contains(Vec2::new(1.5, 0.5)) && !l.contains(Vec2::new(1.5, 1.5)));
         assert_eq!(l.area(), 3.0);
     }

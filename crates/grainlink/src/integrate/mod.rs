@@ -4,8 +4,8 @@
 //! A driven degree of freedom (1/m = 0 or 1/I = 0) keeps its prescribed velocity.
 
 use crate::math::{Rotation, Vec2, SERIES_TURN};
-use crate::simd::{self, InstructionSet};
 use crate::par::{reduce, Partial};
+use crate::simd::{self, InstructionSet};
 use crate::state::{inverse_inertia, Grains, Masses};
 
 /// Half kick then drift of velocity Verlet (MODEL.md §6), in one pass over
@@ -18,13 +18,32 @@ use crate::state::{inverse_inertia, Grains, Masses};
 /// grains had this kick and drift at the end of the last bond pass). Each
 /// chunk's loop runs in vector lanes (`isa`).
 #[allow(clippy::too_many_arguments)]
-pub fn kick_drift(g: &mut Grains, dt: f64, gravity: Vec2, due: &[bool], partial: &mut Vec<Partial>, parallel: bool, isa: InstructionSet) -> f64 {
-    let masses = Masses { inv_mass: &g.inv_mass, rotates: &g.rotates, radius: &g.radius, material: &g.material, density: &g.density, length: g.length };
+pub fn kick_drift(
+    g: &mut Grains,
+    dt: f64,
+    gravity: Vec2,
+    due: &[bool],
+    partial: &mut Vec<Partial>,
+    parallel: bool,
+    isa: InstructionSet,
+) -> f64 {
+    let masses = Masses {
+        inv_mass: &g.inv_mass,
+        rotates: &g.rotates,
+        radius: &g.radius,
+        material: &g.material,
+        density: &g.density,
+        length: g.length,
+    };
     crate::for_chunks!(
         parallel,
         partial,
         [g.velocity, g.angular_velocity, g.position, g.angle, g.rotation, g.force, g.torque],
-        |o: usize, ((((((v, w), x), a), r), f), t): ((((((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Rotation]), &mut [Vec2]), &mut [f64])| {
+        |o: usize,
+         ((((((v, w), x), a), r), f), t): (
+            (((((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Rotation]), &mut [Vec2]),
+            &mut [f64]
+        )| {
             if due.get(o / crate::par::CHUNK) == Some(&false) {
                 return Partial::default();
             }
@@ -40,9 +59,26 @@ pub fn kick_drift(g: &mut Grains, dt: f64, gravity: Vec2, due: &[bool], partial:
 /// `Rotation::turned`. Returns the largest squared step |Δx|² (m²).
 #[allow(clippy::too_many_arguments)]
 #[inline]
-pub fn kick_drift_chunk(masses: &Masses<'_>, o: usize, v: &mut [Vec2], w: &mut [f64], x: &mut [Vec2], a: &mut [f64], r: &mut [Rotation], f: &mut [Vec2], t: &mut [f64], dt: f64, gravity: Vec2, isa: InstructionSet) -> f64 {
+pub fn kick_drift_chunk(
+    masses: &Masses<'_>,
+    o: usize,
+    v: &mut [Vec2],
+    w: &mut [f64],
+    x: &mut [Vec2],
+    a: &mut [f64],
+    r: &mut [Rotation],
+    f: &mut [Vec2],
+    t: &mut [f64],
+    dt: f64,
+    gravity: Vec2,
+    isa: InstructionSet,
+) -> f64 {
     let g = masses.range(o, v.len());
-    let (max_bits, large) = simd::run(isa, #[inline(always)] || kick_drift_lanes(v, w, x, a, r, f, t, &g, dt, gravity));
+    let (max_bits, large) = simd::run(
+        isa,
+        #[inline(always)]
+        || kick_drift_lanes(v, w, x, a, r, f, t, &g, dt, gravity),
+    );
     if large {
         for l in 0..w.len() {
             let turn = w[l] * dt;
@@ -61,7 +97,18 @@ pub fn kick_drift_chunk(masses: &Masses<'_>, o: usize, v: &mut [Vec2], w: &mut [
 /// (those grains keep their rotation, for `Rotation::turned` to finish).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn kick_drift_lanes(v: &mut [Vec2], w: &mut [f64], x: &mut [Vec2], a: &mut [f64], r: &mut [Rotation], f: &mut [Vec2], t: &mut [f64], g: &Masses<'_>, dt: f64, gravity: Vec2) -> (u64, bool) {
+fn kick_drift_lanes(
+    v: &mut [Vec2],
+    w: &mut [f64],
+    x: &mut [Vec2],
+    a: &mut [f64],
+    r: &mut [Rotation],
+    f: &mut [Vec2],
+    t: &mut [f64],
+    g: &Masses<'_>,
+    dt: f64,
+    gravity: Vec2,
+) -> (u64, bool) {
     let (n, h) = (v.len(), 0.5 * dt);
     let (w, x, a, r, f, t) = (&mut w[..n], &mut x[..n], &mut a[..n], &mut r[..n], &mut f[..n], &mut t[..n]);
     let g = g.range(0, n); // slices of length n: no bounds checks in the loop
@@ -95,12 +142,28 @@ fn kick_drift_lanes(v: &mut [Vec2], w: &mut [f64], x: &mut [Vec2], a: &mut [f64]
 /// over the next step's first, the same loads (J), each summed in grain
 /// order. Runs in vector lanes (`isa`); `work` is scratch of ≥ n items.
 #[allow(clippy::too_many_arguments)]
-pub fn damp_and_kick(g: &Masses<'_>, o: usize, f: &mut [Vec2], t: &mut [f64], v: &mut [Vec2], w: &mut [f64], alpha: f64, dt: f64, kick: bool, isa: InstructionSet, work: &mut [[f64; 2]]) -> (f64, f64) {
+pub fn damp_and_kick(
+    g: &Masses<'_>,
+    o: usize,
+    f: &mut [Vec2],
+    t: &mut [f64],
+    v: &mut [Vec2],
+    w: &mut [f64],
+    alpha: f64,
+    dt: f64,
+    kick: bool,
+    isa: InstructionSet,
+    work: &mut [[f64; 2]],
+) -> (f64, f64) {
     let n = f.len();
     let work = &mut work[..n];
     let g = g.range(o, n);
     if alpha > 0.0 {
-        simd::run(isa, #[inline(always)] || damp_kick_lanes(f, t, v, w, work, &g, alpha, dt, kick));
+        simd::run(
+            isa,
+            #[inline(always)]
+            || damp_kick_lanes(f, t, v, w, work, &g, alpha, dt, kick),
+        );
         let (mut now, mut next) = (0.0, 0.0);
         for [a, b] in work.iter() {
             if kick {
@@ -111,7 +174,11 @@ pub fn damp_and_kick(g: &Masses<'_>, o: usize, f: &mut [Vec2], t: &mut [f64], v:
         (now, next)
     } else {
         if kick {
-            simd::run(isa, #[inline(always)] || kick_lanes(f, t, v, w, &g, dt));
+            simd::run(
+                isa,
+                #[inline(always)]
+                || kick_lanes(f, t, v, w, &g, dt),
+            );
         }
         (0.0, 0.0)
     }
@@ -122,7 +189,17 @@ pub fn damp_and_kick(g: &Masses<'_>, o: usize, f: &mut [Vec2], t: &mut [f64], v:
 /// `kick`) and over the next.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn damp_kick_lanes(f: &mut [Vec2], t: &mut [f64], v: &mut [Vec2], w: &mut [f64], work: &mut [[f64; 2]], g: &Masses<'_>, alpha: f64, dt: f64, kick: bool) {
+fn damp_kick_lanes(
+    f: &mut [Vec2],
+    t: &mut [f64],
+    v: &mut [Vec2],
+    w: &mut [f64],
+    work: &mut [[f64; 2]],
+    g: &Masses<'_>,
+    alpha: f64,
+    dt: f64,
+    kick: bool,
+) {
     let (n, h) = (f.len(), 0.5 * dt);
     let g = g.range(0, n); // slices of length n: no bounds checks in the loop
     let (t, v, w, work, im) = (&mut t[..n], &mut v[..n], &mut w[..n], &mut work[..n], g.inv_mass);
@@ -155,8 +232,20 @@ fn kick_lanes(f: &[Vec2], t: &[f64], v: &mut [Vec2], w: &mut [f64], g: &Masses<'
 /// does not change static stiffness. Returns the damping force and torque
 /// (0 for a driven degree of freedom, 1/m = 0 or 1/I = 0).
 #[inline]
-pub fn local_damping(alpha: f64, force: Vec2, torque: f64, velocity: Vec2, angular_velocity: f64, inv_mass: f64, inv_inertia: f64) -> (Vec2, f64) {
-    let d = if inv_mass > 0.0 { Vec2::new(damping_force(alpha, force.x, velocity.x), damping_force(alpha, force.y, velocity.y)) } else { Vec2::ZERO };
+pub fn local_damping(
+    alpha: f64,
+    force: Vec2,
+    torque: f64,
+    velocity: Vec2,
+    angular_velocity: f64,
+    inv_mass: f64,
+    inv_inertia: f64,
+) -> (Vec2, f64) {
+    let d = if inv_mass > 0.0 {
+        Vec2::new(damping_force(alpha, force.x, velocity.x), damping_force(alpha, force.y, velocity.y))
+    } else {
+        Vec2::ZERO
+    };
     let dt = if inv_inertia > 0.0 { damping_force(alpha, torque, angular_velocity) } else { 0.0 };
     (d, dt)
 }
@@ -217,7 +306,11 @@ mod tests {
         let large = (0..reference.len()).filter(|&k| (reference.angular_velocity[k] * dt).abs() > SERIES_TURN).count();
         assert!(large > 300, "{large} grains turn beyond the series");
         for k in 0..reference.len() {
-            assert_eq!(reference.rotation[k], before.rotation[k].turned(reference.angular_velocity[k] * dt), "grain {k}");
+            assert_eq!(
+                reference.rotation[k],
+                before.rotation[k].turned(reference.angular_velocity[k] * dt),
+                "grain {k}"
+            );
         }
         // The largest step: |v dt|² with v after the kick (the step each centre made).
         let largest = (0..reference.len()).map(|k| (reference.velocity[k] * dt).norm2()).fold(0.0, f64::max);
@@ -227,7 +320,20 @@ mod tests {
             let (_, other, other_max) = run(isa);
             assert_eq!(other_max.to_bits(), max.to_bits(), "{isa:?}");
             for k in 0..reference.len() {
-                let bits = |g: &Grains| [g.position[k].x, g.position[k].y, g.velocity[k].x, g.velocity[k].y, g.angle[k], g.angular_velocity[k], g.rotation[k].cos, g.rotation[k].sin, g.force[k].y].map(f64::to_bits);
+                let bits = |g: &Grains| {
+                    [
+                        g.position[k].x,
+                        g.position[k].y,
+                        g.velocity[k].x,
+                        g.velocity[k].y,
+                        g.angle[k],
+                        g.angular_velocity[k],
+                        g.rotation[k].cos,
+                        g.rotation[k].sin,
+                        g.force[k].y,
+                    ]
+                    .map(f64::to_bits)
+                };
                 assert_eq!(bits(&reference), bits(&other), "{isa:?}, grain {k}");
             }
         }

@@ -133,8 +133,14 @@ pub trait Parts {
 }
 
 impl<T> Parts for Disjoint<T> {
-    type Chunk<'a> = &'a mut [T] where T: 'a;
-    type Item<'a> = &'a mut T where T: 'a;
+    type Chunk<'a>
+        = &'a mut [T]
+    where
+        T: 'a;
+    type Item<'a>
+        = &'a mut T
+    where
+        T: 'a;
     #[inline(always)]
     unsafe fn chunk(&self, c: usize) -> &mut [T] {
         let start = (c * CHUNK).min(self.len);
@@ -147,8 +153,14 @@ impl<T> Parts for Disjoint<T> {
 }
 
 impl<A: Parts, B: Parts> Parts for (A, B) {
-    type Chunk<'a> = (A::Chunk<'a>, B::Chunk<'a>) where Self: 'a;
-    type Item<'a> = (A::Item<'a>, B::Item<'a>) where Self: 'a;
+    type Chunk<'a>
+        = (A::Chunk<'a>, B::Chunk<'a>)
+    where
+        Self: 'a;
+    type Item<'a>
+        = (A::Item<'a>, B::Item<'a>)
+    where
+        Self: 'a;
     #[inline(always)]
     unsafe fn chunk(&self, c: usize) -> Self::Chunk<'_> {
         (self.0.chunk(c), self.1.chunk(c))

@@ -268,7 +268,11 @@ mod tests {
                             counts[i].fetch_add(1, Ordering::Relaxed);
                         });
                         for (i, c) in counts.iter().enumerate() {
-                            assert_eq!(c.load(Ordering::Relaxed), 1, "threads {threads}, round {round}: index {i} of {n}");
+                            assert_eq!(
+                                c.load(Ordering::Relaxed),
+                                1,
+                                "threads {threads}, round {round}: index {i} of {n}"
+                            );
                         }
                     }
                 })
@@ -324,9 +328,11 @@ mod tests {
     #[test]
     fn without_a_team_rayon_runs_each_index_once() {
         let counts: Vec<AtomicU32> = (0..777).map(|_| AtomicU32::new(0)).collect();
-        pool(2).install(|| run_indices(777, &|i| {
-            counts[i].fetch_add(1, Ordering::Relaxed);
-        }));
+        pool(2).install(|| {
+            run_indices(777, &|i| {
+                counts[i].fetch_add(1, Ordering::Relaxed);
+            })
+        });
         assert!(counts.iter().all(|c| c.load(Ordering::Relaxed) == 1));
     }
 }

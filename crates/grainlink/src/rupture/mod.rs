@@ -183,7 +183,9 @@ mod tests {
         let l = |n: f64, t: f64, m: f64| BondLoads { normal_force: n, tangential_force: t, moment: m };
         for c in &all {
             let c = c.as_dyn();
-            for pure in [l(1500.0, 0.0, 0.0), l(0.0, 900.0, 0.0), l(0.0, -900.0, 0.0), l(0.0, 0.0, 2.9), l(0.0, 0.0, -2.9)] {
+            for pure in
+                [l(1500.0, 0.0, 0.0), l(0.0, 900.0, 0.0), l(0.0, -900.0, 0.0), l(0.0, 0.0, 2.9), l(0.0, 0.0, -2.9)]
+            {
                 assert!(c.zeta(&c.terms(&pure)).abs() < 1e-12, "{:?}", c.terms(&pure));
                 assert!((c.load_factor(&pure) - 1.0).abs() < 1e-12);
             }

@@ -56,7 +56,10 @@ impl RuptureCriterion for MohrCoulomb {
     #[inline]
     fn load_factor(&self, l: &BondLoads) -> f64 {
         let shear = (l.tangential_force.abs() + self.friction * l.normal_force) / self.cohesion;
-        (l.normal_force * (1.0 / self.tensile_strength)).max(shear).max(l.moment.abs() * (1.0 / self.moment_strength)).max(0.0)
+        (l.normal_force * (1.0 / self.tensile_strength))
+            .max(shear)
+            .max(l.moment.abs() * (1.0 / self.moment_strength))
+            .max(0.0)
     }
     fn validate(&self) -> Result<()> {
         check_strengths(&[

@@ -29,7 +29,11 @@ impl RuptureCriterion for SeparateThresholds {
     /// [f_n/f_n^r, |f_t|/f_t^r, |M|/M^r].
     #[inline]
     fn terms(&self, l: &BondLoads) -> [f64; 3] {
-        [l.normal_force * (1.0 / self.tensile_strength), l.tangential_force.abs() * (1.0 / self.shear_strength), l.moment.abs() * (1.0 / self.moment_strength)]
+        [
+            l.normal_force * (1.0 / self.tensile_strength),
+            l.tangential_force.abs() * (1.0 / self.shear_strength),
+            l.moment.abs() * (1.0 / self.moment_strength),
+        ]
     }
     /// ζ = max(terms) − 1.
     #[inline]

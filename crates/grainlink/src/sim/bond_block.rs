@@ -13,9 +13,12 @@
 //! tests/instruction_sets.rs). The block keeps the lanes' outputs until
 //! they are added to the grains in bond order.
 
-use crate::par::Disjoint;
-use crate::bond::{bond_ends_unchecked, bond_kinematics, bond_pair_load, nonpotential_load, stiffness_scaled_loads, BondKinematics, BondLaw, BondLoads, BondMemory, PairLoad, Poses};
+use crate::bond::{
+    bond_ends_unchecked, bond_kinematics, bond_pair_load, nonpotential_load, stiffness_scaled_loads, BondKinematics,
+    BondLaw, BondLoads, BondMemory, PairLoad, Poses,
+};
 use crate::math::Vec2;
+use crate::par::Disjoint;
 use crate::par::Partial;
 use crate::rupture::{RuptureCriterion, StrengthScaled};
 use crate::simd::{self, InstructionSet};
@@ -55,11 +58,16 @@ struct LaneMemory {
 impl LaneMemory {
     #[inline(always)]
     fn get(&self, l: usize) -> BondMemory {
-        BondMemory { damage: self.damage[l], max_load_factor: self.max_load_factor[l], final_load_factor: self.final_load_factor[l] }
+        BondMemory {
+            damage: self.damage[l],
+            max_load_factor: self.max_load_factor[l],
+            final_load_factor: self.final_load_factor[l],
+        }
     }
     #[inline(always)]
     fn set(&mut self, l: usize, m: BondMemory) {
-        (self.damage[l], self.max_load_factor[l], self.final_load_factor[l]) = (m.damage, m.max_load_factor, m.final_load_factor);
+        (self.damage[l], self.max_load_factor[l], self.final_load_factor[l]) =
+            (m.damage, m.max_load_factor, m.final_load_factor);
     }
 }
 
@@ -76,7 +84,13 @@ struct Outputs {
 impl Default for Block {
     fn default() -> Self {
         let z = [0.0; LANES];
-        Block { memory: LaneMemory { damage: z, max_load_factor: z, final_load_factor: z }, out: Outputs { force: [Vec2::ZERO; LANES], ti: z, tj: z, dissipated: z, fails: [false; LANES] }, nonpotential: NonPotential { force: [Vec2::ZERO; LANES], ti: z, tj: z }, strength_factor: [1.0; LANES], stiffness_factor: [1.0; LANES] }
+        Block {
+            memory: LaneMemory { damage: z, max_load_factor: z, final_load_factor: z },
+            out: Outputs { force: [Vec2::ZERO; LANES], ti: z, tj: z, dissipated: z, fails: [false; LANES] },
+            nonpotential: NonPotential { force: [Vec2::ZERO; LANES], ti: z, tj: z },
+            strength_factor: [1.0; LANES],
+            stiffness_factor: [1.0; LANES],
+        }
     }
 }
 
@@ -129,7 +143,16 @@ impl Block {
     /// The lanes' bonds exist, and no other task touches the counted ones during the pass.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub unsafe fn evaluate<B: BondLaw + Copy, K: RuptureCriterion + Copy, F: Fn(usize) -> usize>(&mut self, s: &BondSource<'_>, r: Lanes<'_, F>, counts: impl Fn(usize) -> bool, law: &B, criterion: &K, isa: InstructionSet, p: &mut Partial) {
+    pub unsafe fn evaluate<B: BondLaw + Copy, K: RuptureCriterion + Copy, F: Fn(usize) -> usize>(
+        &mut self,
+        s: &BondSource<'_>,
+        r: Lanes<'_, F>,
+        counts: impl Fn(usize) -> bool,
+        law: &B,
+        criterion: &K,
+        isa: InstructionSet,
+        p: &mut Partial,
+    ) {
         let n = r.bi.len();
         assert!(n <= LANES && r.bj.len() == n && r.d0.len() == n);
         let read_memory = |memory: &mut LaneMemory| (0..n).for_each(|l| memory.set(l, *s.memory.get((r.bond)(l))));
@@ -155,9 +178,45 @@ impl Block {
             read_memory(&mut self.memory);
             let held;
             (any, held) = if scaled {
-                simd::run(isa, #[inline(always)] || lanes::<B, K, true, true>(out, &mut self.nonpotential, r.bi, r.bj, r.d0, r.base, &mut self.memory, k, g, &law, &criterion))
+                simd::run(
+                    isa,
+                    #[inline(always)]
+                    || {
+                        lanes::<B, K, true, true>(
+                            out,
+                            &mut self.nonpotential,
+                            r.bi,
+                            r.bj,
+                            r.d0,
+                            r.base,
+                            &mut self.memory,
+                            k,
+                            g,
+                            &law,
+                            &criterion,
+                        )
+                    },
+                )
             } else {
-                simd::run(isa, #[inline(always)] || lanes::<B, K, true, false>(out, &mut self.nonpotential, r.bi, r.bj, r.d0, r.base, &mut self.memory, k, g, &law, &criterion))
+                simd::run(
+                    isa,
+                    #[inline(always)]
+                    || {
+                        lanes::<B, K, true, false>(
+                            out,
+                            &mut self.nonpotential,
+                            r.bi,
+                            r.bj,
+                            r.d0,
+                            r.base,
+                            &mut self.memory,
+                            k,
+                            g,
+                            &law,
+                            &criterion,
+                        )
+                    },
+                )
             };
             full = !held;
             if full {
@@ -166,9 +225,45 @@ impl Block {
         }
         if full {
             (any, _) = if scaled {
-                simd::run(isa, #[inline(always)] || lanes::<B, K, false, true>(out, &mut self.nonpotential, r.bi, r.bj, r.d0, r.base, &mut self.memory, k, g, &law, &criterion))
+                simd::run(
+                    isa,
+                    #[inline(always)]
+                    || {
+                        lanes::<B, K, false, true>(
+                            out,
+                            &mut self.nonpotential,
+                            r.bi,
+                            r.bj,
+                            r.d0,
+                            r.base,
+                            &mut self.memory,
+                            k,
+                            g,
+                            &law,
+                            &criterion,
+                        )
+                    },
+                )
             } else {
-                simd::run(isa, #[inline(always)] || lanes::<B, K, false, false>(out, &mut self.nonpotential, r.bi, r.bj, r.d0, r.base, &mut self.memory, k, g, &law, &criterion))
+                simd::run(
+                    isa,
+                    #[inline(always)]
+                    || {
+                        lanes::<B, K, false, false>(
+                            out,
+                            &mut self.nonpotential,
+                            r.bi,
+                            r.bj,
+                            r.d0,
+                            r.base,
+                            &mut self.memory,
+                            k,
+                            g,
+                            &law,
+                            &criterion,
+                        )
+                    },
+                )
             };
         }
         if B::DAMAGES || any {
@@ -219,7 +314,12 @@ fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy, const BELOW_ONSET: bool,
     // registers and picks between two of them by a blend (through a
     // reference it would gather the chosen field from memory).
     let (law, criterion) = (*law, *criterion);
-    assert!(g.radius.len() == n_grains && g.angle.len() == n_grains && g.rotation.len() == n_grains && g.reference_position.len() == n_grains);
+    assert!(
+        g.radius.len() == n_grains
+            && g.angle.len() == n_grains
+            && g.rotation.len() == n_grains
+            && g.reference_position.len() == n_grains
+    );
     for l in 0..n {
         let (i, j) = (bi[l].wrapping_sub(base) as usize, bj[l].wrapping_sub(base) as usize);
         let j = if j < n_grains { j } else { i };
@@ -231,13 +331,20 @@ fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy, const BELOW_ONSET: bool,
         let kin = bond_kinematics(&a, &c, d0[l]);
         let mut m = memory.get(l);
         let (bond_loads, dissipated, holds, fails) = if SCALED {
-            lane_law::<B, _, BELOW_ONSET, true>(&law, &kin, &mut m, &StrengthScaled::new(criterion, strength_factor[l]), stiffness_factor[l])
+            lane_law::<B, _, BELOW_ONSET, true>(
+                &law,
+                &kin,
+                &mut m,
+                &StrengthScaled::new(criterion, strength_factor[l]),
+                stiffness_factor[l],
+            )
         } else {
             lane_law::<B, K, BELOW_ONSET, false>(&law, &kin, &mut m, &criterion, 1.0)
         };
         memory.set(l, m);
         let q = bond_pair_load(&kin, &bond_loads, a.centre, c.centre);
-        (out.force[l], out.ti[l], out.tj[l], out.dissipated[l], out.fails[l]) = (q.force_i, q.torque_i, q.torque_j, dissipated, fails);
+        (out.force[l], out.ti[l], out.tj[l], out.dissipated[l], out.fails[l]) =
+            (q.force_i, q.torque_i, q.torque_j, dissipated, fails);
         let nc = nonpotential_load(&kin, &bond_loads, a.centre);
         (np.force[l], np.ti[l], np.tj[l]) = (nc.force_i, nc.torque_i, nc.torque_j);
         any |= fails;
@@ -251,7 +358,13 @@ fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy, const BELOW_ONSET: bool,
 /// whether its values held (with `BELOW_ONSET`, the law's shorter form
 /// below the onset of damage) and whether it fails under `criterion`.
 #[inline(always)]
-fn lane_law<B: BondLaw, K: RuptureCriterion, const BELOW_ONSET: bool, const STIFFNESS: bool>(law: &B, kin: &BondKinematics, m: &mut BondMemory, criterion: &K, c: f64) -> (BondLoads, f64, bool, bool) {
+fn lane_law<B: BondLaw, K: RuptureCriterion, const BELOW_ONSET: bool, const STIFFNESS: bool>(
+    law: &B,
+    kin: &BondKinematics,
+    m: &mut BondMemory,
+    criterion: &K,
+    c: f64,
+) -> (BondLoads, f64, bool, bool) {
     let (bond_loads, dissipated, holds) = if BELOW_ONSET {
         law.loads_below_onset(kin, m, criterion)
     } else {

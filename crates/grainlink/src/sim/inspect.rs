@@ -1,11 +1,11 @@
 //! The energy of the system, the checks of the state, and accessors.
 
 use super::Simulation;
+use crate::bond::Bonds;
 use crate::config::{Config, MAX_DT_FRACTION};
 use crate::energy::EnergyReport;
 use crate::error::{Error, Result};
 use crate::math::Vec2;
-use crate::bond::Bonds;
 use crate::state::Grains;
 
 /// What is not finite in grain k's state, if anything: the quantity and its value.
@@ -39,7 +39,9 @@ impl Simulation {
             }
         }
         match first {
-            Some((grain_id, field, value)) => Err(Error::NonFinite { step, time, grain_id, field, value, others: count - 1 }),
+            Some((grain_id, field, value)) => {
+                Err(Error::NonFinite { step, time, grain_id, field, value, others: count - 1 })
+            }
             None => Ok(()),
         }
     }
@@ -72,7 +74,13 @@ impl Simulation {
                 time,
                 subject: format!("grain id {}", g.id[k]),
                 quantity: "step",
-                value: format!("{:e} m (velocity ({:e}, {:e}) m/s, dt = {:e} s)", (g.velocity[k] * self.dt).norm(), g.velocity[k].x, g.velocity[k].y, self.dt),
+                value: format!(
+                    "{:e} m (velocity ({:e}, {:e}) m/s, dt = {:e} s)",
+                    (g.velocity[k] * self.dt).norm(),
+                    g.velocity[k].x,
+                    g.velocity[k].y,
+                    self.dt
+                ),
                 expected: format!("less than its radius, {:e} m, in one step", g.radius[k]),
             }),
             None => Ok(()),
@@ -90,8 +98,17 @@ impl Simulation {
                     time: self.time + self.dt,
                     subject: format!("platen {k}"),
                     quantity: "step",
-                    value: format!("{:e} m (velocity ({:e}, {:e}) m/s, dt = {:e} s)", d.norm(), p.velocity.x, p.velocity.y, self.dt),
-                    expected: format!("less than the smallest grain radius, {:e} m, in one step", self.step_limit2.sqrt()),
+                    value: format!(
+                        "{:e} m (velocity ({:e}, {:e}) m/s, dt = {:e} s)",
+                        d.norm(),
+                        p.velocity.x,
+                        p.velocity.y,
+                        self.dt
+                    ),
+                    expected: format!(
+                        "less than the smallest grain radius, {:e} m, in one step",
+                        self.step_limit2.sqrt()
+                    ),
                 });
             }
         }
@@ -133,7 +150,13 @@ impl Simulation {
                 time: self.time,
                 subject: "energy balance".into(),
                 quantity: "error",
-                value: format!("{err:e} J ({:e} of the energy in play, {:e} J; kinetic {:e} J, external work {:e} J)", err.abs() / self.energy_scale, self.energy_scale, e.kinetic, e.external_work),
+                value: format!(
+                    "{err:e} J ({:e} of the energy in play, {:e} J; kinetic {:e} J, external work {:e} J)",
+                    err.abs() / self.energy_scale,
+                    self.energy_scale,
+                    e.kinetic,
+                    e.external_work
+                ),
                 expected: format!("at most max_energy_error = {bound:e} of the energy in play"),
             });
         }
@@ -170,18 +193,30 @@ impl Simulation {
     pub(super) fn set_time_step(&mut self) -> Result<()> {
         let g = &self.grains;
         let (bonds, first_bond) = (&self.bonds, &self.first_bond);
-        let unbonded = |i: u32, j: u32| !(first_bond[i as usize] as usize..first_bond[i as usize + 1] as usize).any(|b| bonds.j[b] == j && bonds.intact[b]);
+        let unbonded = |i: u32, j: u32| {
+            !(first_bond[i as usize] as usize..first_bond[i as usize + 1] as usize)
+                .any(|b| bonds.j[b] == j && bonds.intact[b])
+        };
         crate::detect::CellList::default().find_pairs_where(&g.position, &g.radius, 0.0, unbonded, &mut self.found);
         let mut platen_pairs = Vec::new();
         for (w, p) in self.platens.iter().enumerate() {
-            platen_pairs.extend((0..g.len()).filter(|&k| p.distance(g.position[k]) < g.radius[k]).map(|k| (w as u32, k as u32)));
+            platen_pairs.extend(
+                (0..g.len()).filter(|&k| p.distance(g.position[k]) < g.radius[k]).map(|k| (w as u32, k as u32)),
+            );
         }
-        self.critical_dt = critical_time_step(&self.config, g, bonds, &self.found, &platen_pairs, &mut self.stability_rows);
+        self.critical_dt =
+            critical_time_step(&self.config, g, bonds, &self.found, &platen_pairs, &mut self.stability_rows);
         self.found.clear();
         self.dt = self.config.dt.unwrap_or(self.config.dt_fraction * self.critical_dt);
         let limit = MAX_DT_FRACTION * self.critical_dt;
         if !(self.dt <= limit) {
-            return Err(Error::TimeStepTooLarge { dt: self.dt, limit, critical: self.critical_dt, fraction: MAX_DT_FRACTION, step: None });
+            return Err(Error::TimeStepTooLarge {
+                dt: self.dt,
+                limit,
+                critical: self.critical_dt,
+                fraction: MAX_DT_FRACTION,
+                step: None,
+            });
         }
         Ok(())
     }
@@ -224,10 +259,20 @@ impl Simulation {
         let lambda = touched.clone().fold(0.0f64, |m, k| m.max(row(k as usize)));
         if lambda > lambda_accepted && self.time_step_breach.is_none() {
             // The stable step of this step's bonds and contacts (with the floor).
-            let lambda = rows.iter().enumerate().fold(lambda, |m, (k, _)| m.max(row(k))).max(six_neighbour_bound(&self.config, g, &self.bonds));
+            let lambda = rows.iter().enumerate().fold(lambda, |m, (k, _)| m.max(row(k))).max(six_neighbour_bound(
+                &self.config,
+                g,
+                &self.bonds,
+            ));
             self.critical_dt = stable_time_step(lambda);
             let limit = MAX_DT_FRACTION * self.critical_dt;
-            self.time_step_breach = Some(Error::TimeStepTooLarge { dt: self.dt, limit, critical: self.critical_dt, fraction: MAX_DT_FRACTION, step: Some(self.step + 1) });
+            self.time_step_breach = Some(Error::TimeStepTooLarge {
+                dt: self.dt,
+                limit,
+                critical: self.critical_dt,
+                fraction: MAX_DT_FRACTION,
+                step: Some(self.step + 1),
+            });
         }
         for k in touched {
             extra[k as usize] = [0.0; 2];
@@ -262,7 +307,8 @@ impl Simulation {
         let kinetic = self.grains.kinetic_energy();
         let l = self.ledger;
         let held: f64 = self.events.iter().map(|e| e.energy).sum();
-        let total = kinetic + elastic_bonds + elastic_contacts + gravity + l.friction + l.damping + l.damage + l.rupture;
+        let total =
+            kinetic + elastic_bonds + elastic_contacts + gravity + l.friction + l.damping + l.damage + l.rupture;
         EnergyReport {
             kinetic,
             elastic_bonds,
@@ -304,7 +350,11 @@ impl Simulation {
     pub fn set_grain_velocity(&mut self, id: u64, v: Vec2, angular: f64) -> Result<()> {
         let k = self.grains.slot_of(id).ok_or_else(|| Error::invalid("grain id", id, "the id of an existing grain"))?;
         if !(v.is_finite() && angular.is_finite()) {
-            return Err(Error::invalid(format!("velocity of grain id {id}"), format!("({}, {}, {angular})", v.x, v.y), "finite values"));
+            return Err(Error::invalid(
+                format!("velocity of grain id {id}"),
+                format!("({}, {}, {angular})", v.x, v.y),
+                "finite values",
+            ));
         }
         let g = &mut self.grains;
         let mut work = 0.0;
@@ -323,7 +373,10 @@ impl Simulation {
     /// Changes a platen's prescribed velocity (m/s).
     pub fn set_platen_velocity(&mut self, platen: usize, v: Vec2) -> Result<()> {
         let n = self.platens.len();
-        let p = self.platens.get_mut(platen).ok_or_else(|| Error::invalid("platen", platen, format!("an index below {n}")))?;
+        let p = self
+            .platens
+            .get_mut(platen)
+            .ok_or_else(|| Error::invalid("platen", platen, format!("an index below {n}")))?;
         if !v.is_finite() {
             return Err(Error::invalid("platen velocity", format!("{v:?}"), "finite components (m/s)"));
         }
@@ -336,7 +389,10 @@ impl Simulation {
     /// height changes); an error for a velocity-controlled platen.
     pub fn set_platen_target(&mut self, platen: usize, force: f64) -> Result<()> {
         let n = self.platens.len();
-        let p = self.platens.get_mut(platen).ok_or_else(|| Error::invalid("platen", platen, format!("an index below {n}")))?;
+        let p = self
+            .platens
+            .get_mut(platen)
+            .ok_or_else(|| Error::invalid("platen", platen, format!("an index below {n}")))?;
         if !force.is_finite() {
             return Err(Error::invalid("platen target", force, "a finite force (N)"));
         }
@@ -349,7 +405,6 @@ impl Simulation {
         Ok(())
     }
 }
-
 
 /// The stiffnesses of one pair interaction that enter the stability bound:
 /// the largest translational one max(k_n, k_t) (the norm of the pair's
@@ -365,7 +420,11 @@ pub struct PairStiffness {
 impl PairStiffness {
     /// An intact bond of the law (its stiffest normal branch, compression for the paper's).
     pub fn of_bond(law: &crate::bond::BondLawKind) -> Self {
-        PairStiffness { translational: law.max_stiffness(), tangential: law.tangential_stiffness(), rotational: law.rotational_stiffness() }
+        PairStiffness {
+            translational: law.max_stiffness(),
+            tangential: law.tangential_stiffness(),
+            rotational: law.rotational_stiffness(),
+        }
     }
     /// A contact of the law (grain–grain or grain–platen): no moment.
     pub fn of_contact(law: &dyn crate::contact::ContactLaw) -> Self {
@@ -374,11 +433,19 @@ impl PairStiffness {
     }
     /// Every stiffness × `c` (a bond of stiffness factor c).
     pub fn scaled(self, c: f64) -> Self {
-        PairStiffness { translational: self.translational * c, tangential: self.tangential * c, rotational: self.rotational * c }
+        PairStiffness {
+            translational: self.translational * c,
+            tangential: self.tangential * c,
+            rotational: self.rotational * c,
+        }
     }
     /// The stiffer of the two in each entry.
     pub fn max(self, o: Self) -> Self {
-        PairStiffness { translational: self.translational.max(o.translational), tangential: self.tangential.max(o.tangential), rotational: self.rotational.max(o.rotational) }
+        PairStiffness {
+            translational: self.translational.max(o.translational),
+            tangential: self.tangential.max(o.tangential),
+            rotational: self.rotational.max(o.rotational),
+        }
     }
 }
 
@@ -420,12 +487,17 @@ impl Inertia {
 #[inline]
 pub fn gershgorin_rows_of_pair(s: PairStiffness, i: Inertia, j: Option<Inertia>) -> [f64; 2] {
     let (k, kt, kg) = (s.translational, s.tangential, s.rotational);
-    let own = [k / i.mass + kt * i.radius / (i.mass * i.inertia).sqrt(), (kt * i.radius * i.radius + kg) / i.inertia + kt * i.radius / (i.inertia * i.mass).sqrt()];
+    let own = [
+        k / i.mass + kt * i.radius / (i.mass * i.inertia).sqrt(),
+        (kt * i.radius * i.radius + kg) / i.inertia + kt * i.radius / (i.inertia * i.mass).sqrt(),
+    ];
     match j {
         None => own,
         Some(j) => [
             own[0] + k / (i.mass * j.mass).sqrt() + kt * j.radius / (i.mass * j.inertia).sqrt(),
-            own[1] + (kt * i.radius * j.radius - kg).abs() / (i.inertia * j.inertia).sqrt() + kt * i.radius / (i.inertia * j.mass).sqrt(),
+            own[1]
+                + (kt * i.radius * j.radius - kg).abs() / (i.inertia * j.inertia).sqrt()
+                + kt * i.radius / (i.inertia * j.mass).sqrt(),
         ],
     }
 }
@@ -444,7 +516,14 @@ pub fn gershgorin_rows_of_pair(s: PairStiffness, i: Inertia, j: Option<Inertia>)
 /// grains are driven, and does not change when that changes between runs.
 /// `rows` is scratch, one [translation, rotation] per grain (no allocation
 /// once sized).
-pub fn gershgorin_bound(c: &Config, g: &Grains, bonds: &Bonds, pairs: &[(u32, u32)], platen_pairs: &[(u32, u32)], rows: &mut Vec<[f64; 2]>) -> f64 {
+pub fn gershgorin_bound(
+    c: &Config,
+    g: &Grains,
+    bonds: &Bonds,
+    pairs: &[(u32, u32)],
+    platen_pairs: &[(u32, u32)],
+    rows: &mut Vec<[f64; 2]>,
+) -> f64 {
     rows.clear();
     rows.resize(g.len(), [0.0; 2]);
     let mut add = |s: PairStiffness, i: usize, j: usize| {
@@ -488,7 +567,11 @@ pub fn six_neighbour_bound(c: &Config, g: &Grains, bonds: &Bonds) -> f64 {
     let lightest = (0..g.len()).min_by(|&a, &b| g.mass(a).total_cmp(&g.mass(b)));
     let Some(k) = lightest else { return 0.0 };
     let stiffest = bonds.stiffness_factor.iter().fold(0.0f64, |m, &f| m.max(f));
-    let bond = if bonds.stiffness_factor.is_empty() { PairStiffness::of_bond(&c.bond_law) } else { PairStiffness::of_bond(&c.bond_law).scaled(stiffest) };
+    let bond = if bonds.stiffness_factor.is_empty() {
+        PairStiffness::of_bond(&c.bond_law)
+    } else {
+        PairStiffness::of_bond(&c.bond_law).scaled(stiffest)
+    };
     let s = bond.max(PairStiffness::of_contact(c.contact_law.as_dyn()));
     let me = Inertia::of(g, k);
     let r = gershgorin_rows_of_pair(s, me, Some(me));
@@ -503,7 +586,6 @@ pub fn stable_time_step(lambda: f64) -> f64 {
     2.0 / lambda.sqrt()
 }
 
-
 /// The stable time step (s) of the sample now (docs/theory.md § time step):
 /// 2/sqrt(λ_bound) with λ_bound the larger of the network's Gershgorin bound
 /// (`gershgorin_bound`: intact bonds, and the contacts `pairs` (grain slots)
@@ -512,7 +594,14 @@ pub fn stable_time_step(lambda: f64) -> f64 {
 /// is taken at the sliding velocity after the step (backward Euler,
 /// `regularised_coulomb_friction`).
 #[allow(clippy::too_many_arguments)]
-pub fn critical_time_step(c: &Config, g: &Grains, bonds: &Bonds, pairs: &[(u32, u32)], platen_pairs: &[(u32, u32)], rows: &mut Vec<[f64; 2]>) -> f64 {
+pub fn critical_time_step(
+    c: &Config,
+    g: &Grains,
+    bonds: &Bonds,
+    pairs: &[(u32, u32)],
+    platen_pairs: &[(u32, u32)],
+    rows: &mut Vec<[f64; 2]>,
+) -> f64 {
     let lambda = gershgorin_bound(c, g, bonds, pairs, platen_pairs, rows).max(six_neighbour_bound(c, g, bonds));
     stable_time_step(lambda)
 }
@@ -569,7 +658,11 @@ impl Simulation {
             ));
         }
         if self.step > 0 {
-            return Err(Error::invalid("bonds.stiffness_factor", format!("set at step {}", self.step), "set before the first step (they set the time step)"));
+            return Err(Error::invalid(
+                "bonds.stiffness_factor",
+                format!("set at step {}", self.step),
+                "set before the first step (they set the time step)",
+            ));
         }
         let mut c = vec![0.0; factors_by_id.len()];
         if !c.is_empty() {

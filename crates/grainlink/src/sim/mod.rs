@@ -25,7 +25,10 @@ use crate::state::{GrainSpec, Grains};
 use neighbours::Neighbours;
 
 pub use crate::simd::InstructionSet;
-pub use inspect::{critical_time_step, gershgorin_bound, gershgorin_rows_of_pair, six_neighbour_bound, stable_time_step, in_order, Inertia, PairStiffness};
+pub use inspect::{
+    critical_time_step, gershgorin_bound, gershgorin_rows_of_pair, in_order, six_neighbour_bound, stable_time_step,
+    Inertia, PairStiffness,
+};
 
 /// Grains from which the loops go parallel (4 chunks: below, rayon's
 /// hand-off at each pass costs more than the second thread gives).
@@ -102,7 +105,13 @@ impl Simulation {
     /// Builds a simulation: grains, bonds made from the grains' current
     /// positions (the reference state), platens, and the config. `threads`
     /// = 0 uses rayon's default. Every input is checked.
-    pub fn new(config: Config, grains: &[GrainSpec], bonds: &[BondSpec], platens: &[PlatenSpec], threads: usize) -> Result<Self> {
+    pub fn new(
+        config: Config,
+        grains: &[GrainSpec],
+        bonds: &[BondSpec],
+        platens: &[PlatenSpec],
+        threads: usize,
+    ) -> Result<Self> {
         config.validate()?;
         if grains.is_empty() {
             return Err(Error::invalid("grains", "none", "at least one grain"));
@@ -121,7 +130,11 @@ impl Simulation {
             return Err(Error::invalid("grains", "none", "at least one grain"));
         }
         if g.density != config.densities() || g.length != config.length {
-            return Err(Error::invalid("grains", "built with other densities or length", "the config's materials and length"));
+            return Err(Error::invalid(
+                "grains",
+                "built with other densities or length",
+                "the config's materials and length",
+            ));
         }
         if config.bond_law.damages() && b.memory.len() != b.len() {
             b.memory = vec![Default::default(); b.len()];
@@ -204,7 +217,13 @@ impl Simulation {
         self.config.sort_interval > 0 && self.grains.len() >= crate::par::CHUNK
     }
 
-    fn run_with<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(&mut self, b: &B, c: &C, k: &K, n: u64) -> Result<()> {
+    fn run_with<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(
+        &mut self,
+        b: &B,
+        c: &C,
+        k: &K,
+        n: u64,
+    ) -> Result<()> {
         self.find_driven(); // driven degrees of freedom may have been set between runs
         if !self.loads_ready {
             self.reset_loads();
@@ -240,7 +259,13 @@ impl Simulation {
     /// `drift_ahead`: the bond pass may begin the next step (`bond_pass`).
     /// Stops (an error naming step, grain and quantity) when a platen or a
     /// grain moves a radius or more in the step, or goes non-finite.
-    fn step_with<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(&mut self, b: &B, c: &C, k: &K, drift_ahead: bool) -> Result<()> {
+    fn step_with<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(
+        &mut self,
+        b: &B,
+        c: &C,
+        k: &K,
+        drift_ahead: bool,
+    ) -> Result<()> {
         let dt = self.dt;
         self.ledger.external_work += 0.5 * self.driver_power() * dt; // work of drivers, first half
         self.ledger.damping += std::mem::take(&mut self.pending_damping); // damping, first half
@@ -265,7 +290,15 @@ impl Simulation {
     /// damping and, within a step (`kick`), the second half kick.
     /// `step2` is the largest squared step of a grain in the drift (m²; ∞:
     /// grains may have been moved by other means since the last loads).
-    fn compute_loads<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(&mut self, b: &B, c: &C, k: &K, kick: bool, step2: f64, drift_ahead: bool) {
+    fn compute_loads<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(
+        &mut self,
+        b: &B,
+        c: &C,
+        k: &K,
+        kick: bool,
+        step2: f64,
+        drift_ahead: bool,
+    ) {
         self.detect_contacts(c, step2);
         self.clear_platen_loads();
         self.contact_loads(c);
@@ -311,10 +344,23 @@ impl Simulation {
 
     /// A simulation of these parts at time 0, with its derived tables.
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn assemble(config: Config, grains: Grains, bonds: Bonds, platens: Vec<Platen>, dt: f64, critical_dt: f64, threads: usize) -> Result<Self> {
+    pub(crate) fn assemble(
+        config: Config,
+        grains: Grains,
+        bonds: Bonds,
+        platens: Vec<Platen>,
+        dt: f64,
+        critical_dt: f64,
+        threads: usize,
+    ) -> Result<Self> {
         // threads = 0: rayon's default (RAYON_NUM_THREADS, else one per core).
         let pool = if threads != 1 {
-            Some(rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| Error::invalid("threads", threads, e.to_string()))?)
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .map_err(|e| Error::invalid("threads", threads, e.to_string()))?,
+            )
         } else {
             None
         };

@@ -99,9 +99,10 @@ impl Neighbours {
                 }
             }
         }
-        let (lo, hi) = g.position.iter().fold((Vec2::new(f64::INFINITY, f64::INFINITY), Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY)), |(lo, hi), c| {
-            (Vec2::new(lo.x.min(c.x), lo.y.min(c.y)), Vec2::new(hi.x.max(c.x), hi.y.max(c.y)))
-        });
+        let (lo, hi) = g.position.iter().fold(
+            (Vec2::new(f64::INFINITY, f64::INFINITY), Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY)),
+            |(lo, hi), c| (Vec2::new(lo.x.min(c.x), lo.y.min(c.y)), Vec2::new(hi.x.max(c.x), hi.y.max(c.y))),
+        );
         self.origin = lo;
         self.built_at.clear();
         self.built_at.extend(g.position.iter().map(|&c| from_origin(c, self.origin)));
@@ -153,7 +154,8 @@ mod tests {
     /// (at x = 100 m an f32 is 7.6 µm coarse: the centres are kept from the
     /// row's corner), lists built with a skin of 0.3 mm.
     fn built() -> (Grains, Neighbours) {
-        let specs: Vec<GrainSpec> = (0..10).map(|k| GrainSpec::new(k, Vec2::new(100.0 + 0.0025 * k as f64, 50.0), 0.001)).collect();
+        let specs: Vec<GrainSpec> =
+            (0..10).map(|k| GrainSpec::new(k, Vec2::new(100.0 + 0.0025 * k as f64, 50.0), 0.001)).collect();
         let g = Grains::from_specs(&specs, &[1500.0], 0.01).unwrap();
         let bonds = Bonds::from_specs(&[], &g, false).unwrap();
         let mut first = Vec::new();
@@ -215,7 +217,13 @@ mod tests {
     #[test]
     fn a_platen_past_the_limit_an_other_sample_or_a_broken_bond_make_the_lists_stale() {
         let (g, mut nb) = built();
-        let spec = crate::boundary::PlatenSpec { point: Vec2::new(0.0, 49.0), normal: Vec2::new(0.0, 1.0), velocity: Vec2::ZERO, material: 0, control: Default::default() };
+        let spec = crate::boundary::PlatenSpec {
+            point: Vec2::new(0.0, 49.0),
+            normal: Vec2::new(0.0, 1.0),
+            velocity: Vec2::ZERO,
+            material: 0,
+            control: Default::default(),
+        };
         let mut platen = Platen::from_spec(&spec, 0, 1).unwrap();
         let bonds = Bonds::from_specs(&[], &g, false).unwrap();
         let mut first = Vec::new();

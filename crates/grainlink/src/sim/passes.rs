@@ -3,16 +3,19 @@
 //! fixed order — weight, contacts, platens, bonds in bond order — so the
 //! bits do not depend on the number of threads.
 
-use super::Simulation;
 use super::bond_block::{Block, BondSource, Lanes, LANES};
 use super::hints::{grain_streams, Stream, AHEAD, HINTS_FROM};
-use crate::par::Disjoint;
+use super::Simulation;
 use crate::bond::{bond_pair_load, stiffness_scaled_loads, BondLaw, BondLoads, PairLoad, Poses};
 use crate::boundary::{platen_contact_kinematics, platen_grain_load};
-use crate::contact::{contact_pair_load, grain_contact_kinematics, penalty_normal_force, tangential_mobility, ContactLaw, ContactLoads, ContactMemory};
+use crate::contact::{
+    contact_pair_load, grain_contact_kinematics, penalty_normal_force, tangential_mobility, ContactLaw, ContactLoads,
+    ContactMemory,
+};
 use crate::events::BondBroken;
 use crate::integrate::{damp_and_kick, kick_drift, kick_drift_chunk};
 use crate::math::{Rotation, Vec2};
+use crate::par::Disjoint;
 use crate::par::{reduce, Partial, CHUNK};
 use crate::rupture::{RuptureCriterion, StrengthScaled};
 use crate::state::{inverse_inertia, Grains, Masses};
@@ -26,7 +29,11 @@ impl Simulation {
         let par = self.parallel();
         let gravity = self.config.gravity_vector();
         let all_done = !self.drift_due.is_empty() && !self.drift_due.contains(&true);
-        let max = if all_done { 0.0 } else { kick_drift(&mut self.grains, self.dt, gravity, &self.drift_due, &mut self.partial, par, self.isa) };
+        let max = if all_done {
+            0.0
+        } else {
+            kick_drift(&mut self.grains, self.dt, gravity, &self.drift_due, &mut self.partial, par, self.isa)
+        };
         self.drift_due.clear();
         crate::par::max_nan(max, std::mem::take(&mut self.drifted_step2))
     }
@@ -52,7 +59,13 @@ impl Simulation {
         // the lists; grains that moved only make them stale.
         let invalid = !self.neighbours.valid;
         if self.neighbours.stale(&self.grains.position, &self.platens) {
-            self.neighbours.rebuild(&self.grains, &self.bonds, &self.first_bond, &self.platens, self.config.skin_fraction);
+            self.neighbours.rebuild(
+                &self.grains,
+                &self.bonds,
+                &self.first_bond,
+                &self.platens,
+                self.config.skin_fraction,
+            );
             if invalid {
                 // The bonds' rows of the stable step, in the grains' slots:
                 // they change only when bonds or slots do.
@@ -91,7 +104,10 @@ impl Simulation {
         let count = &self.contact_count;
         let ct = &mut self.contacts;
         let pairs = &ct.pairs;
-        crate::zip_for_each!(par, [ct.kinematics, ct.loads, ct.pair_load, ct.memory], |(c, (((kin, loads), pl), mem))| {
+        crate::zip_for_each!(par, [ct.kinematics, ct.loads, ct.pair_load, ct.memory], |(
+            c,
+            (((kin, loads), pl), mem),
+        )| {
             let (i, j) = (pairs[c].0 as usize, pairs[c].1 as usize);
             *kin = grain_contact_kinematics(
                 g.position[i],
@@ -104,7 +120,8 @@ impl Simulation {
                 g.angular_velocity[j],
             );
             let (mi, mj) = (masses.inverse_inertia(i), masses.inverse_inertia(j));
-            kin.tangential_mobility = tangential_mobility(g.inv_mass[i], mi, g.radius[i], g.inv_mass[j], mj, g.radius[j]);
+            kin.tangential_mobility =
+                tangential_mobility(g.inv_mass[i], mi, g.radius[i], g.inv_mass[j], mj, g.radius[j]);
             kin.contacts_per_body = count[i].max(count[j]);
             let mu = fr[g.material[i] as usize * nm + g.material[j] as usize];
             *loads = law.loads(kin, mu, mem, dt);
@@ -126,8 +143,16 @@ impl Simulation {
         for c in 0..pc.pairs.len() {
             let (w, k) = (pc.pairs[c].0 as usize, pc.pairs[c].1 as usize);
             let p = &mut self.platens[w];
-            let mut kin = platen_contact_kinematics(p, g.position[k], g.radius[k], g.velocity[k], g.angular_velocity[k]);
-            kin.tangential_mobility = tangential_mobility(0.0, 0.0, 0.0, g.inv_mass[k], inverse_inertia(g.rotates[k], g.mass(k), g.radius[k]), g.radius[k]);
+            let mut kin =
+                platen_contact_kinematics(p, g.position[k], g.radius[k], g.velocity[k], g.angular_velocity[k]);
+            kin.tangential_mobility = tangential_mobility(
+                0.0,
+                0.0,
+                0.0,
+                g.inv_mass[k],
+                inverse_inertia(g.rotates[k], g.mass(k), g.radius[k]),
+                g.radius[k],
+            );
             kin.contacts_per_body = self.contact_count[k];
             let mu = fr[p.material as usize * nm + g.material[k] as usize];
             let loads = law.loads(&kin, mu, &mut pc.memory[c], dt);
@@ -158,7 +183,13 @@ impl Simulation {
     /// bits), unless a bond of the step was flagged to break in that chunk or
     /// by the outgoing pass (the rupture pass reads the grains of those bonds
     /// as they are now); the next `kick_drift` does the chunks left.
-    pub(super) fn bond_pass<B: BondLaw + Copy, K: RuptureCriterion + Copy>(&mut self, law: &B, criterion: &K, kick: bool, drift_ahead: bool) {
+    pub(super) fn bond_pass<B: BondLaw + Copy, K: RuptureCriterion + Copy>(
+        &mut self,
+        law: &B,
+        criterion: &K,
+        kick: bool,
+        drift_ahead: bool,
+    ) {
         let (par, alpha, dt) = (self.parallel(), self.config.local_damping, self.dt);
         let gravity = self.config.gravity_vector();
         if self.chunks.grains != self.grains.len() {
@@ -181,12 +212,22 @@ impl Simulation {
         let (outgoing, out_i, out_j, out_d0) = (&ch.outgoing, &ch.out_i, &ch.out_j, &ch.out_d0);
         let (strength_factor, stiffness_factor) = (&bonds.strength_factor[..], &bonds.stiffness_factor[..]);
         let source = BondSource { poses: g.poses(), fails: &fails, memory: &memory, strength_factor, stiffness_factor };
-        crate::for_chunks!(par, self.partial, [ch.load, ch.nonpotential], |o: usize, (load, nonpotential): (&mut [PairLoad], &mut [PairLoad])| {
+        crate::for_chunks!(par, self.partial, [ch.load, ch.nonpotential], |o: usize,
+                                                                           (load, nonpotential): (
+            &mut [PairLoad],
+            &mut [PairLoad]
+        )| {
             let (law, criterion, mut p) = (*law, *criterion, Partial::default());
             let mut block = Block::default();
             for (s0, slots) in load.chunks_mut(LANES).enumerate() {
                 let (e0, e1) = (o + s0 * LANES, o + s0 * LANES + slots.len());
-                let lanes = Lanes { bi: &out_i[e0..e1], bj: &out_j[e0..e1], d0: &out_d0[e0..e1], base: 0, bond: |l| outgoing[e0 + l] as usize };
+                let lanes = Lanes {
+                    bi: &out_i[e0..e1],
+                    bj: &out_j[e0..e1],
+                    d0: &out_d0[e0..e1],
+                    base: 0,
+                    bond: |l| outgoing[e0 + l] as usize,
+                };
                 unsafe { block.evaluate(&source, lanes, |b| intact[b], &law, &criterion, isa, &mut p) };
                 for (l, slot) in slots.iter_mut().enumerate() {
                     *slot = block.load(l);
@@ -199,19 +240,31 @@ impl Simulation {
         let drift_ahead = drift_ahead && kick && first.b == 0.0 && self.time_step_breach.is_none();
         // One task per chunk of grains; it reads and writes its own grains only.
         let first_bond = &self.first_bond;
-        let masses = Masses { inv_mass: &g.inv_mass, rotates: &g.rotates, radius: &g.radius, material: &g.material, density: &g.density, length: g.length };
+        let masses = Masses {
+            inv_mass: &g.inv_mass,
+            rotates: &g.rotates,
+            radius: &g.radius,
+            material: &g.material,
+            density: &g.density,
+            length: g.length,
+        };
         let (radius, reference) = (&g.radius, &g.reference_position);
         let (load, out_start, incoming, in_start) = (&ch.load, &ch.out_start, &ch.incoming, &ch.in_start);
         let nonpotential = &ch.nonpotential;
         // What the chunk tasks stream, for cache hints (`Stream`) on samples
         // too large for the caches.
         let hints = g.len() >= HINTS_FROM;
-        let (streams, bond_streams) = (grain_streams(g), [Stream::of(bi), Stream::of(bj), Stream::of(d0), Stream::of(intact)]);
+        let (streams, bond_streams) =
+            (grain_streams(g), [Stream::of(bi), Stream::of(bj), Stream::of(d0), Stream::of(intact)]);
         crate::for_chunks!(
             par,
             self.partial,
             [g.force, g.torque, g.velocity, g.angular_velocity, g.position, g.angle, g.rotation],
-            |o: usize, ((((((f, t), v), w), x), a), r): ((((((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Rotation])| {
+            |o: usize,
+             ((((((f, t), v), w), x), a), r): (
+                (((((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Vec2]), &mut [f64]),
+                &mut [Rotation]
+            )| {
                 let (c, n) = (o / CHUNK, f.len());
                 let end = o + n;
                 let (law, criterion, mut p) = (*law, *criterion, Partial::default());
@@ -235,7 +288,13 @@ impl Simulation {
                 // loads): all evaluated together in vector lanes (the
                 // results of the broken ones not used either), then added in
                 // bond order.
-                let poses = Poses { position: &*x, radius: &radius[o..end], angle: &*a, rotation: &*r, reference_position: &reference[o..end] };
+                let poses = Poses {
+                    position: &*x,
+                    radius: &radius[o..end],
+                    angle: &*a,
+                    rotation: &*r,
+                    reference_position: &reference[o..end],
+                };
                 let source = BondSource { poses, fails: &fails, memory: &memory, strength_factor, stiffness_factor };
                 let mut block = Block::default();
                 let (b_start, b_end) = (first_bond[o] as usize, first_bond[end] as usize);
@@ -252,7 +311,17 @@ impl Simulation {
                     let m = b_end.min(b0 + LANES) - b0;
                     let (gi, gj, ok) = (&bi[b0..b0 + m], &bj[b0..b0 + m], &intact[b0..b0 + m]);
                     let lanes = Lanes { bi: gi, bj: gj, d0: &d0[b0..b0 + m], base: o as u32, bond: |l| b0 + l };
-                    unsafe { block.evaluate(&source, lanes, |b| intact[b] && (bj[b] as usize) < end, &law, &criterion, isa, &mut p) };
+                    unsafe {
+                        block.evaluate(
+                            &source,
+                            lanes,
+                            |b| intact[b] && (bj[b] as usize) < end,
+                            &law,
+                            &criterion,
+                            isa,
+                            &mut p,
+                        )
+                    };
                     for l in 0..m {
                         let (i, j) = (gi[l] as usize - o, gj[l] as usize - o);
                         debug_assert!(i < n);
@@ -352,15 +421,28 @@ impl Simulation {
             // What the contact that replaces it will carry from the next
             // loads on: the penalty repulsion of an overlap (conservative,
             // its energy kept in the ledger below); it stays on.
-            let ck = grain_contact_kinematics(g.position[i], g.radius[i], g.velocity[i], g.angular_velocity[i], g.position[j], g.radius[j], g.velocity[j], g.angular_velocity[j]);
-            let repulsion = ContactLoads { normal_force: penalty_normal_force(c.normal_stiffness(), ck.overlap), ..Default::default() };
+            let ck = grain_contact_kinematics(
+                g.position[i],
+                g.radius[i],
+                g.velocity[i],
+                g.angular_velocity[i],
+                g.position[j],
+                g.radius[j],
+                g.velocity[j],
+                g.angular_velocity[j],
+            );
+            let repulsion = ContactLoads {
+                normal_force: penalty_normal_force(c.normal_stiffness(), ck.overlap),
+                ..Default::default()
+            };
             let kept = contact_pair_load(&ck, &repulsion, g.position[i], g.position[j]);
             let energy = b.elastic_energy(&kin, &memory) * stiffness;
             self.ledger.rupture += energy - c.elastic_energy(ck.overlap, &ContactMemory::default());
             let (dfi, dti, dtj) = (kept.force_i - pl.force_i, kept.torque_i - pl.torque_i, kept.torque_j - pl.torque_j);
             if self.config.local_damping > 0.0 {
                 let (alpha, dt) = (self.config.local_damping, self.dt);
-                self.pending_damping += damping_work_change(g, i, dfi, dti, alpha, dt) + damping_work_change(g, j, -dfi, dtj, alpha, dt);
+                self.pending_damping +=
+                    damping_work_change(g, i, dfi, dti, alpha, dt) + damping_work_change(g, j, -dfi, dtj, alpha, dt);
             }
             let g = &mut self.grains;
             scatter(g, i, j, &PairLoad { force_i: dfi, torque_i: dti, torque_j: dtj });
@@ -394,7 +476,11 @@ impl Simulation {
                 if !self.bonds.intact[b] {
                     return BondLoads::default();
                 }
-                let loads = law.loads_now(&self.bonds.kinematics_of(b, &self.grains), &self.bonds.memory_of(b), &StrengthScaled::new(c, self.bonds.strength_factor_of(b)));
+                let loads = law.loads_now(
+                    &self.bonds.kinematics_of(b, &self.grains),
+                    &self.bonds.memory_of(b),
+                    &StrengthScaled::new(c, self.bonds.strength_factor_of(b)),
+                );
                 stiffness_scaled_loads(&loads, self.bonds.stiffness_factor_of(b))
             })
             .collect()
@@ -408,7 +494,8 @@ impl Simulation {
 /// d is recovered from the damped load f = F − α|F| sign(v) (F and f have
 /// the same sign: F = f / (1 − α sign(v) sign(f))).
 fn damping_work_change(g: &Grains, k: usize, df: Vec2, dtorque: f64, alpha: f64, dt: f64) -> f64 {
-    let damping = |f: f64, v: f64| if v == 0.0 || f == 0.0 { 0.0 } else { f / (1.0 - alpha * v.signum() * f.signum()) - f };
+    let damping =
+        |f: f64, v: f64| if v == 0.0 || f == 0.0 { 0.0 } else { f / (1.0 - alpha * v.signum() * f.signum()) - f };
     let m = g.masses();
     let (im, ii) = (g.inv_mass[k], m.inverse_inertia(k));
     let (f, v) = (g.force[k], g.velocity[k]);

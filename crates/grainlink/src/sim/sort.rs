@@ -68,7 +68,9 @@ impl Simulation {
         // Key: the Morton code of 16-bit cell coordinates above the slot
         // (8 bytes a grain; farther than 65 535 cells the grid is clamped).
         let quantise = |v: f64| ((v / cell) as u64).min(0xFFFF) as u32;
-        let mut keys: Vec<u64> = (0..n).map(|k| (morton(quantise(g.position[k].x - lo_x), quantise(g.position[k].y - lo_y)) << 32) | k as u64).collect();
+        let mut keys: Vec<u64> = (0..n)
+            .map(|k| (morton(quantise(g.position[k].x - lo_x), quantise(g.position[k].y - lo_y)) << 32) | k as u64)
+            .collect();
         keys.sort_unstable();
         let new_to_old: Vec<u32> = keys.iter().map(|&k| k as u32).collect();
         drop(keys);

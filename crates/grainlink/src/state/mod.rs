@@ -33,7 +33,14 @@ impl Masses<'_> {
     pub fn range(&self, o: usize, n: usize) -> Masses<'_> {
         assert!(!self.density.is_empty(), "grains without materials");
         let r = o..o + n;
-        Masses { inv_mass: &self.inv_mass[r.clone()], rotates: &self.rotates[r.clone()], radius: &self.radius[r.clone()], material: &self.material[r], density: self.density, length: self.length }
+        Masses {
+            inv_mass: &self.inv_mass[r.clone()],
+            rotates: &self.rotates[r.clone()],
+            radius: &self.radius[r.clone()],
+            material: &self.material[r],
+            density: self.density,
+            length: self.length,
+        }
     }
     /// m of grain k (kg).
     #[inline(always)]
@@ -132,11 +139,19 @@ impl Grains {
         }
         let n = specs.len();
         if n > u32::MAX as usize {
-            return Err(Error::invalid("grains", format!("{n} grains"), format!("at most {} (slots are 32-bit)", u32::MAX)));
+            return Err(Error::invalid(
+                "grains",
+                format!("{n} grains"),
+                format!("at most {} (slots are 32-bit)", u32::MAX),
+            ));
         }
         if let Some(k) = densities.iter().position(|&d| !within(d, bounds::DENSITY)) {
             let (d0, d1) = bounds::DENSITY;
-            return Err(Error::invalid(format!("materials[{k}].density"), shown(densities[k]), format!("a finite density from {d0:e} to {d1:e} (kg/m³)")));
+            return Err(Error::invalid(
+                format!("materials[{k}].density"),
+                shown(densities[k]),
+                format!("a finite density from {d0:e} to {d1:e} (kg/m³)"),
+            ));
         }
         let mut g = Grains { density: densities.to_vec(), length, ..Grains::default() };
         g.reserve_exact(n);
@@ -148,7 +163,11 @@ impl Grains {
             }
             if !within(s.radius, bounds::LENGTH) {
                 let (r0, r1) = bounds::LENGTH;
-                return Err(Error::invalid(format!("radius of {}", who()), shown(s.radius), format!("a finite radius > 0 (m), from {r0:e} to {r1:e}")));
+                return Err(Error::invalid(
+                    format!("radius of {}", who()),
+                    shown(s.radius),
+                    format!("a finite radius > 0 (m), from {r0:e} to {r1:e}"),
+                ));
             }
             if !s.position.is_finite() {
                 return Err(Error::invalid(
@@ -165,7 +184,11 @@ impl Grains {
                 ));
             }
             if !s.velocity.is_finite() || !s.angular_velocity.is_finite() {
-                return Err(Error::invalid(format!("velocity of {}", who()), format!("{:?}", s.velocity), "finite values"));
+                return Err(Error::invalid(
+                    format!("velocity of {}", who()),
+                    format!("{:?}", s.velocity),
+                    "finite values",
+                ));
             }
             if s.material >= densities.len() {
                 return Err(Error::invalid(
@@ -222,7 +245,14 @@ impl Grains {
 
     /// What masses and inertias are computed from.
     pub fn masses(&self) -> Masses<'_> {
-        Masses { inv_mass: &self.inv_mass, rotates: &self.rotates, radius: &self.radius, material: &self.material, density: &self.density, length: self.length }
+        Masses {
+            inv_mass: &self.inv_mass,
+            rotates: &self.rotates,
+            radius: &self.radius,
+            material: &self.material,
+            density: &self.density,
+            length: self.length,
+        }
     }
 
     /// Mass of grain `k` (kg), from its material and radius (MODEL.md §1).

@@ -56,8 +56,20 @@ pub fn platens_around(g: &[GrainSpec], top_velocity: f64) -> Vec<PlatenSpec> {
     let ymin = g.iter().map(|s| s.position.y - s.radius).fold(f64::INFINITY, f64::min);
     let ymax = g.iter().map(|s| s.position.y + s.radius).fold(f64::NEG_INFINITY, f64::max);
     vec![
-        PlatenSpec { point: Vec2::new(0.0, ymin), normal: Vec2::new(0.0, 1.0), velocity: Vec2::ZERO, material: 0, control: Default::default() },
-        PlatenSpec { point: Vec2::new(0.0, ymax), normal: Vec2::new(0.0, -1.0), velocity: Vec2::new(0.0, -top_velocity), material: 0, control: Default::default() },
+        PlatenSpec {
+            point: Vec2::new(0.0, ymin),
+            normal: Vec2::new(0.0, 1.0),
+            velocity: Vec2::ZERO,
+            material: 0,
+            control: Default::default(),
+        },
+        PlatenSpec {
+            point: Vec2::new(0.0, ymax),
+            normal: Vec2::new(0.0, -1.0),
+            velocity: Vec2::new(0.0, -top_velocity),
+            material: 0,
+            control: Default::default(),
+        },
     ]
 }
 
