@@ -62,26 +62,6 @@ pub fn hexagonal_lattice_pairs(rows: usize, cols: usize) -> (Vec<u32>, Vec<u32>)
     (i, j)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn lattice_bonds_are_exactly_the_tangent_pairs() {
-        let (g, b) = hexagonal_lattice(7, 9, 0.004);
-        let pairs = crate::detect::brute_force_pairs(
-            &g.iter().map(|s| s.position).collect::<Vec<_>>(),
-            &vec![0.004; g.len()],
-            1e-9,
-        );
-        assert_eq!(b.len(), pairs.len());
-        for s in &b {
-            let d = (g[s.grain_j as usize].position - g[s.grain_i as usize].position).norm();
-            assert!((d - 0.008).abs() < 1e-12);
-        }
-    }
-}
-
 /// Bonds at every pair of `grains` whose gap |C_iC_j| − (R_i + R_j) lies
 /// within ±`gap_tolerance` (m): the bonds of tangent discs, made where they
 /// touch. Bond ids count from 1 in pair order (grains by their order in the
@@ -121,4 +101,24 @@ pub fn triangular_rows(counts: &[usize], r: f64) -> (Vec<GrainSpec>, Vec<BondSpe
     }
     let b = bonds_at_contacts(&g, 1e-9);
     (g, b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lattice_bonds_are_exactly_the_tangent_pairs() {
+        let (g, b) = hexagonal_lattice(7, 9, 0.004);
+        let pairs = crate::detect::brute_force_pairs(
+            &g.iter().map(|s| s.position).collect::<Vec<_>>(),
+            &vec![0.004; g.len()],
+            1e-9,
+        );
+        assert_eq!(b.len(), pairs.len());
+        for s in &b {
+            let d = (g[s.grain_j as usize].position - g[s.grain_i as usize].position).norm();
+            assert!((d - 0.008).abs() < 1e-12);
+        }
+    }
 }

@@ -148,7 +148,7 @@ mod tests {
             unsafe {
                 let layout = Layout::from_size_align(size, 16).unwrap();
                 let p = a.alloc(layout);
-                assert!(!p.is_null() && p as usize % 16 == 0);
+                assert!(!p.is_null() && (p as usize).is_multiple_of(16));
                 if ours(&layout) {
                     assert_eq!(p as usize % HUGE, 0, "a block of {size} B");
                 }

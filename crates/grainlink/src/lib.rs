@@ -5,6 +5,14 @@
 //! touching and rubbing as frictional contacts. See `ARCHITECTURE.md` and
 //! `docs/theory.md` for the map from each equation to its code.
 
+// `!(x < limit)` is how the engine's guards catch NaN as well as a value out
+// of range (a NaN fails every comparison): clippy's preferred `partial_cmp`
+// form would hide that intent.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// The parallel passes zip a grain's field slices into one tuple per chunk;
+// naming each tuple type would not make them clearer.
+#![allow(clippy::type_complexity)]
+
 pub mod bench;
 pub mod bond;
 pub mod boundary;

@@ -104,5 +104,5 @@ fn an_instruction_set_the_processor_lacks_is_refused() {
     for isa in [InstructionSet::Avx2, InstructionSet::Avx512] {
         assert_eq!(sim.set_instruction_set(isa).is_ok(), isa.available());
     }
-    assert_eq!(InstructionSet::detect().available(), true);
+    assert!(InstructionSet::detect().available());
 }

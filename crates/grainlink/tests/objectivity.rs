@@ -28,8 +28,8 @@ fn rigid_translation_and_quarter_turn_keep_zero_bond_loads() {
     let pivot = Vec2::new(0.011, -0.003);
     let shift = Vec2::new(0.5, -0.25);
     for turn in [std::f64::consts::FRAC_PI_2, 2.5, -std::f64::consts::PI] {
-        for k in 0..sim.grains.len() {
-            let p = g[k].position;
+        for (k, spec) in g.iter().enumerate() {
+            let p = spec.position;
             sim.grains.position[k] = pivot + (p - pivot).rotated(turn) + shift;
             sim.grains.set_angle(k, turn);
         }
@@ -45,8 +45,8 @@ fn a_turn_without_the_grains_turning_is_not_rigid() {
     // θ = 0 is no rigid motion, and the bonds must see it (d_t ≠ 0).
     let (g, b) = hex_patch(2, 3);
     let mut sim = Simulation::new(Config::default(), &g, &b, &[], 1).unwrap();
-    for k in 0..sim.grains.len() {
-        sim.grains.position[k] = g[k].position.rotated(std::f64::consts::FRAC_PI_2);
+    for (k, spec) in g.iter().enumerate() {
+        sim.grains.position[k] = spec.position.rotated(std::f64::consts::FRAC_PI_2);
     }
     assert!(largest_bond_displacements(&sim).1 > 1e-3);
 }

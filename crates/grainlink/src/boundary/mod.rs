@@ -9,10 +9,11 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// How a platen is driven.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum PlatenControl {
     /// At its prescribed velocity.
+    #[default]
     Velocity,
     /// A servo (as PFC's): each step the platen moves along its normal (into
     /// the sample while the force is below target) at
@@ -25,12 +26,6 @@ pub enum PlatenControl {
         /// Largest speed (m/s).
         max_speed: f64,
     },
-}
-
-impl Default for PlatenControl {
-    fn default() -> Self {
-        PlatenControl::Velocity
-    }
 }
 
 /// What the user gives to create a platen.
@@ -66,7 +61,8 @@ pub struct Platen {
 impl Platen {
     pub fn from_spec(s: &PlatenSpec, k: usize, materials: usize) -> Result<Self> {
         let n = s.normal.norm();
-        if !(n > 0.0 && n.is_finite()) || !s.point.is_finite() || !s.velocity.is_finite() {
+        let valid = n > 0.0 && n.is_finite() && s.point.is_finite() && s.velocity.is_finite();
+        if !valid {
             return Err(Error::invalid(
                 format!("platen {k}"),
                 format!("{s:?}"),

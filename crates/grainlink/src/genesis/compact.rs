@@ -178,8 +178,8 @@ impl<'a> Packing<'a> {
             self.force[i] -= n * f;
             self.force[j] += n * f;
             let t = average_stress_term(f, dist, n);
-            for c in 0..3 {
-                m.stress[c] += t[c];
+            for (sum, term) in m.stress.iter_mut().zip(t) {
+                *sum += term;
             }
             m.elastic += 0.5 * f * overlap;
             m.relative_overlap += overlap / reach;
@@ -192,8 +192,8 @@ impl<'a> Packing<'a> {
                 let f = k * c.overlap;
                 self.force[i] += c.normal * f;
                 let t = average_stress_term(f, r - c.overlap, c.normal);
-                for q in 0..3 {
-                    m.stress[q] += t[q];
+                for (sum, term) in m.stress.iter_mut().zip(t) {
+                    *sum += term;
                 }
                 m.wall_force += f;
                 m.elastic += 0.5 * f * c.overlap;
@@ -366,7 +366,7 @@ pub fn compact(radii: &[f64], region: &Region, settings: &CompactionSettings) ->
             let rate = (0.05 * e * err).clamp(-rate_max, rate_max);
             let rate = if mean == 0.0 { rate_max } else { rate };
             p.scale *= 1.0 + rate;
-            if steps % 50 == 0 {
+            if steps.is_multiple_of(50) {
                 // The walls' pressure is reported, not required: in a finite
                 // sample whose stress is a little anisotropic it differs from
                 // the mean stress by (h σ_xx + w σ_yy)/(w + h) − (σ_xx + σ_yy)/2.
