@@ -2,7 +2,7 @@
 //! arrays, nothing else. The physics lives in `crates/grainlink`.
 
 use grainlink::sim::in_order;
-use grainlink::{BondSpec, Config, Error, GrainSpec, PlatenSpec, Simulation, Vec2};
+use grainlink::{BondSpec, Config, Error, GrainSpec, PlatenSpec, Simulation, Vector};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::create_exception;
@@ -60,15 +60,15 @@ fn check_threads(threads: usize) -> PyResult<()> {
     Ok(())
 }
 
-fn vec2s(a: &PyReadonlyArray2<f64>, name: &str, n: usize) -> PyResult<Vec<Vec2>> {
+fn vec2s(a: &PyReadonlyArray2<f64>, name: &str, n: usize) -> PyResult<Vec<Vector>> {
     let v = a.as_array();
     if v.shape() != [n, 2] {
         return Err(InputError::new_err(format!("invalid {name}: got shape {:?}, expected ({n}, 2)", v.shape())));
     }
-    Ok(v.rows().into_iter().map(|r| Vec2::new(r[0], r[1])).collect())
+    Ok(v.rows().into_iter().map(|r| Vector::new(r[0], r[1])).collect())
 }
 
-fn vec2_array<'py>(py: Python<'py>, v: impl ExactSizeIterator<Item = Vec2>) -> Bound<'py, PyArray2<f64>> {
+fn vec2_array<'py>(py: Python<'py>, v: impl ExactSizeIterator<Item = Vector>) -> Bound<'py, PyArray2<f64>> {
     let n = v.len();
     let flat: Vec<f64> = v.flat_map(|p| [p.x, p.y]).collect();
     Array2::from_shape_vec((n, 2), flat).expect("shape").into_pyarray(py)
@@ -347,7 +347,7 @@ impl Engine {
         PyArray1::from_vec(py, v)
     }
     fn set_platen_velocity(&mut self, platen: usize, vx: f64, vy: f64) -> PyResult<()> {
-        self.sim.set_platen_velocity(platen, Vec2::new(vx, vy)).map_err(to_py)
+        self.sim.set_platen_velocity(platen, Vector::new(vx, vy)).map_err(to_py)
     }
     /// Changes the target compressive force (N) of a force-controlled platen.
     fn set_platen_target(&mut self, platen: usize, force: f64) -> PyResult<()> {
@@ -356,7 +356,7 @@ impl Engine {
     /// Sets a grain's velocity (m/s) and angular velocity (rad/s); for a
     /// driven grain this is its prescribed motion.
     fn set_grain_velocity(&mut self, id: u64, vx: f64, vy: f64, angular: f64) -> PyResult<()> {
-        self.sim.set_grain_velocity(id, Vec2::new(vx, vy), angular).map_err(to_py)
+        self.sim.set_grain_velocity(id, Vector::new(vx, vy), angular).map_err(to_py)
     }
     /// (M,) ζ of each bond's last loads under the config's criterion, its
     /// strengths × the bond's strength factor (NaN once broken).
@@ -583,7 +583,7 @@ fn compact<'py>(
         if !(disc.2 > 0.0 && disc.2.is_finite() && disc.0.is_finite() && disc.1.is_finite()) {
             return Err(InputError::new_err(format!("invalid disc: got {disc:?}, expected (x, y, radius > 0) (m)")));
         }
-        Region::Disc { centre: Vec2::new(disc.0, disc.1), radius: disc.2 }
+        Region::Disc { centre: Vector::new(disc.0, disc.1), radius: disc.2 }
     } else {
         let v = vec2s(&vertices, "vertices", k)?;
         if k < 3 || v.iter().any(|p| !p.is_finite()) {

@@ -7,7 +7,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use grainlink::bond::{bond_kinematics, bond_pair_load, BondEnd, BondLaw, BondMemory};
 use grainlink::contact::{grain_contact_kinematics, ContactLaw};
 use grainlink::detect::CellList;
-use grainlink::math::{Rotation, Vec2};
+use grainlink::math::{Rotation, Vector};
 use grainlink::{CundallStrack, LinearElasticBrittle, Paraboloid};
 use std::hint::black_box;
 
@@ -16,11 +16,11 @@ fn kernels(c: &mut Criterion) {
     let criterion = Paraboloid::default();
     let r = 0.004;
     let end = |x: f64, th: f64, a: f64| BondEnd {
-        centre: Vec2::new(x, 0.0),
+        centre: Vector::new(x, 0.0),
         radius: r,
         angle: th,
         rotation: Rotation::from_angle(th),
-        axis: Vec2::from_angle(a),
+        axis: Vector::from_angle(a),
     };
     let (i, j) = (end(0.0, 1e-4, 0.0), end(2.0 * r + 1e-6, -2e-4, std::f64::consts::PI));
     c.bench_function("bond: kinematics + linear law + pair load", |b| {
@@ -35,20 +35,20 @@ fn kernels(c: &mut Criterion) {
         let mut memory = grainlink::ContactMemory::default();
         b.iter(|| {
             let k = grain_contact_kinematics(
-                Vec2::ZERO,
+                Vector::ZERO,
                 r,
-                Vec2::new(0.01, 0.0),
+                Vector::new(0.01, 0.0),
                 1.0,
-                black_box(Vec2::new(2.0 * r - 1e-6, 1e-4)),
+                black_box(Vector::new(2.0 * r - 1e-6, 1e-4)),
                 r,
-                Vec2::ZERO,
+                Vector::ZERO,
                 -1.0,
             );
             black_box(contact.loads(&k, 0.3, &mut memory, 1e-6))
         })
     });
     let (grains, _) = grainlink::generate::hexagonal_lattice(100, 100, r);
-    let pos: Vec<Vec2> = grains.iter().map(|g| g.position).collect();
+    let pos: Vec<Vector> = grains.iter().map(|g| g.position).collect();
     let rad = vec![r; pos.len()];
     c.bench_function("detect: cell list, 10 000 discs", |b| {
         let mut cells = CellList::default();
@@ -65,7 +65,7 @@ fn kernels(c: &mut Criterion) {
             black_box(grainlink::integrate::kick_drift(
                 &mut state,
                 1e-7,
-                Vec2::ZERO,
+                Vector::ZERO,
                 &[],
                 &mut partial,
                 false,

@@ -17,7 +17,7 @@
 //! markdown table. An argument gives other fractions: `-- 0.3,0.4`.
 
 use grainlink::bond::BondLawKind;
-use grainlink::{Config, Error, LinearElasticBrittle, Simulation, Vec2};
+use grainlink::{Config, Error, LinearElasticBrittle, Simulation, Vector};
 
 const R: f64 = 0.004;
 
@@ -32,7 +32,7 @@ fn energy_error(counts: &[usize], law: LinearElasticBrittle, fraction: f64, seed
     let (mut g, b) = grainlink::generate::triangular_rows(counts, R);
     let mut s = seed;
     for x in g.iter_mut() {
-        x.velocity = Vec2::new(0.1 * next_uniform(&mut s), 0.1 * next_uniform(&mut s));
+        x.velocity = Vector::new(0.1 * next_uniform(&mut s), 0.1 * next_uniform(&mut s));
     }
     let base = Config { bond_law: BondLawKind::LinearElasticBrittle(law), ..Config::default() };
     // Built at the default dt, then set: fractions above the accepted one run too.

@@ -6,7 +6,7 @@ use crate::bond::{BondLawKind, Bonds};
 use crate::boundary::PlatenSpec;
 use crate::config::Config;
 use crate::generate::{hexagonal_lattice_grains, hexagonal_lattice_pairs};
-use crate::math::Vec2;
+use crate::math::Vector;
 use crate::sim::{InstructionSet, Simulation};
 use crate::state::Grains;
 use crate::Result;
@@ -84,16 +84,16 @@ pub fn lattice_benchmark(
     let top = r + r * 3f64.sqrt() * (side - 1) as f64 + r;
     let platens = [
         PlatenSpec {
-            point: Vec2::new(0.0, 0.0),
-            normal: Vec2::new(0.0, 1.0),
-            velocity: Vec2::ZERO,
+            point: Vector::new(0.0, 0.0),
+            normal: Vector::new(0.0, 1.0),
+            velocity: Vector::ZERO,
             material: 0,
             control: Default::default(),
         },
         PlatenSpec {
-            point: Vec2::new(0.0, top),
-            normal: Vec2::new(0.0, -1.0),
-            velocity: Vec2::new(0.0, -0.05),
+            point: Vector::new(0.0, top),
+            normal: Vector::new(0.0, -1.0),
+            velocity: Vector::new(0.0, -0.05),
             material: 0,
             control: Default::default(),
         },

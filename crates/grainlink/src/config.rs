@@ -5,7 +5,7 @@
 use crate::bond::BondLawKind;
 use crate::contact::ContactLawKind;
 use crate::error::{Error, Result};
-use crate::math::Vec2;
+use crate::math::Vector;
 use crate::rupture::CriterionKind;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -184,8 +184,8 @@ impl Default for Config {
 
 impl Config {
     /// Gravity as a vector (m/s²).
-    pub fn gravity_vector(&self) -> Vec2 {
-        Vec2::new(self.gravity[0], self.gravity[1])
+    pub fn gravity_vector(&self) -> Vector {
+        Vector::new(self.gravity[0], self.gravity[1])
     }
 
     /// Reads a config from JSON, naming the key at fault on error.

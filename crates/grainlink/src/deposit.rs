@@ -8,7 +8,7 @@
 //! and a height per column; deterministic from the seed. Packing fraction
 //! about 0.8 away from the walls and the free top.
 
-use crate::math::Vec2;
+use crate::math::Vector;
 
 /// SplitMix64: a small, well-mixed deterministic generator.
 #[derive(Clone, Debug)]
@@ -29,7 +29,7 @@ impl SplitMix64 {
 }
 
 struct Pile {
-    pos: Vec<Vec2>,
+    pos: Vec<Vector>,
     rad: Vec<f64>,
     cell: f64,
     nx: usize,
@@ -42,7 +42,7 @@ impl Pile {
     fn column(&self, x: f64) -> usize {
         ((x / self.cell).max(0.0) as usize).min(self.nx - 1)
     }
-    fn insert(&mut self, p: Vec2, r: f64) {
+    fn insert(&mut self, p: Vector, r: f64) {
         let k = self.pos.len() as u32;
         let (cx, cy) = (self.column(p.x), (p.y / self.cell).max(0.0) as usize);
         let col = &mut self.cells[cx];
@@ -57,7 +57,7 @@ impl Pile {
         self.rad.push(r);
     }
     /// Discs in the cells around `p` within `reach` (m).
-    fn near(&self, p: Vec2, reach: f64, out: &mut Vec<u32>) {
+    fn near(&self, p: Vector, reach: f64, out: &mut Vec<u32>) {
         out.clear();
         let (c0, c1) = (self.column(p.x - reach), self.column(p.x + reach));
         let (r0, r1) = (((p.y - reach) / self.cell).max(0.0) as usize, ((p.y + reach) / self.cell).max(0.0) as usize);
@@ -109,7 +109,7 @@ impl Pile {
 
 /// The angles φ (about centre c, radius rho) where the circle meets the
 /// circle (ck, reach).
-fn meet(c: Vec2, rho: f64, ck: Vec2, reach: f64) -> Option<(f64, f64)> {
+fn meet(c: Vector, rho: f64, ck: Vector, reach: f64) -> Option<(f64, f64)> {
     let d = ck - c;
     let dist = d.norm();
     if dist < 1e-300 || dist > rho + reach || dist < (rho - reach).abs() {
@@ -129,7 +129,7 @@ fn travel(phi: f64, psi: f64, dir: f64) -> f64 {
 
 /// A packing of `n` discs, radii uniform in [r_min, r_max] (m), in a box of
 /// the given width (m). Returns (centres, radii) in placement order.
-pub fn deposit(n: usize, r_min: f64, r_max: f64, width: f64, seed: u64) -> (Vec<Vec2>, Vec<f64>) {
+pub fn deposit(n: usize, r_min: f64, r_max: f64, width: f64, seed: u64) -> (Vec<Vector>, Vec<f64>) {
     let cell = 2.0 * r_max;
     let nx = ((width / cell).ceil() as usize).max(1);
     let mut pile = Pile {
@@ -155,7 +155,7 @@ pub fn deposit(n: usize, r_min: f64, r_max: f64, width: f64, seed: u64) -> (Vec<
             }
             let (cj, rj) = (pile.pos[j as usize], pile.rad[j as usize]);
             let rho = r + rj;
-            let phi = (Vec2::new(x, y) - cj).angle();
+            let phi = (Vector::new(x, y) - cj).angle();
             let dir = if x >= cj.x { -1.0 } else { 1.0 }; // downhill: towards the horizontal
             let end = if dir < 0.0 { 0.0 } else { std::f64::consts::PI };
             let mut best = (travel(phi, end, dir), None::<u32>, 0u8); // 0 end, 1 disc, 2 wall, 3 floor
@@ -195,7 +195,7 @@ pub fn deposit(n: usize, r_min: f64, r_max: f64, width: f64, seed: u64) -> (Vec<
                 }
             }
             let psi = phi + dir * best.0;
-            let c = cj + Vec2::from_angle(psi) * rho;
+            let c = cj + Vector::from_angle(psi) * rho;
             x = c.x;
             y = c.y;
             match best.2 {
@@ -216,7 +216,7 @@ pub fn deposit(n: usize, r_min: f64, r_max: f64, width: f64, seed: u64) -> (Vec<
                 }
             }
         }
-        pile.insert(Vec2::new(x, y.max(r)), r);
+        pile.insert(Vector::new(x, y.max(r)), r);
     }
     let _ = pile.width;
     (pile.pos, pile.rad)

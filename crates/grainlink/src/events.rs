@@ -1,6 +1,6 @@
 //! Events emitted by the engine.
 
-use crate::math::Vec2;
+use crate::math::Vector;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -18,7 +18,7 @@ pub struct BondBroken {
     /// (see `grain_i`)
     pub grain_j: u64,
     /// The bond's contact point X (m).
-    pub position: Vec2,
+    pub position: Vector,
     /// f_n (N), > 0 in traction.
     pub normal_force: f64,
     /// f_t (N).

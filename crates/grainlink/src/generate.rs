@@ -2,7 +2,7 @@
 //! in O(N), not in Python).
 
 use crate::bond::BondSpec;
-use crate::math::Vec2;
+use crate::math::Vector;
 use crate::state::GrainSpec;
 
 /// A bonded hexagonal lattice of `rows` × `cols` tangent discs of radius `r`
@@ -28,7 +28,7 @@ pub fn hexagonal_lattice_grains(rows: usize, cols: usize, r: f64) -> Vec<GrainSp
         for col in 0..cols {
             let x = r + 2.0 * r * col as f64 + if row % 2 == 1 { r } else { 0.0 };
             let y = r + r * 3f64.sqrt() * row as f64;
-            grains.push(GrainSpec::new((row * cols + col) as u64, Vec2::new(x, y), r));
+            grains.push(GrainSpec::new((row * cols + col) as u64, Vector::new(x, y), r));
         }
     }
     grains
@@ -67,7 +67,7 @@ pub fn hexagonal_lattice_pairs(rows: usize, cols: usize) -> (Vec<u32>, Vec<u32>)
 /// touch. Bond ids count from 1 in pair order (grains by their order in the
 /// slice). O(N) by the cell list.
 pub fn bonds_at_contacts(grains: &[GrainSpec], gap_tolerance: f64) -> Vec<BondSpec> {
-    let position: Vec<Vec2> = grains.iter().map(|g| g.position).collect();
+    let position: Vec<Vector> = grains.iter().map(|g| g.position).collect();
     let radius: Vec<f64> = grains.iter().map(|g| g.radius).collect();
     let mut pairs = Vec::new();
     crate::detect::CellList::default().find_pairs(&position, &radius, gap_tolerance, &mut pairs);
@@ -95,7 +95,7 @@ pub fn triangular_rows(counts: &[usize], r: f64) -> (Vec<GrainSpec>, Vec<BondSpe
     for (row, &n) in counts.iter().enumerate() {
         let shift = if row % 2 == 1 { r } else { 0.0 };
         for c in 0..n {
-            let p = Vec2::new(r + shift + 2.0 * r * c as f64, r + 3f64.sqrt() * r * row as f64);
+            let p = Vector::new(r + shift + 2.0 * r * c as f64, r + 3f64.sqrt() * r * row as f64);
             g.push(GrainSpec::new(g.len() as u64 + 1, p, r));
         }
     }

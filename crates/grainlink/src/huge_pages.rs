@@ -172,7 +172,7 @@ mod tests {
     /// The length mapped (from the rule in `mapped_length`).
     #[test]
     fn the_length_mapped_rounds_to_huge_pages_only_when_cheap() {
-        assert_eq!(mapped_length(99_856 * 16), HUGE); // a Vec2 array of 1e5 discs: +31 %
+        assert_eq!(mapped_length(99_856 * 16), HUGE); // a Vector array of 1e5 discs: +31 %
         assert_eq!(mapped_length(1_000_000), 245 * 4096); // +110 % in huge pages: small pages
         assert_eq!(mapped_length(1_000_000 * 4), 2 * HUGE); // u32 array of 1e6: +5 %
         assert_eq!(mapped_length(1_000_000 * 16), 3907 * 4096); // 16 MB: tail on small pages

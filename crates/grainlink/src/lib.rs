@@ -42,7 +42,7 @@ pub use config::Config;
 pub use contact::{ContactLawKind, ContactMemory, CundallStrack, ViscousCoulomb};
 pub use error::{Error, Result};
 pub use events::BondBroken;
-pub use math::Vec2;
+pub use math::Vector;
 pub use rupture::{CriterionKind, LinearSum, MohrCoulomb, Paraboloid, SeparateThresholds};
 pub use sim::Simulation;
 pub use state::GrainSpec;

@@ -15,8 +15,21 @@ pub struct Vec2 {
     pub y: f64,
 }
 
-/// An angle or an angular velocity about the out-of-plane axis (rad, rad/s).
-pub type Angular = f64;
+/// The number of space dimensions of this build.
+pub const DIM: usize = 2;
+
+/// A vector of space (m, m/s, N, … depending on what it holds): the name every
+/// other module uses, so that a 3D build swaps only this module (rapier's and
+/// parry's alias).
+pub type Vector = Vec2;
+
+/// An angular quantity — angle, angular velocity, torque, moment — about the
+/// out-of-plane axis (rad, rad/s, N·m): a scalar in 2D, a vector in 3D.
+pub type AngVector = f64;
+
+/// A grain's moment of inertia (kg·m²): a scalar in 2D (about the axis), a
+/// tensor in 3D.
+pub type AngularInertia = f64;
 
 impl Vec2 {
     pub const ZERO: Vec2 = Vec2 { x: 0.0, y: 0.0 };
@@ -85,7 +98,7 @@ pub struct Rotation {
 
 impl Rotation {
     #[inline]
-    pub fn from_angle(a: Angular) -> Self {
+    pub fn from_angle(a: AngVector) -> Self {
         let (sin, cos) = a.sin_cos();
         Rotation { cos, sin }
     }
@@ -94,7 +107,7 @@ impl Rotation {
     /// (`turned_by_series`), by `sin_cos` beyond; then scaled back to unit
     /// length by one Newton step for 1/|r|.
     #[inline]
-    pub fn turned(self, d: Angular) -> Self {
+    pub fn turned(self, d: AngVector) -> Self {
         if d.abs() <= SERIES_TURN {
             self.turned_by_series(d)
         } else {
@@ -106,7 +119,7 @@ impl Rotation {
     /// (the first term left out is below 2e-16 d). Straight-line code, for
     /// vector loops.
     #[inline(always)]
-    pub fn turned_by_series(self, d: Angular) -> Self {
+    pub fn turned_by_series(self, d: AngVector) -> Self {
         // Multiplications by the reciprocals (a division each would cost more than the rest).
         const S3: f64 = 1.0 / 6.0;
         const S5: f64 = 1.0 / 20.0;
@@ -133,7 +146,7 @@ impl Rotation {
 /// Velocity of a material point at lever arm `r` from the centre of a body
 /// turning at `omega` (rad/s): ω e_z × r.
 #[inline]
-pub fn spin_velocity(omega: Angular, r: Vec2) -> Vec2 {
+pub fn spin_velocity(omega: AngVector, r: Vec2) -> Vec2 {
     r.perp() * omega
 }
 

@@ -8,7 +8,7 @@ use crate::contact::Contacts;
 use crate::energy::Ledger;
 use crate::error::{Error, Result};
 use crate::events::BondBroken;
-use crate::math::Vec2;
+use crate::math::Vector;
 use crate::sim::Simulation;
 use crate::state::Grains;
 
@@ -176,7 +176,7 @@ fn each<T>(key: &str, v: &[T], expected: &str, ok: impl Fn(&T) -> bool, show: im
     }
 }
 
-fn fin2(v: &Vec2) -> bool {
+fn fin2(v: &Vector) -> bool {
     v.is_finite()
 }
 
@@ -232,7 +232,7 @@ fn check(s: &SavedState) -> Result<()> {
         |r| r.to_string(),
     )?;
     let c = bounds::COORDINATE;
-    let inside = |p: &Vec2| p.x.abs() <= c && p.y.abs() <= c;
+    let inside = |p: &Vector| p.x.abs() <= c && p.y.abs() <= c;
     each("grains.position", &g.position, &format!("coordinates within ±{c:e} m"), inside, |p| format!("{p:?}"))?;
     each("grains.reference_position", &g.reference_position, &format!("coordinates within ±{c:e} m"), inside, |p| {
         format!("{p:?}")

@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use grainlink::{BondSpec, Config, Error, GrainSpec, Simulation, Vec2};
+use grainlink::{BondSpec, Config, Error, GrainSpec, Simulation, Vector};
 
 fn message(r: grainlink::Result<Simulation>) -> String {
     match r {
@@ -15,14 +15,14 @@ fn message(r: grainlink::Result<Simulation>) -> String {
 #[test]
 fn a_radius_not_above_zero_is_refused_with_the_grain_id() {
     for r in [0.0, -0.004, f64::NAN] {
-        let m = message(Simulation::new(Config::default(), &[GrainSpec::new(42, Vec2::ZERO, r)], &[], &[], 1));
+        let m = message(Simulation::new(Config::default(), &[GrainSpec::new(42, Vector::ZERO, r)], &[], &[], 1));
         assert!(m.contains("radius of grain id 42") && m.contains("> 0"), "{m}");
     }
 }
 
 #[test]
 fn nan_coordinates_are_refused() {
-    let m = message(Simulation::new(Config::default(), &[GrainSpec::new(3, Vec2::new(f64::NAN, 0.0), R)], &[], &[], 1));
+    let m = message(Simulation::new(Config::default(), &[GrainSpec::new(3, Vector::new(f64::NAN, 0.0), R)], &[], &[], 1));
     assert!(m.contains("position of grain id 3") && m.contains("NaN") && m.contains("finite"), "{m}");
 }
 
@@ -38,7 +38,7 @@ fn an_unknown_law_is_refused_naming_the_tag() {
 #[test]
 fn a_time_step_above_the_limit_is_refused() {
     let config = Config { dt: Some(1e-4), ..Config::default() };
-    let g = [GrainSpec::new(1, Vec2::ZERO, R)];
+    let g = [GrainSpec::new(1, Vector::ZERO, R)];
     match Simulation::new(config, &g, &[], &[], 1) {
         Err(Error::TimeStepTooLarge { dt, limit, .. }) => assert!(dt == 1e-4 && limit < 1e-5),
         other => panic!("expected TimeStepTooLarge, got {:?}", other.err()),
@@ -60,14 +60,14 @@ fn a_time_step_above_the_limit_is_refused() {
 
 #[test]
 fn an_overlap_that_makes_no_sense_is_refused() {
-    let g = [GrainSpec::new(1, Vec2::ZERO, R), GrainSpec::new(2, Vec2::new(R, 0.0), R)];
+    let g = [GrainSpec::new(1, Vector::ZERO, R), GrainSpec::new(2, Vector::new(R, 0.0), R)];
     let m = message(Simulation::new(Config::default(), &g, &[], &[], 1));
     assert!(m.contains("overlap of grains 1 and 2"), "{m}");
 }
 
 #[test]
 fn a_bond_to_a_missing_grain_is_refused() {
-    let g = [GrainSpec::new(1, Vec2::ZERO, R)];
+    let g = [GrainSpec::new(1, Vector::ZERO, R)];
     let m = message(Simulation::new(Config::default(), &g, &[BondSpec { id: 5, grain_i: 1, grain_j: 9 }], &[], 1));
     assert!(m.contains("bond id 5") && m.contains('9'), "{m}");
 }
@@ -76,7 +76,7 @@ fn a_bond_to_a_missing_grain_is_refused() {
 fn nan_appearing_mid_run_is_reported_with_the_grain() {
     let (g, b) = hex_patch(2, 2);
     let mut sim = Simulation::new(Config::default(), &g, &b, &[], 1).unwrap();
-    sim.grains.velocity[2] = Vec2::new(f64::NAN, 0.0);
+    sim.grains.velocity[2] = Vector::new(f64::NAN, 0.0);
     let e = sim.run(10).unwrap_err().to_string();
     assert!(e.contains("grain id") && e.contains("non-finite"), "{e}");
 }
@@ -89,10 +89,10 @@ fn a_density_out_of_bounds_is_refused_naming_the_material() {
     for d in [1e300, 1e13, 1e-7, f64::INFINITY] {
         let mut config = Config::default();
         config.materials.push(grainlink::config::Material { name: "lead".into(), density: d });
-        let m = message(Simulation::new(config, &[GrainSpec::new(1, Vec2::ZERO, R)], &[], &[], 1));
+        let m = message(Simulation::new(config, &[GrainSpec::new(1, Vector::ZERO, R)], &[], &[], 1));
         assert!(m.contains("invalid materials[1].density") && m.contains("1e12"), "{m}");
     }
-    let m = grainlink::state::Grains::from_specs(&[GrainSpec::new(1, Vec2::ZERO, R)], &[1e300], 0.06)
+    let m = grainlink::state::Grains::from_specs(&[GrainSpec::new(1, Vector::ZERO, R)], &[1e300], 0.06)
         .unwrap_err()
         .to_string();
     assert!(m.contains("materials[0].density"), "{m}");
@@ -103,10 +103,10 @@ fn a_density_out_of_bounds_is_refused_naming_the_material() {
 #[test]
 fn radii_and_coordinates_out_of_bounds_are_refused_naming_the_grain() {
     for r in [1e7, 1e-10] {
-        let m = message(Simulation::new(Config::default(), &[GrainSpec::new(8, Vec2::ZERO, r)], &[], &[], 1));
+        let m = message(Simulation::new(Config::default(), &[GrainSpec::new(8, Vector::ZERO, r)], &[], &[], 1));
         assert!(m.contains("radius of grain id 8") && m.contains("1e6"), "{m}");
     }
-    let g = [GrainSpec::new(1, Vec2::ZERO, R), GrainSpec::new(2, Vec2::new(0.0, 2e9), R)];
+    let g = [GrainSpec::new(1, Vector::ZERO, R), GrainSpec::new(2, Vector::new(0.0, 2e9), R)];
     let m = message(Simulation::new(Config::default(), &g, &[], &[], 1));
     assert!(m.contains("position of grain id 2") && m.contains("1e9"), "{m}");
     let m = message(Simulation::new(Config { length: 1e300, ..Config::default() }, &g[..1], &[], &[], 1));

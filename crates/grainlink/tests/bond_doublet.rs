@@ -5,7 +5,7 @@
 mod common;
 use common::*;
 use grainlink::rupture::RuptureCriterion;
-use grainlink::{Config, Paraboloid, Vec2};
+use grainlink::{Config, Paraboloid, Vector};
 
 const HELD: (bool, bool) = (true, true);
 
@@ -37,7 +37,7 @@ fn traction_is_linear_and_breaks_at_1500_n() {
     let v = 0.01;
     let mut sim = doublet(Config::default(), HELD, HELD);
     let dt = sim.dt;
-    sim.grains.velocity[1] = Vec2::new(v, 0.0);
+    sim.grains.velocity[1] = Vector::new(v, 0.0);
     let e = load_until_rupture(
         &mut sim,
         10_000_000,
@@ -60,7 +60,7 @@ fn traction_is_linear_and_breaks_at_1500_n() {
 fn compression_is_stiffer_and_never_breaks() {
     let v = 0.01;
     let mut sim = doublet(Config::default(), HELD, HELD);
-    sim.grains.velocity[1] = Vec2::new(-v, 0.0);
+    sim.grains.velocity[1] = Vector::new(-v, 0.0);
     // Down to d_n = −1e-4 m: f_n = −20 kN, over ten times the traction threshold.
     let steps = (1e-4 / (v * sim.dt)) as u64;
     let e = load_until_rupture(
@@ -164,12 +164,12 @@ fn combined_loading_breaks_where_zeta_crosses_zero() {
 #[test]
 fn a_broken_bond_never_heals() {
     let mut sim = doublet(Config::default(), HELD, HELD);
-    sim.grains.velocity[1] = Vec2::new(0.05, 0.0);
+    sim.grains.velocity[1] = Vector::new(0.05, 0.0);
     while sim.events.is_empty() {
         sim.run(100).unwrap();
     }
     // Push the grains back together past the reference: a contact, not a bond.
-    sim.grains.velocity[1] = Vec2::new(-0.05, 0.0);
+    sim.grains.velocity[1] = Vector::new(-0.05, 0.0);
     sim.run(20_000).unwrap();
     assert!(!sim.bonds.intact[0]);
     assert_eq!(sim.events.len(), 1);

@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use grainlink::{BondLawKind, BondSpec, Config, GrainSpec, LinearSoftening, Simulation, Vec2};
+use grainlink::{BondLawKind, BondSpec, Config, GrainSpec, LinearSoftening, Simulation, Vector};
 
 #[test]
 fn momentum_and_angular_momentum_are_kept_to_round_off() {
@@ -13,14 +13,14 @@ fn momentum_and_angular_momentum_are_kept_to_round_off() {
     let mut seed = 1u64;
     for s in g.iter_mut() {
         let u = next_uniform(&mut seed);
-        s.velocity = Vec2::new(0.3 * u, -0.2 * u);
+        s.velocity = Vector::new(0.3 * u, -0.2 * u);
         s.angular_velocity = 40.0 * u;
     }
-    let mut bullet = GrainSpec::new(100, Vec2::new(0.012, 0.03), R);
-    bullet.velocity = Vec2::new(0.0, -20.0);
+    let mut bullet = GrainSpec::new(100, Vector::new(0.012, 0.03), R);
+    bullet.velocity = Vector::new(0.0, -20.0);
     g.push(bullet);
-    let mut other = GrainSpec::new(101, Vec2::new(-0.02, 0.006), R * 0.7);
-    other.velocity = Vec2::new(4.0, 0.0);
+    let mut other = GrainSpec::new(101, Vector::new(-0.02, 0.006), R * 0.7);
+    other.velocity = Vector::new(4.0, 0.0);
     g.push(other);
     let mut sim = Simulation::new(Config::default(), &g, &b, &[], 1).unwrap();
     let (p0, l0) = (sim.grains.momentum(), sim.grains.angular_momentum());
@@ -54,7 +54,7 @@ fn a_damaging_law_keeps_momentum_across_the_chunks_the_step_cuts_the_grains_into
     let mut seed = 5u64;
     for s in g.iter_mut() {
         let (u, w) = (next_uniform(&mut seed), next_uniform(&mut seed));
-        (s.velocity, s.angular_velocity) = (Vec2::new(30.0 * u, 30.0 * w), 400.0 * (u - w));
+        (s.velocity, s.angular_velocity) = (Vector::new(30.0 * u, 30.0 * w), 400.0 * (u - w));
     }
     let config = Config { bond_law: BondLawKind::LinearSoftening(LinearSoftening::default()), ..Config::default() };
     let mut sim = Simulation::new(config, &g, &b, &[], 1).unwrap();
@@ -83,10 +83,10 @@ fn free_doublet_vibrates_with_the_analytic_period_and_keeps_energy() {
     // Two free grains, bonded, opening and closing with small amplitude.
     // Analytic period of the bilinear spring (MODEL.md §3), reduced mass m/2:
     // T = π sqrt(μ/Ψ_traction) + π sqrt(μ/Ψ_compression).
-    let mut a = GrainSpec::new(1, Vec2::new(0.0, 0.0), R);
-    let mut c = GrainSpec::new(2, Vec2::new(2.0 * R, 0.0), R);
-    a.velocity = Vec2::new(-1e-3, 0.0);
-    c.velocity = Vec2::new(1e-3, 0.0);
+    let mut a = GrainSpec::new(1, Vector::new(0.0, 0.0), R);
+    let mut c = GrainSpec::new(2, Vector::new(2.0 * R, 0.0), R);
+    a.velocity = Vector::new(-1e-3, 0.0);
+    c.velocity = Vector::new(1e-3, 0.0);
     // dt = 0.025 dt_crit: Verlet's energy error wanders (bounded, no trend) by
     // O((ω dt)²) at each pass through the stiffness kink at d_n = 0: ±0.7% of
     // the energy per period at the default 0.1 dt_crit, ±0.05% here.

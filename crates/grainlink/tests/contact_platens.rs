@@ -3,24 +3,24 @@
 
 mod common;
 use common::*;
-use grainlink::{Config, ContactLawKind, CundallStrack, GrainSpec, PlatenSpec, Simulation, Vec2};
+use grainlink::{Config, ContactLawKind, CundallStrack, GrainSpec, PlatenSpec, Simulation, Vector};
 
 const G: f64 = 9.81;
 
 fn floor() -> PlatenSpec {
     PlatenSpec {
-        point: Vec2::ZERO,
-        normal: Vec2::new(0.0, 1.0),
-        velocity: Vec2::ZERO,
+        point: Vector::ZERO,
+        normal: Vector::new(0.0, 1.0),
+        velocity: Vector::ZERO,
         material: 0,
         control: Default::default(),
     }
 }
 
 /// A grain resting on the floor at its static overlap m g / k_n.
-fn resting_grain(v: Vec2, hold_rotation: bool) -> GrainSpec {
+fn resting_grain(v: Vector, hold_rotation: bool) -> GrainSpec {
     let delta = paper_mass() * G / 200e6;
-    let mut g = GrainSpec::new(1, Vec2::new(0.0, R - delta), R);
+    let mut g = GrainSpec::new(1, Vector::new(0.0, R - delta), R);
     g.velocity = v;
     g.fixed_rotation = hold_rotation;
     g
@@ -33,7 +33,7 @@ fn a_grain_sliding_on_a_platen_decelerates_at_mu_g() {
         for hold in [true, false] {
             let config = Config { gravity: [0.0, -G], contact_law: law, ..Config::default() };
             let mut sim =
-                Simulation::new(config, &[resting_grain(Vec2::new(0.2, 0.0), hold)], &[], &[floor()], 1).unwrap();
+                Simulation::new(config, &[resting_grain(Vector::new(0.2, 0.0), hold)], &[], &[floor()], 1).unwrap();
             let (v0, t0) = (sim.grains.velocity[0].x, sim.time);
             // A free disc also spins up; its slip v − ωR falls at 3μg and ends
             // near 23 ms: measure over 10 ms.
@@ -64,7 +64,7 @@ fn elastic_frictional_grain_rests_below_the_friction_angle_and_slides_above() {
             local_damping: 0.0,
             ..Config::default()
         };
-        let mut g = resting_grain(Vec2::ZERO, true);
+        let mut g = resting_grain(Vector::ZERO, true);
         g.position.y = R - paper_mass() * G * b.cos() / 200e6;
         let mut sim = Simulation::new(config, &[g], &[], &[floor()], 1).unwrap();
         sim.run(5_000).unwrap();
@@ -85,7 +85,7 @@ fn elastic_frictional_grain_rests_below_the_friction_angle_and_slides_above() {
         assert!(x2 - x1 > 1e-6, "β = {beta}°: slides");
         // Started from rest 25 000 steps ago: a = v / t.
         let t = 25_000.0
-            * Simulation::new(Config::default(), &[resting_grain(Vec2::ZERO, true)], &[], &[floor()], 1).unwrap().dt;
+            * Simulation::new(Config::default(), &[resting_grain(Vector::ZERO, true)], &[], &[floor()], 1).unwrap().dt;
         let a = v / t;
         assert!((a - expected).abs() < 0.02 * expected, "β = {beta}°: a = {a}, expected {expected}");
     }
@@ -95,10 +95,10 @@ fn elastic_frictional_grain_rests_below_the_friction_angle_and_slides_above() {
 fn contact_gives_no_force_when_apart_and_never_tension() {
     // Two loose grains approach, collide and part: the normal force is ≥ 0
     // at every step and 0 whenever they are apart.
-    let mut a = GrainSpec::new(1, Vec2::new(0.0, 0.0), R);
-    let mut b = GrainSpec::new(2, Vec2::new(2.0 * R + 1e-5, 0.0), R);
-    a.velocity = Vec2::new(0.5, 0.0);
-    b.velocity = Vec2::new(-0.5, 0.0);
+    let mut a = GrainSpec::new(1, Vector::new(0.0, 0.0), R);
+    let mut b = GrainSpec::new(2, Vector::new(2.0 * R + 1e-5, 0.0), R);
+    a.velocity = Vector::new(0.5, 0.0);
+    b.velocity = Vector::new(-0.5, 0.0);
     let mut sim = Simulation::new(Config::default(), &[a, b], &[], &[], 1).unwrap();
     let mut touched = false;
     for _ in 0..2_000 {
@@ -128,10 +128,10 @@ fn platen_reaction_is_the_sum_of_its_contact_forces_and_platens_balance() {
     let config = Config { local_damping: 0.7, ..Config::default() };
     let mut sim = Simulation::new(config, &g, &b, &plat, 1).unwrap();
     sim.run(2_000).unwrap(); // 25 µm of travel
-    sim.set_platen_velocity(1, Vec2::ZERO).unwrap();
+    sim.set_platen_velocity(1, Vector::ZERO).unwrap();
     sim.run(100_000).unwrap();
     for (w, p) in sim.platens.iter().enumerate() {
-        let mut sum = Vec2::ZERO;
+        let mut sum = Vector::ZERO;
         for k in 0..sim.grains.len() {
             let delta = sim.grains.radius[k] - (sim.grains.position[k] - p.point).dot(p.normal);
             if delta > 0.0 {
@@ -152,7 +152,7 @@ fn platen_reaction_is_the_sum_of_its_contact_forces_and_platens_balance() {
 /// paper's force–velocity Coulomb law (μ = 0.3, v_reg = 1e-4 m/s).
 fn pushed_disc(s: f64) -> Simulation {
     let config = Config { gravity: [s * G, -G], ..Config::default() };
-    Simulation::new(config, &[resting_grain(Vec2::ZERO, true)], &[], &[floor()], 1).unwrap()
+    Simulation::new(config, &[resting_grain(Vector::ZERO, true)], &[], &[floor()], 1).unwrap()
 }
 
 #[test]
@@ -190,7 +190,7 @@ fn friction_dissipates_what_the_friction_force_works() {
     // ledger's friction must be that, within the O(dt) of the scheme.
     for law in [ContactLawKind::default(), ContactLawKind::CundallStrack(CundallStrack::default())] {
         let config = Config { gravity: [0.0, -G], contact_law: law, ..Config::default() };
-        let mut sim = Simulation::new(config, &[resting_grain(Vec2::new(0.2, 0.0), true)], &[], &[floor()], 1).unwrap();
+        let mut sim = Simulation::new(config, &[resting_grain(Vector::new(0.2, 0.0), true)], &[], &[floor()], 1).unwrap();
         let m = paper_mass();
         let kx = |s: &Simulation| 0.5 * m * s.grains.velocity[0].x.powi(2);
         let k0 = kx(&sim);
@@ -208,8 +208,8 @@ fn friction_dissipates_what_the_friction_force_works() {
 fn squeezed_disc(force: f64, delta: f64) -> Simulation {
     let a = force / paper_mass();
     let config = Config { gravity: [a, 0.0], ..Config::default() };
-    let g = GrainSpec::new(1, Vec2::new(0.0, R - delta), R);
-    let ceiling = PlatenSpec { point: Vec2::new(0.0, 2.0 * (R - delta)), normal: Vec2::new(0.0, -1.0), ..floor() };
+    let g = GrainSpec::new(1, Vector::new(0.0, R - delta), R);
+    let ceiling = PlatenSpec { point: Vector::new(0.0, 2.0 * (R - delta)), normal: Vector::new(0.0, -1.0), ..floor() };
     Simulation::new(config, &[g], &[], &[floor(), ceiling], 1).unwrap()
 }
 

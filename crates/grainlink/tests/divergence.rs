@@ -6,7 +6,7 @@
 
 mod common;
 use common::*;
-use grainlink::{Config, Error, GrainSpec, Simulation, Vec2};
+use grainlink::{Config, Error, GrainSpec, Simulation, Vector};
 
 /// A 6 × 6 bonded patch of the paper's grains, at rest, no platens.
 fn patch(config: Config) -> Simulation {
@@ -26,7 +26,7 @@ fn a_nan_is_named_at_the_step_and_grain_where_it_appeared() {
         let k = sim.grains.slot_of(14).unwrap();
         match field {
             "angular_velocity" => sim.grains.angular_velocity[k] = f64::NAN,
-            _ => sim.grains.velocity[k] = Vec2::new(0.0, f64::INFINITY),
+            _ => sim.grains.velocity[k] = Vector::new(0.0, f64::INFINITY),
         }
         match sim.run(1000) {
             Err(Error::NonFinite { step, grain_id, others, time, .. }) => {
@@ -102,7 +102,7 @@ fn energy_from_nowhere_trips_the_energy_check_at_the_next_check() {
         let mut sim = patch(Config { max_energy_error: bound, ..Config::default() });
         sim.run(200).unwrap();
         for v in sim.grains.velocity.iter_mut() {
-            *v = Vec2::new(1.0, 0.0);
+            *v = Vector::new(1.0, 0.0);
         }
         sim.run(400)
     };
@@ -130,18 +130,18 @@ fn energy_from_nowhere_trips_the_energy_check_at_the_next_check() {
 /// radius, and only when its step passes it.
 #[test]
 fn a_grain_stepping_past_its_radius_is_named() {
-    let mut a = GrainSpec::new(5, Vec2::new(0.0, 0.0), R);
-    a.velocity = Vec2::new(0.0, 0.5);
-    let mut b = GrainSpec::new(9, Vec2::new(0.1, 0.0), R);
-    b.velocity = Vec2::new(5000.0, 0.0);
+    let mut a = GrainSpec::new(5, Vector::new(0.0, 0.0), R);
+    a.velocity = Vector::new(0.0, 0.5);
+    let mut b = GrainSpec::new(9, Vector::new(0.1, 0.0), R);
+    b.velocity = Vector::new(5000.0, 0.0);
     let mut sim = Simulation::new(Config::default(), &[a.clone(), b], &[], &[], 1).unwrap();
     match sim.run(3) {
         Err(Error::Diverged { step: 1, subject, .. }) => assert_eq!(subject, "grain id 9"),
         other => panic!("expected Diverged, got {other:?}"),
     }
     // 2 000 m/s: 2.6 mm a step, less than its radius: runs.
-    let mut b = GrainSpec::new(9, Vec2::new(0.1, 0.0), R);
-    b.velocity = Vec2::new(2000.0, 0.0);
+    let mut b = GrainSpec::new(9, Vector::new(0.1, 0.0), R);
+    b.velocity = Vector::new(2000.0, 0.0);
     Simulation::new(Config::default(), &[a, b], &[], &[], 1).unwrap().run(3).unwrap();
 }
 
@@ -154,7 +154,7 @@ fn a_kick_through_set_grain_velocity_is_booked_as_external_work() {
     let mut sim = patch(Config::default());
     sim.run(200).unwrap();
     for id in 1..=36 {
-        sim.set_grain_velocity(id, Vec2::new(1.0, 0.0), 0.0).unwrap();
+        sim.set_grain_velocity(id, Vector::new(1.0, 0.0), 0.0).unwrap();
     }
     let e = sim.energy();
     let kick = 36.0 * 0.5 * paper_mass();
@@ -163,7 +163,7 @@ fn a_kick_through_set_grain_velocity_is_booked_as_external_work() {
     let e = sim.energy();
     assert!(e.balance_error.abs() < 0.05 * kick, "{e:?}");
     assert!(
-        sim.set_grain_velocity(99, Vec2::ZERO, 0.0).is_err()
-            && sim.set_grain_velocity(3, Vec2::new(f64::NAN, 0.0), 0.0).is_err()
+        sim.set_grain_velocity(99, Vector::ZERO, 0.0).is_err()
+            && sim.set_grain_velocity(3, Vector::new(f64::NAN, 0.0), 0.0).is_err()
     );
 }

@@ -9,7 +9,7 @@
 use grainlink::bond::{BondLawKind, LinearSoftening};
 use grainlink::detect::CellList;
 use grainlink::sim::InstructionSet;
-use grainlink::{BondSpec, Config, GrainSpec, PlatenSpec, Simulation, Vec2};
+use grainlink::{BondSpec, Config, GrainSpec, PlatenSpec, Simulation, Vector};
 
 /// A random packing of 5 000 discs (several chunks of grains, so bonds
 /// evaluated both in place and from the table of outgoing bonds), bonded
@@ -27,16 +27,16 @@ fn crushed(bond_law: BondLawKind, isa: InstructionSet) -> Simulation {
     let top = p.iter().zip(&r).map(|(c, r)| c.y + r).fold(0.0, f64::max);
     let platens = vec![
         PlatenSpec {
-            point: Vec2::new(0.0, 0.0),
-            normal: Vec2::new(0.0, 1.0),
-            velocity: Vec2::ZERO,
+            point: Vector::new(0.0, 0.0),
+            normal: Vector::new(0.0, 1.0),
+            velocity: Vector::ZERO,
             material: 0,
             control: Default::default(),
         },
         PlatenSpec {
-            point: Vec2::new(0.0, top),
-            normal: Vec2::new(0.0, -1.0),
-            velocity: Vec2::new(0.0, -3.0),
+            point: Vector::new(0.0, top),
+            normal: Vector::new(0.0, -1.0),
+            velocity: Vector::new(0.0, -3.0),
             material: 0,
             control: Default::default(),
         },
@@ -98,7 +98,7 @@ fn every_instruction_set_gives_the_same_bits() {
 
 #[test]
 fn an_instruction_set_the_processor_lacks_is_refused() {
-    let (g, b, p) = (vec![GrainSpec::new(0, Vec2::new(0.0, 0.1), 0.004)], vec![], vec![]);
+    let (g, b, p) = (vec![GrainSpec::new(0, Vector::new(0.0, 0.1), 0.004)], vec![], vec![]);
     let mut sim = Simulation::new(Config::default(), &g, &b, &p, 1).unwrap();
     assert!(sim.set_instruction_set(InstructionSet::Baseline).is_ok());
     for isa in [InstructionSet::Avx2, InstructionSet::Avx512] {

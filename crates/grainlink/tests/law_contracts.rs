@@ -33,7 +33,7 @@ use grainlink::contact::{
 use grainlink::math::{disc_inertia, Rotation};
 use grainlink::rupture::RuptureCriterion;
 use grainlink::{
-    BondLawKind, BondSpec, Config, ContactLawKind, ContactMemory, CriterionKind, GrainSpec, Simulation, Vec2,
+    BondLawKind, BondSpec, Config, ContactLawKind, ContactMemory, CriterionKind, GrainSpec, Simulation, Vector,
 };
 
 // ---------------------------------------------------------------- registry
@@ -123,12 +123,12 @@ fn memory_bits(m: &BondMemory) -> [u64; 3] {
 /// 0), radii, and a deformed state (centres and angles).
 #[derive(Clone, Copy, Debug)]
 struct Pair {
-    ref_i: Vec2,
-    ref_j: Vec2,
+    ref_i: Vector,
+    ref_j: Vector,
     ri: f64,
     rj: f64,
-    ci: Vec2,
-    cj: Vec2,
+    ci: Vector,
+    cj: Vector,
     thi: f64,
     thj: f64,
 }
@@ -144,11 +144,11 @@ const TURN: f64 = 0.03;
 fn random_pair(seed: &mut u64, level: f64) -> Pair {
     let mut u = || next_uniform(seed);
     let (ri, rj) = (R * (1.0 + u()), R * (1.0 + u()));
-    let ref_i = Vec2::new(0.02 * u(), 0.02 * u());
-    let ref_j = ref_i + Vec2::from_angle(2.0 * std::f64::consts::PI * u()) * (ri + rj);
+    let ref_i = Vector::new(0.02 * u(), 0.02 * u());
+    let ref_j = ref_i + Vector::from_angle(2.0 * std::f64::consts::PI * u()) * (ri + rj);
     let d = 2.0 * level * DISPLACEMENT;
-    let ci = ref_i + Vec2::new(d * u(), d * u());
-    let cj = ref_j + Vec2::new(d * u(), d * u());
+    let ci = ref_i + Vector::new(d * u(), d * u());
+    let cj = ref_j + Vector::new(d * u(), d * u());
     let (thi, thj) = (2.0 * level * TURN * u(), 2.0 * level * TURN * u());
     Pair { ref_i, ref_j, ri, rj, ci, cj, thi, thj }
 }
@@ -191,8 +191,8 @@ impl Pair {
     /// The deformed state moved rigidly: turned by φ about `pivot`, then
     /// shifted; both grains turn by φ. The reference state, which fixes the
     /// body-frame axes, is left alone.
-    fn moved(&self, phi: f64, pivot: Vec2, shift: Vec2) -> Pair {
-        let m = |c: Vec2| pivot + (c - pivot).rotated(phi) + shift;
+    fn moved(&self, phi: f64, pivot: Vector, shift: Vector) -> Pair {
+        let m = |c: Vector| pivot + (c - pivot).rotated(phi) + shift;
         Pair { ci: m(self.ci), cj: m(self.cj), thi: self.thi + phi, thj: self.thj + phi, ..*self }
     }
 }
@@ -261,8 +261,8 @@ fn bond_loads_balance_their_forces_and_moments_in_a_run() {
                 continue; // broken on this step: its load was taken off
             }
             loaded += 1;
-            assert_eq!(fi + fj, Vec2::ZERO, "{} / {}: Σf", tag(&law), tag(&criterion));
-            for pivot in [Vec2::ZERO, Vec2::new(0.3 * next_uniform(&mut seed), 0.3 * next_uniform(&mut seed))] {
+            assert_eq!(fi + fj, Vector::ZERO, "{} / {}: Σf", tag(&law), tag(&criterion));
+            for pivot in [Vector::ZERO, Vector::new(0.3 * next_uniform(&mut seed), 0.3 * next_uniform(&mut seed))] {
                 let moment = (g.position[si] - pivot).cross(fi)
                     + g.torque[si]
                     + (g.position[sj] - pivot).cross(fj)
@@ -290,12 +290,12 @@ fn bond_loads_balance_their_forces_and_moments_in_a_run() {
 /// `overlap` (m), with velocities up to ±0.05 m/s and spins up to ±10 rad/s.
 #[derive(Clone, Copy, Debug)]
 struct Touch {
-    ci: Vec2,
-    cj: Vec2,
+    ci: Vector,
+    cj: Vector,
     ri: f64,
     rj: f64,
-    vi: Vec2,
-    vj: Vec2,
+    vi: Vector,
+    vj: Vector,
     wi: f64,
     wj: f64,
 }
@@ -303,9 +303,9 @@ struct Touch {
 fn random_touch(seed: &mut u64, overlap: f64) -> Touch {
     let mut u = || next_uniform(seed);
     let (ri, rj) = (R * (1.0 + u()), R * (1.0 + u()));
-    let ci = Vec2::new(0.02 * u(), 0.02 * u());
-    let cj = ci + Vec2::from_angle(2.0 * std::f64::consts::PI * u()) * (ri + rj - overlap * (u() + 0.5));
-    let v = |a: f64, b: f64| Vec2::new(0.1 * a, 0.1 * b);
+    let ci = Vector::new(0.02 * u(), 0.02 * u());
+    let cj = ci + Vector::from_angle(2.0 * std::f64::consts::PI * u()) * (ri + rj - overlap * (u() + 0.5));
+    let v = |a: f64, b: f64| Vector::new(0.1 * a, 0.1 * b);
     Touch { ci, cj, ri, rj, vi: v(u(), u()), vj: v(u(), u()), wi: 20.0 * u(), wj: 20.0 * u() }
 }
 
@@ -333,8 +333,8 @@ fn contact_loads_balance_their_forces_and_moments_in_a_run() {
                     continue;
                 }
                 loaded += 1;
-                assert_eq!(fi + fj, Vec2::ZERO, "{}: Σf", tag(&law));
-                let pivot = Vec2::new(0.1, -0.2);
+                assert_eq!(fi + fj, Vector::ZERO, "{}: Σf", tag(&law));
+                let pivot = Vector::new(0.1, -0.2);
                 let moment =
                     (g.position[0] - pivot).cross(fi) + g.torque[0] + (g.position[1] - pivot).cross(fj) + g.torque[1];
                 let scale = fi.norm() * ((g.position[0] - pivot).norm() + (g.position[1] - pivot).norm() + R);
@@ -359,9 +359,9 @@ fn a_platen_takes_the_reaction_of_its_contact_loads_in_a_run() {
         let mut seed = 7u64;
         let mut loaded = 0;
         for _ in 0..40 {
-            let normal = Vec2::from_angle(2.0 * std::f64::consts::PI * next_uniform(&mut seed));
+            let normal = Vector::from_angle(2.0 * std::f64::consts::PI * next_uniform(&mut seed));
             let (r, overlap) = (R * (1.0 + next_uniform(&mut seed)), 3e-6 * (next_uniform(&mut seed) + 0.5));
-            let point = Vec2::new(0.02 * next_uniform(&mut seed), 0.02 * next_uniform(&mut seed));
+            let point = Vector::new(0.02 * next_uniform(&mut seed), 0.02 * next_uniform(&mut seed));
             let mut g = GrainSpec::new(1, point + normal * (r - overlap), r);
             g.velocity = normal.perp() * (0.2 * next_uniform(&mut seed)) - normal * 0.01;
             g.angular_velocity = 40.0 * next_uniform(&mut seed);
@@ -385,7 +385,7 @@ fn a_platen_takes_the_reaction_of_its_contact_loads_in_a_run() {
                         tag(&law)
                     );
                 }
-                assert_eq!(f + reaction, Vec2::ZERO, "{}: grain {f:?}, platen {reaction:?}", tag(&law));
+                assert_eq!(f + reaction, Vector::ZERO, "{}: grain {f:?}, platen {reaction:?}", tag(&law));
             }
         }
         assert!(loaded >= 300, "{}: only {loaded} loaded steps", tag(&law));
@@ -415,8 +415,8 @@ fn bond_loads_are_objective() {
             let m = history(&law, &criterion, &p, &mut seed, level);
             let e = evaluate(&law, &p.kinematics(), m, &criterion);
             let phi = 2.0 * std::f64::consts::PI * next_uniform(&mut seed);
-            let pivot = Vec2::new(next_uniform(&mut seed), next_uniform(&mut seed));
-            let shift = Vec2::new(next_uniform(&mut seed), next_uniform(&mut seed));
+            let pivot = Vector::new(next_uniform(&mut seed), next_uniform(&mut seed));
+            let shift = Vector::new(next_uniform(&mut seed), next_uniform(&mut seed));
             let q = p.moved(phi, pivot, shift);
             let eq = evaluate(&law, &q.kinematics(), m, &criterion);
             let (l, lq) = (e.loads, eq.loads);
@@ -499,12 +499,12 @@ fn contact_loads_are_objective() {
             let n = 1 + (4.0 * (next_uniform(&mut seed) + 0.5)) as u32;
             let m0 = contact_history(l, &t, n, &mut seed);
             let phi = 2.0 * std::f64::consts::PI * next_uniform(&mut seed);
-            let pivot = Vec2::new(next_uniform(&mut seed), next_uniform(&mut seed));
-            let shift = Vec2::new(next_uniform(&mut seed), next_uniform(&mut seed));
-            let big_v = Vec2::new(next_uniform(&mut seed), next_uniform(&mut seed));
+            let pivot = Vector::new(next_uniform(&mut seed), next_uniform(&mut seed));
+            let shift = Vector::new(next_uniform(&mut seed), next_uniform(&mut seed));
+            let big_v = Vector::new(next_uniform(&mut seed), next_uniform(&mut seed));
             let spin = 2.0 * next_uniform(&mut seed);
-            let pos = |c: Vec2| pivot + (c - pivot).rotated(phi) + shift;
-            let vel = |v: Vec2, c: Vec2| v.rotated(phi) + big_v + grainlink::math::spin_velocity(spin, pos(c) - pivot);
+            let pos = |c: Vector| pivot + (c - pivot).rotated(phi) + shift;
+            let vel = |v: Vector, c: Vector| v.rotated(phi) + big_v + grainlink::math::spin_velocity(spin, pos(c) - pivot);
             let q = Touch {
                 ci: pos(t.ci),
                 cj: pos(t.cj),
@@ -631,10 +631,10 @@ fn exchanging_i_and_j_of_a_contact_swaps_its_loads() {
 fn exchanging_i_and_j_in_a_run_changes_nothing_physical() {
     for ((law, criterion), throw) in bond_laws_and_criteria().into_iter().flat_map(|lc| [(lc, 1.0), (lc, 750.0)]) {
         let run = |reverse: bool| {
-            let mut a = GrainSpec::new(1, Vec2::new(0.0, 0.0), R);
-            let mut c = GrainSpec::new(2, Vec2::new(2.0 * R * 0.6, 2.0 * R * 0.8), R);
+            let mut a = GrainSpec::new(1, Vector::new(0.0, 0.0), R);
+            let mut c = GrainSpec::new(2, Vector::new(2.0 * R * 0.6, 2.0 * R * 0.8), R);
             a.fixed_translation = true;
-            c.velocity = Vec2::new(0.02, -0.01) * throw;
+            c.velocity = Vector::new(0.02, -0.01) * throw;
             c.angular_velocity = 3.0 * throw.sqrt();
             let (grains, bond) = if reverse {
                 (vec![c, a], BondSpec { id: 7, grain_i: 2, grain_j: 1 })
@@ -658,7 +658,7 @@ fn exchanging_i_and_j_in_a_run_changes_nothing_physical() {
         };
         let (a, b) = (run(false), run(true));
         let who = format!("{} / {}, thrown at {:.2} m/s", tag(&law), tag(&criterion), 0.0224 * throw);
-        let close = |x: Vec2, y: Vec2| (x - y).norm() <= 1e-9 * x.norm().max(1e-9);
+        let close = |x: Vector, y: Vector| (x - y).norm() <= 1e-9 * x.norm().max(1e-9);
         if throw > 1.0 {
             assert!(a.5 == 1 || a.6 > 0.0, "{who}: the bond breaks or is damaged");
         }
@@ -856,7 +856,7 @@ fn the_bond_loop_gives_the_full_laws_bits() {
         let mut seed = 67u64;
         for s in g.iter_mut() {
             (s.fixed_translation, s.fixed_rotation) = (true, true);
-            s.velocity = Vec2::new(next_uniform(&mut seed), next_uniform(&mut seed));
+            s.velocity = Vector::new(next_uniform(&mut seed), next_uniform(&mut seed));
             s.angular_velocity = 400.0 * next_uniform(&mut seed);
         }
         let config = Config { bond_law: law, criterion, ..Config::default() };
@@ -869,7 +869,7 @@ fn the_bond_loop_gives_the_full_laws_bits() {
             let events = sim.events.len();
             sim.run(1).unwrap();
             let gr = &sim.grains;
-            let mut force = vec![Vec2::ZERO; gr.len()];
+            let mut force = vec![Vector::ZERO; gr.len()];
             let mut torque = vec![0.0; gr.len()];
             for (c, &(i, j)) in sim.contacts.pairs.iter().enumerate() {
                 add(&mut force, &mut torque, i as usize, j as usize, &sim.contacts.pair_load[c]);
@@ -930,7 +930,7 @@ fn the_bond_loop_gives_the_full_laws_bits() {
 }
 
 /// Adds a pair load to its grains as the engine does (`+F` on i, `−F` on j).
-fn add(force: &mut [Vec2], torque: &mut [f64], i: usize, j: usize, q: &PairLoad) {
+fn add(force: &mut [Vector], torque: &mut [f64], i: usize, j: usize, q: &PairLoad) {
     force[i] += q.force_i;
     force[j] -= q.force_i;
     torque[i] += q.torque_i;

@@ -5,7 +5,7 @@
 
 mod common;
 use common::*;
-use grainlink::{Config, Simulation, Vec2};
+use grainlink::{Config, Simulation, Vector};
 
 /// The largest |d_n| (m), |d_t| (m) and |γ| (rad) over the bonds: their
 /// displacements from the reference state (Eq. 1), from which the law gives
@@ -25,8 +25,8 @@ fn largest_bond_displacements(sim: &Simulation) -> (f64, f64, f64) {
 fn rigid_translation_and_quarter_turn_keep_zero_bond_loads() {
     let (g, b) = hex_patch(3, 4);
     let mut sim = Simulation::new(Config::default(), &g, &b, &[], 1).unwrap();
-    let pivot = Vec2::new(0.011, -0.003);
-    let shift = Vec2::new(0.5, -0.25);
+    let pivot = Vector::new(0.011, -0.003);
+    let shift = Vector::new(0.5, -0.25);
     for turn in [std::f64::consts::FRAC_PI_2, 2.5, -std::f64::consts::PI] {
         for (k, spec) in g.iter().enumerate() {
             let p = spec.position;

@@ -7,7 +7,7 @@
 
 mod common;
 use common::*;
-use grainlink::{BondSpec, Config, GrainSpec, PlatenSpec, Simulation, Vec2};
+use grainlink::{BondSpec, Config, GrainSpec, PlatenSpec, Simulation, Vector};
 use proptest::prelude::*;
 use serde_json::Value;
 
@@ -126,15 +126,15 @@ proptest! {
         let g: Vec<GrainSpec> = grains
             .iter()
             .map(|&(id, x, y, r, material, v, ft, fr)| {
-                let mut s = GrainSpec::new(id, Vec2::new(if x.is_finite() { x % 1.0 } else { x }, y), r);
-                (s.material, s.velocity, s.fixed_translation, s.fixed_rotation) = (material, Vec2::new(v, 0.0), ft, fr);
+                let mut s = GrainSpec::new(id, Vector::new(if x.is_finite() { x % 1.0 } else { x }, y), r);
+                (s.material, s.velocity, s.fixed_translation, s.fixed_rotation) = (material, Vector::new(v, 0.0), ft, fr);
                 s
             })
             .collect();
         let b: Vec<BondSpec> = bonds.iter().map(|&(id, i, j)| BondSpec { id, grain_i: i, grain_j: j }).collect();
         let p: Vec<PlatenSpec> = platens
             .iter()
-            .map(|&(y, nx, ny, v, material)| PlatenSpec { point: Vec2::new(0.0, y), normal: Vec2::new(nx, ny), velocity: Vec2::new(0.0, v), material, control: Default::default() })
+            .map(|&(y, nx, ny, v, material)| PlatenSpec { point: Vector::new(0.0, y), normal: Vector::new(nx, ny), velocity: Vector::new(0.0, v), material, control: Default::default() })
             .collect();
         let mut config = Config::default();
         config.materials.push(grainlink::config::Material { name: "b".into(), density: 8000.0 });

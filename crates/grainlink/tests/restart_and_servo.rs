@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use grainlink::{Config, ContactLawKind, CundallStrack, PlatenControl, Simulation, Vec2};
+use grainlink::{Config, ContactLawKind, CundallStrack, PlatenControl, Simulation, Vector};
 
 fn bits(sim: &Simulation) -> Vec<u64> {
     let g = &sim.grains;
@@ -58,7 +58,7 @@ fn a_force_controlled_platen_holds_its_target() {
     assert!(sim.platens[1].velocity.norm() < 1e-6);
     // Static equilibrium: the lower platen carries the same force.
     assert!((sim.platens[0].normal_force() - f).abs() < 1e-3 * f);
-    let _ = Vec2::ZERO;
+    let _ = Vector::ZERO;
 }
 
 #[test]

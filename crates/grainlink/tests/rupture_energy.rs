@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use grainlink::{Config, GrainSpec, Simulation, Vec2};
+use grainlink::{Config, GrainSpec, Simulation, Vector};
 
 /// A doublet along x, grain 2 driven away along x at `v` (m/s), grain 1
 /// free, thrown the other way at `v`: the bond is pulled in traction until
@@ -12,11 +12,11 @@ use grainlink::{Config, GrainSpec, Simulation, Vec2};
 /// Returns the balance error (J) just before the rupture step, after it,
 /// and `after` steps later, with the event.
 fn traction_break(v: f64, after: u64) -> (f64, f64, f64, grainlink::BondBroken, Simulation) {
-    let mut a = GrainSpec::new(1, Vec2::new(0.0, 0.0), R);
-    a.velocity = Vec2::new(-v, 0.0);
-    let mut b = GrainSpec::new(2, Vec2::new(2.0 * R, 0.0), R);
+    let mut a = GrainSpec::new(1, Vector::new(0.0, 0.0), R);
+    a.velocity = Vector::new(-v, 0.0);
+    let mut b = GrainSpec::new(2, Vector::new(2.0 * R, 0.0), R);
     b.fixed_translation = true;
-    b.velocity = Vec2::new(v, 0.0);
+    b.velocity = Vector::new(v, 0.0);
     let bond = grainlink::BondSpec { id: 1, grain_i: 1, grain_j: 2 };
     let mut sim = Simulation::new(Config::default(), &[a, b], &[bond], &[], 1).unwrap();
     let mut before = sim.energy().balance_error;
@@ -54,7 +54,7 @@ fn the_balance_does_not_jump_when_a_bond_breaks_in_traction() {
             e.energy
         );
         // The free grain moves freely after the break: no force on it.
-        assert_eq!(sim.grains.force[0], Vec2::ZERO);
+        assert_eq!(sim.grains.force[0], Vector::ZERO);
         let kick = sim.dt * e.normal_force / (2.0 * paper_mass());
         assert!(kick > 0.01, "the kick the test would see: {kick} m/s");
     }

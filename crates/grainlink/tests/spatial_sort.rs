@@ -5,7 +5,7 @@
 
 use grainlink::detect::CellList;
 use grainlink::sim::in_order;
-use grainlink::{BondSpec, Config, GrainSpec, PlatenSpec, Simulation, Vec2};
+use grainlink::{BondSpec, Config, GrainSpec, PlatenSpec, Simulation, Vector};
 use std::collections::BTreeSet;
 
 /// A random packing (placement order, far from spatial order) with ids that
@@ -27,16 +27,16 @@ fn packing() -> (Vec<GrainSpec>, Vec<BondSpec>, Vec<PlatenSpec>) {
     let top = p.iter().zip(&r).map(|(c, r)| c.y + r).fold(0.0, f64::max);
     let platens = vec![
         PlatenSpec {
-            point: Vec2::new(0.0, 0.0),
-            normal: Vec2::new(0.0, 1.0),
-            velocity: Vec2::ZERO,
+            point: Vector::new(0.0, 0.0),
+            normal: Vector::new(0.0, 1.0),
+            velocity: Vector::ZERO,
             material: 0,
             control: Default::default(),
         },
         PlatenSpec {
-            point: Vec2::new(0.0, top),
-            normal: Vec2::new(0.0, -1.0),
-            velocity: Vec2::new(0.0, -3.0),
+            point: Vector::new(0.0, top),
+            normal: Vector::new(0.0, -1.0),
+            velocity: Vector::new(0.0, -3.0),
             material: 0,
             control: Default::default(),
         },
@@ -51,8 +51,8 @@ fn make(sort_interval: u64, threads: usize) -> Simulation {
 }
 
 /// Positions by grain id.
-fn by_id(sim: &Simulation) -> Vec<(u64, Vec2)> {
-    let mut v: Vec<(u64, Vec2)> = sim.grains.id.iter().copied().zip(sim.grains.position.iter().copied()).collect();
+fn by_id(sim: &Simulation) -> Vec<(u64, Vector)> {
+    let mut v: Vec<(u64, Vector)> = sim.grains.id.iter().copied().zip(sim.grains.position.iter().copied()).collect();
     v.sort_by_key(|r| r.0);
     v
 }

@@ -8,7 +8,7 @@
 mod common;
 use common::*;
 use grainlink::rupture::{RuptureCriterion, StrengthScaled};
-use grainlink::{Config, CriterionKind, LinearSoftening, MohrCoulomb, Simulation, Vec2};
+use grainlink::{Config, CriterionKind, LinearSoftening, MohrCoulomb, Simulation, Vector};
 
 const HELD: (bool, bool) = (true, true);
 
@@ -20,7 +20,7 @@ fn traction_rupture_force(config: Config, factor: Option<f64>) -> (f64, f64) {
         sim.set_bond_strength_factors(&[k]).unwrap();
     }
     let v = 0.01;
-    sim.grains.velocity[1] = Vec2::new(v, 0.0);
+    sim.grains.velocity[1] = Vector::new(v, 0.0);
     for _ in 0..20_000_000 {
         sim.run(1).unwrap();
         if let Some(e) = sim.events.first() {
@@ -66,7 +66,7 @@ fn the_softening_law_peaks_at_k_times_the_strength() {
     for k in [1.0, 1.6] {
         let mut sim = doublet(config.clone(), HELD, HELD);
         sim.set_bond_strength_factors(&[k]).unwrap();
-        sim.grains.velocity[1] = Vec2::new(0.01, 0.0);
+        sim.grains.velocity[1] = Vector::new(0.01, 0.0);
         let mut peak = 0.0f64;
         while sim.events.is_empty() {
             sim.run(1).unwrap();
@@ -263,7 +263,7 @@ fn a_stiffness_factor_c_gives_c_times_the_load_at_the_same_displacement() {
             assert!(sim.dt >= uniform_dt, "softer bonds do not lower the step");
         }
         let v = 0.01;
-        sim.grains.velocity[1] = Vec2::new(v, 0.0);
+        sim.grains.velocity[1] = Vector::new(v, 0.0);
         let mut steps = 0;
         while sim.events.is_empty() {
             sim.run(1).unwrap();

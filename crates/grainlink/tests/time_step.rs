@@ -8,7 +8,7 @@ use common::*;
 use grainlink::bond::BondLawKind;
 use grainlink::config::MAX_DT_FRACTION;
 use grainlink::sim::{gershgorin_bound, stable_time_step};
-use grainlink::{BondSpec, Config, Error, GrainSpec, LinearElasticBrittle, Simulation, Vec2};
+use grainlink::{BondSpec, Config, Error, GrainSpec, LinearElasticBrittle, Simulation, Vector};
 
 /// The paper's sample (MODEL.md §7; python/grainlink/samples.py
 /// delenne2002): rows 6, 5, 6, 5, 6, 5 of tangent discs of radius 4 mm,
@@ -130,7 +130,7 @@ fn former_critical() -> f64 {
 #[test]
 fn the_gershgorin_bound_is_above_the_largest_eigenvalue() {
     let pair = (
-        vec![GrainSpec::new(1, Vec2::ZERO, R), GrainSpec::new(2, Vec2::new(2.0 * R, 0.0), R)],
+        vec![GrainSpec::new(1, Vector::ZERO, R), GrainSpec::new(2, Vector::new(2.0 * R, 0.0), R)],
         vec![BondSpec { id: 1, grain_i: 1, grain_j: 2 }],
     );
     let lambda = true_lambda_max(&pair.0, &pair.1);
@@ -259,9 +259,9 @@ fn a_step_above_the_accepted_fraction_is_refused() {
 fn a_run_stops_when_contacts_lower_the_stable_step_below_the_accepted_one() {
     let mut config = Config::default();
     config.materials.push(grainlink::config::Material { name: "dense".into(), density: 4.0 * 2700.0 });
-    let mut g = vec![GrainSpec::new(0, Vec2::ZERO, R)];
+    let mut g = vec![GrainSpec::new(0, Vector::ZERO, R)];
     for k in 0..9 {
-        let u = Vec2::new(1.0, 0.0).rotated(2.0 * std::f64::consts::PI / 9.0 * k as f64);
+        let u = Vector::new(1.0, 0.0).rotated(2.0 * std::f64::consts::PI / 9.0 * k as f64);
         let mut s = GrainSpec::new(k + 1, u * (R + 0.002 + 0.001), 0.002);
         s.material = 1;
         s.velocity = u * -0.5;

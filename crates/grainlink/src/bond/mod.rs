@@ -8,7 +8,7 @@ pub mod linear;
 pub mod softening;
 
 use crate::error::{Error, Result};
-use crate::math::{Angular, Rotation, Vec2};
+use crate::math::{AngVector, Rotation, Vector};
 use crate::state::Grains;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -20,17 +20,17 @@ pub use softening::LinearSoftening;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct BondKinematics {
     /// n = C_iC_j / |C_iC_j|.
-    pub normal: Vec2,
+    pub normal: Vector,
     /// t = n turned by +90°.
-    pub tangent: Vec2,
+    pub tangent: Vector,
     /// d_n = |C_iC_j| − d0 (m); > 0 is opening (traction).
     pub normal_displacement: f64,
     /// d_t = I_iI_j · t (m).
     pub tangential_displacement: f64,
     /// γ = θ_i − θ_j (rad).
-    pub rotation: Angular,
+    pub rotation: AngVector,
     /// The bond's contact point X = (I_i + I_j)/2 (m).
-    pub contact_point: Vec2,
+    pub contact_point: Vector,
     /// I_iI_j · n (m): the gap between the material points along n.
     pub normal_gap: f64,
     /// 1 / |C_iC_j| (1/m).
@@ -52,7 +52,7 @@ pub struct BondLoads {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PairLoad {
     /// Force on grain i (N); grain j gets the opposite.
-    pub force_i: Vec2,
+    pub force_i: Vector,
     /// Torque on grain i (N·m).
     pub torque_i: f64,
     /// Torque on grain j (N·m).
@@ -63,7 +63,7 @@ pub struct PairLoad {
 /// I_i = C_i + R_i (cos(α_ij + θ_i), sin(α_ij + θ_i)), written as the
 /// body-frame axis (cos α_ij, sin α_ij) turned by the grain's rotation θ_i.
 #[inline]
-pub fn material_point(centre: Vec2, radius: f64, axis: Vec2, rotation: Rotation) -> Vec2 {
+pub fn material_point(centre: Vector, radius: f64, axis: Vector, rotation: Rotation) -> Vector {
     centre + rotation.apply(axis) * radius
 }
 
@@ -71,11 +71,11 @@ pub fn material_point(centre: Vec2, radius: f64, axis: Vec2, rotation: Rotation)
 /// body-frame axis on it.
 #[derive(Clone, Copy, Debug)]
 pub struct BondEnd {
-    pub centre: Vec2,
+    pub centre: Vector,
     pub radius: f64,
-    pub angle: Angular,
+    pub angle: AngVector,
     pub rotation: Rotation,
-    pub axis: Vec2,
+    pub axis: Vector,
 }
 
 impl BondEnd {
@@ -84,7 +84,7 @@ impl BondEnd {
     /// # Safety
     /// `k` is below the length of every slice of `g`.
     #[inline(always)]
-    pub unsafe fn at(g: Poses<'_>, k: usize, axis: Vec2) -> Self {
+    pub unsafe fn at(g: Poses<'_>, k: usize, axis: Vector) -> Self {
         BondEnd {
             centre: *g.position.get_unchecked(k),
             radius: *g.radius.get_unchecked(k),
@@ -129,7 +129,7 @@ pub fn bond_kinematics(i: &BondEnd, j: &BondEnd, reference_distance: f64) -> Bon
 /// the ledger (`Ledger::bond_work`); it grows with the relative rotation
 /// rate (a compressed bond between grains spinning at 10³ rad/s).
 #[inline(always)]
-pub fn nonpotential_load(k: &BondKinematics, loads: &BondLoads, ci: Vec2) -> PairLoad {
+pub fn nonpotential_load(k: &BondKinematics, loads: &BondLoads, ci: Vector) -> PairLoad {
     let arm = k.normal.cross(k.contact_point - ci);
     let shear = 0.5 * loads.tangential_force * k.normal_gap;
     PairLoad {
@@ -143,7 +143,7 @@ pub fn nonpotential_load(k: &BondKinematics, loads: &BondLoads, ci: Vec2) -> Pai
 /// torque_i = (X − C_i) × F_i − M_γ, torque_j = (X − C_j) × (−F_i) + M_γ.
 /// Linear and angular momentum are kept exactly.
 #[inline]
-pub fn bond_pair_load(k: &BondKinematics, loads: &BondLoads, ci: Vec2, cj: Vec2) -> PairLoad {
+pub fn bond_pair_load(k: &BondKinematics, loads: &BondLoads, ci: Vector, cj: Vector) -> PairLoad {
     let f = k.normal * loads.normal_force + k.tangent * loads.tangential_force;
     PairLoad {
         force_i: f,
@@ -395,18 +395,18 @@ pub fn stiffness_scaled_loads(loads: &BondLoads, factor: f64) -> BondLoads {
 /// the point of the line of centres, so α_ij is the direction n0 of C_iC_j
 /// then and α_ji = α_ij + π: axis_i = n0 = (C_j⁰ − C_i⁰)/d0, axis_j = −n0.
 #[inline(always)]
-pub fn reference_axis(reference_i: Vec2, reference_j: Vec2, reference_distance: f64) -> Vec2 {
+pub fn reference_axis(reference_i: Vector, reference_j: Vector, reference_distance: f64) -> Vector {
     (reference_j - reference_i) * (1.0 / reference_distance)
 }
 
 /// What bond kinematics read of the grains: one slice per field.
 #[derive(Clone, Copy)]
 pub struct Poses<'a> {
-    pub position: &'a [Vec2],
+    pub position: &'a [Vector],
     pub radius: &'a [f64],
-    pub angle: &'a [Angular],
+    pub angle: &'a [AngVector],
     pub rotation: &'a [Rotation],
-    pub reference_position: &'a [Vec2],
+    pub reference_position: &'a [Vector],
 }
 
 impl Grains {
@@ -633,23 +633,23 @@ mod tests {
     #[test]
     fn the_nonpotential_load_is_the_power_beyond_the_energy_rate() {
         let (r, law, criterion) = (0.004, LinearElasticBrittle::default(), crate::rupture::Paraboloid::default());
-        let (vi, wi, vj, wj) = (Vec2::new(0.3, -0.2), 900.0, Vec2::new(-0.1, 0.4), -700.0);
+        let (vi, wi, vj, wj) = (Vector::new(0.3, -0.2), 900.0, Vector::new(-0.1, 0.4), -700.0);
         let at = |h: f64| {
-            let (ci, thi) = (Vec2::new(0.0, 0.0) + vi * h, 0.02 + wi * h);
-            let (cj, thj) = (Vec2::new(2.0 * r - 2e-5, 1e-5) + vj * h, -0.015 + wj * h);
+            let (ci, thi) = (Vector::new(0.0, 0.0) + vi * h, 0.02 + wi * h);
+            let (cj, thj) = (Vector::new(2.0 * r - 2e-5, 1e-5) + vj * h, -0.015 + wj * h);
             let a = BondEnd {
                 centre: ci,
                 radius: r,
                 angle: thi,
                 rotation: Rotation::from_angle(thi),
-                axis: Vec2::new(1.0, 0.0),
+                axis: Vector::new(1.0, 0.0),
             };
             let b = BondEnd {
                 centre: cj,
                 radius: r,
                 angle: thj,
                 rotation: Rotation::from_angle(thj),
-                axis: Vec2::new(-1.0, 0.0),
+                axis: Vector::new(-1.0, 0.0),
             };
             let k = bond_kinematics(&a, &b, 2.0 * r);
             let (loads, _) = law.loads(&k, &mut BondMemory::default(), &criterion);
@@ -709,14 +709,14 @@ mod tests {
 
     #[test]
     fn reference_state_has_zero_kinematics() {
-        let ci = Vec2::new(0.0, 0.0);
-        let cj = Vec2::new(0.003, 0.004);
-        let end = |c: Vec2, r: f64, a: f64| BondEnd {
+        let ci = Vector::new(0.0, 0.0);
+        let cj = Vector::new(0.003, 0.004);
+        let end = |c: Vector, r: f64, a: f64| BondEnd {
             centre: c,
             radius: r,
             angle: 0.0,
             rotation: Rotation::from_angle(0.0),
-            axis: Vec2::from_angle(a),
+            axis: Vector::from_angle(a),
         };
         let k = bond_kinematics(&end(ci, 0.002, (cj - ci).angle()), &end(cj, 0.003, (ci - cj).angle()), 0.005);
         assert!(k.normal_displacement.abs() < 1e-18);
@@ -729,14 +729,14 @@ mod tests {
         // i at origin, j at (2R, 0): t = +y; move j by +u along y (small), no rotation.
         let r = 0.004;
         let u = 1e-6;
-        let end = |c: Vec2, a: f64| BondEnd {
+        let end = |c: Vector, a: f64| BondEnd {
             centre: c,
             radius: r,
             angle: 0.0,
             rotation: Rotation::from_angle(0.0),
-            axis: Vec2::from_angle(a),
+            axis: Vector::from_angle(a),
         };
-        let k = bond_kinematics(&end(Vec2::ZERO, 0.0), &end(Vec2::new(2.0 * r, u), std::f64::consts::PI), 2.0 * r);
+        let k = bond_kinematics(&end(Vector::ZERO, 0.0), &end(Vector::new(2.0 * r, u), std::f64::consts::PI), 2.0 * r);
         // d_t = I_iI_j · t, I_j ≈ (r, u), I_i = (r, 0), t ≈ (−u/2r, 1)
         assert!((k.tangential_displacement - u).abs() < 1e-3 * u);
     }

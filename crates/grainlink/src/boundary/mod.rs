@@ -4,7 +4,7 @@
 use crate::bond::PairLoad;
 use crate::contact::{ContactKinematics, ContactLoads, Contacts};
 use crate::error::{Error, Result};
-use crate::math::{spin_velocity, Vec2};
+use crate::math::{spin_velocity, Vector};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -32,11 +32,11 @@ pub enum PlatenControl {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlatenSpec {
     /// A point of the platen's surface (m).
-    pub point: Vec2,
+    pub point: Vector,
     /// Normal pointing from the platen into the sample (normalised on creation).
-    pub normal: Vec2,
+    pub normal: Vector,
     /// Prescribed velocity (m/s).
-    pub velocity: Vec2,
+    pub velocity: Vector,
     /// Material index (for friction).
     pub material: usize,
     /// Velocity or force control.
@@ -46,16 +46,16 @@ pub struct PlatenSpec {
 /// A platen and what it measures.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Platen {
-    pub point: Vec2,
-    pub normal: Vec2,
-    pub velocity: Vec2,
+    pub point: Vector,
+    pub normal: Vector,
+    pub velocity: Vector,
     pub material: u16,
     pub control: PlatenControl,
     /// Travel since the start (m).
-    pub displacement: Vec2,
+    pub displacement: Vector,
     /// Force the grains exert on the platen at the last step (N): the
     /// reaction the press must supply is its opposite.
-    pub force: Vec2,
+    pub force: Vector,
 }
 
 impl Platen {
@@ -93,8 +93,8 @@ impl Platen {
             velocity: s.velocity,
             material: s.material as u16,
             control: s.control,
-            displacement: Vec2::ZERO,
-            force: Vec2::ZERO,
+            displacement: Vector::ZERO,
+            force: Vector::ZERO,
         })
     }
 
@@ -107,7 +107,7 @@ impl Platen {
     /// The servo of a force-controlled platen (PFC's): v = gain × (target −
     /// measured compressive force) along the normal (into the sample), clamped
     /// to ±max_speed (m/s).
-    pub fn servo_velocity(&self) -> Option<Vec2> {
+    pub fn servo_velocity(&self) -> Option<Vector> {
         match self.control {
             PlatenControl::Velocity => None,
             PlatenControl::Force { target, gain, max_speed } => {
@@ -119,7 +119,7 @@ impl Platen {
 
     /// Signed distance from the platen's surface to a point (m), positive on the sample's side.
     #[inline]
-    pub fn distance(&self, p: Vec2) -> f64 {
+    pub fn distance(&self, p: Vector) -> f64 {
         (p - self.point).dot(self.normal)
     }
 }
@@ -127,7 +127,7 @@ impl Platen {
 /// Kinematics of a grain–platen contact, with the platen as body i and the
 /// grain as body j: n is the platen's normal, δ = R − distance.
 #[inline]
-pub fn platen_contact_kinematics(p: &Platen, c: Vec2, r: f64, v: Vec2, w: f64) -> ContactKinematics {
+pub fn platen_contact_kinematics(p: &Platen, c: Vector, r: f64, v: Vector, w: f64) -> ContactKinematics {
     let normal = p.normal;
     let tangent = normal.perp();
     let overlap = r - p.distance(c);
@@ -147,7 +147,7 @@ pub fn platen_contact_kinematics(p: &Platen, c: Vec2, r: f64, v: Vec2, w: f64) -
 /// Force on the grain of a grain–platen contact and its torque: the grain
 /// is body j, F_j = f_n n − f_t t at X.
 #[inline]
-pub fn platen_grain_load(k: &ContactKinematics, l: &ContactLoads, c: Vec2) -> PairLoad {
+pub fn platen_grain_load(k: &ContactKinematics, l: &ContactLoads, c: Vector) -> PairLoad {
     let f = k.normal * l.normal_force - k.tangent * l.tangential_force;
     PairLoad { force_i: -f, torque_i: 0.0, torque_j: (k.contact_point - c).cross(f) }
 }
@@ -169,7 +169,7 @@ impl PlatenContacts {
         &mut self,
         platens: &[Platen],
         candidates: &[(u32, u32)],
-        position: &[Vec2],
+        position: &[Vector],
         radius: &[f64],
         released: impl Fn(&crate::contact::ContactMemory) -> f64,
     ) -> f64 {

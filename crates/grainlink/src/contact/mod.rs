@@ -8,7 +8,7 @@ pub mod viscous_coulomb;
 
 use crate::bond::PairLoad;
 use crate::error::Result;
-use crate::math::Vec2;
+use crate::math::Vector;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -19,15 +19,15 @@ pub use viscous_coulomb::ViscousCoulomb;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ContactKinematics {
     /// Unit normal from i to j.
-    pub normal: Vec2,
+    pub normal: Vector,
     /// n turned by +90°.
-    pub tangent: Vec2,
+    pub tangent: Vector,
     /// δ = R_i + R_j − |C_iC_j| (m); > 0 when the bodies overlap.
     pub overlap: f64,
     /// Sliding velocity of j relative to i at the contact point, along t (m/s).
     pub tangential_velocity: f64,
     /// The contact point (m).
-    pub contact_point: Vec2,
+    pub contact_point: Vector,
     /// Tangential velocity of the contact point of j relative to i gained
     /// per unit tangential impulse on the pair (1/kg), `tangential_mobility`;
     /// 0 when both bodies are driven.
@@ -124,7 +124,7 @@ pub fn penalty_energy(normal_stiffness: f64, overlap: f64) -> f64 {
 /// Loads of a contact on its bodies: F_i = −f_n n + f_t t at the contact
 /// point X; torques (X − C) × F on each body.
 #[inline]
-pub fn contact_pair_load(k: &ContactKinematics, l: &ContactLoads, ci: Vec2, cj: Vec2) -> PairLoad {
+pub fn contact_pair_load(k: &ContactKinematics, l: &ContactLoads, ci: Vector, cj: Vector) -> PairLoad {
     let f = k.normal * (-l.normal_force) + k.tangent * l.tangential_force;
     PairLoad { force_i: f, torque_i: (k.contact_point - ci).cross(f), torque_j: (k.contact_point - cj).cross(-f) }
 }
@@ -167,13 +167,13 @@ impl ContactLawKind {
 #[inline]
 #[allow(clippy::too_many_arguments)]
 pub fn grain_contact_kinematics(
-    ci: Vec2,
+    ci: Vector,
     ri: f64,
-    vi: Vec2,
+    vi: Vector,
     wi: f64,
-    cj: Vec2,
+    cj: Vector,
     rj: f64,
-    vj: Vec2,
+    vj: Vector,
     wj: f64,
 ) -> ContactKinematics {
     let cij = cj - ci;

@@ -2,7 +2,7 @@
 //! with buffers reused from call to call (no allocation once grown).
 //! `brute_force_pairs` is the O(N²) oracle the tests compare it with.
 
-use crate::math::Vec2;
+use crate::math::Vector;
 
 /// A uniform grid of square cells over the grains' bounding box.
 #[derive(Clone, Debug, Default)]
@@ -15,14 +15,14 @@ pub struct CellList {
 impl CellList {
     /// Appends to `out` every pair (i, j), i < j, whose discs are closer than
     /// `margin` (m): |C_iC_j| < R_i + R_j + margin. `out` is sorted on return.
-    pub fn find_pairs(&mut self, position: &[Vec2], radius: &[f64], margin: f64, out: &mut Vec<(u32, u32)>) {
+    pub fn find_pairs(&mut self, position: &[Vector], radius: &[f64], margin: f64, out: &mut Vec<(u32, u32)>) {
         self.find_pairs_where(position, radius, margin, |_, _| true, out)
     }
 
     /// As `find_pairs`, keeping only the pairs for which `keep(i, j)` holds.
     pub fn find_pairs_where(
         &mut self,
-        position: &[Vec2],
+        position: &[Vector],
         radius: &[f64],
         margin: f64,
         keep: impl Fn(u32, u32) -> bool,
@@ -36,8 +36,8 @@ impl CellList {
         let (mut lo, mut hi) = (position[0], position[0]);
         let mut rmax = 0.0f64;
         for (p, &r) in position.iter().zip(radius) {
-            lo = Vec2::new(lo.x.min(p.x), lo.y.min(p.y));
-            hi = Vec2::new(hi.x.max(p.x), hi.y.max(p.y));
+            lo = Vector::new(lo.x.min(p.x), lo.y.min(p.y));
+            hi = Vector::new(hi.x.max(p.x), hi.y.max(p.y));
             rmax = rmax.max(r);
         }
         // Cells at least one interaction range wide, and no more than ~2N of them
@@ -60,7 +60,7 @@ impl CellList {
         crate::buffers::reserve_with_room(&mut self.cell_start, ncell + 1);
         self.cell_start.resize(ncell + 1, 0);
         self.entries.resize(n, 0);
-        let cell_xy = |p: Vec2| -> (usize, usize) {
+        let cell_xy = |p: Vector| -> (usize, usize) {
             let cx = (((p.x - lo.x) / size) as usize).min(nx - 1);
             let cy = (((p.y - lo.y) / size) as usize).min(ny - 1);
             (cx, cy)
@@ -118,7 +118,7 @@ impl CellList {
 }
 
 /// The O(N²) oracle: every pair i < j closer than `margin`, sorted.
-pub fn brute_force_pairs(position: &[Vec2], radius: &[f64], margin: f64) -> Vec<(u32, u32)> {
+pub fn brute_force_pairs(position: &[Vector], radius: &[f64], margin: f64) -> Vec<(u32, u32)> {
     let mut out = Vec::new();
     for i in 0..position.len() {
         for j in i + 1..position.len() {
@@ -149,11 +149,11 @@ mod tests {
     /// (no overflow, no allocation of 1e16 bytes) and finds the brute-force pairs.
     #[test]
     fn extents_far_beyond_the_grains_give_a_bounded_grid_and_the_same_pairs() {
-        for far in [Vec2::new(0.0, 1e140), Vec2::new(1e300, 0.0), Vec2::new(1e300, -1e300), Vec2::new(3.0, 1e12)] {
-            let mut position: Vec<Vec2> =
-                (0..50).map(|k| Vec2::new(0.0021 * (k % 7) as f64, 0.0021 * (k / 7) as f64)).collect();
+        for far in [Vector::new(0.0, 1e140), Vector::new(1e300, 0.0), Vector::new(1e300, -1e300), Vector::new(3.0, 1e12)] {
+            let mut position: Vec<Vector> =
+                (0..50).map(|k| Vector::new(0.0021 * (k % 7) as f64, 0.0021 * (k / 7) as f64)).collect();
             position.push(far);
-            position.push(far + Vec2::new(0.0015, 0.0));
+            position.push(far + Vector::new(0.0015, 0.0));
             let radius = vec![0.001; position.len()];
             let mut cells = CellList::default();
             let mut out = Vec::new();
@@ -163,10 +163,10 @@ mod tests {
         }
         // Non-finite centres, radii or margin (the binding's find_pairs takes any): no panic, a bounded grid.
         let position = vec![
-            Vec2::new(f64::NAN, 0.0),
-            Vec2::new(f64::INFINITY, 1.0),
-            Vec2::new(0.0, f64::NEG_INFINITY),
-            Vec2::ZERO,
+            Vector::new(f64::NAN, 0.0),
+            Vector::new(f64::INFINITY, 1.0),
+            Vector::new(0.0, f64::NEG_INFINITY),
+            Vector::ZERO,
         ];
         for (radius, margin) in [
             (vec![0.001; 4], 0.0),
@@ -184,7 +184,7 @@ mod tests {
     fn cell_list_matches_brute_force() {
         let mut s = 7u64;
         for &(n, box_size) in &[(2usize, 0.01), (50, 0.05), (400, 0.1), (1000, 2.0)] {
-            let pos: Vec<Vec2> = (0..n).map(|_| Vec2::new(rng(&mut s) * box_size, rng(&mut s) * box_size)).collect();
+            let pos: Vec<Vector> = (0..n).map(|_| Vector::new(rng(&mut s) * box_size, rng(&mut s) * box_size)).collect();
             let rad: Vec<f64> = (0..n).map(|_| 0.002 + 0.003 * rng(&mut s)).collect();
             let mut cl = CellList::default();
             let mut out = Vec::new();
@@ -197,8 +197,8 @@ mod tests {
 
     #[test]
     fn a_far_outlier_does_not_blow_up_the_grid() {
-        let mut pos = vec![Vec2::new(0.0, 0.0), Vec2::new(0.0039, 0.0), Vec2::new(1e6, 1e6)];
-        pos.push(Vec2::new(1e6 + 0.001, 1e6));
+        let mut pos = vec![Vector::new(0.0, 0.0), Vector::new(0.0039, 0.0), Vector::new(1e6, 1e6)];
+        pos.push(Vector::new(1e6 + 0.001, 1e6));
         let rad = vec![0.002; 4];
         let mut cl = CellList::default();
         let mut out = Vec::new();

@@ -16,7 +16,7 @@ use super::region::Region;
 use crate::deposit::SplitMix64;
 use crate::detect::CellList;
 use crate::error::{Error, Result};
-use crate::math::Vec2;
+use crate::math::Vector;
 
 /// How a compaction runs (the defaults are the documented ones).
 #[derive(Clone, Debug)]
@@ -61,7 +61,7 @@ impl Default for CompactionSettings {
 #[derive(Clone, Debug)]
 pub struct Compacted {
     /// Centres (m), sorted by cells of the plane (for locality).
-    pub position: Vec<Vec2>,
+    pub position: Vec<Vector>,
     /// Radii (m): the drawn radius of `source[k]` times `scale`.
     pub radius: Vec<f64>,
     /// Index in the drawn radii of each grain.
@@ -87,7 +87,7 @@ pub struct Compacted {
 /// and l^c the branch vector: centre to centre for two discs, contact
 /// point to centre for a wall. Compression positive. In equilibrium it
 /// equals the boundary's traction average. Returns [σ_xx, σ_yy, σ_xy] (Pa).
-fn average_stress_term(force: f64, branch: f64, normal: Vec2) -> [f64; 3] {
+fn average_stress_term(force: f64, branch: f64, normal: Vector) -> [f64; 3] {
     let fl = force * branch;
     [fl * normal.x * normal.x, fl * normal.y * normal.y, fl * normal.x * normal.y]
 }
@@ -95,9 +95,9 @@ fn average_stress_term(force: f64, branch: f64, normal: Vec2) -> [f64; 3] {
 struct Packing<'a> {
     region: &'a Region,
     r0: Vec<f64>,
-    pos: Vec<Vec2>,
-    vel: Vec<Vec2>,
-    force: Vec<Vec2>,
+    pos: Vec<Vector>,
+    vel: Vec<Vector>,
+    force: Vec<Vector>,
     /// One mass for all grains (per unit length, unit density): the
     /// dynamics only leads to the static packing, and equal masses let the
     /// step be set by the mean grain, not the lightest.
@@ -243,7 +243,7 @@ impl<'a> Packing<'a> {
             self.vel[k] = v;
             self.pos[k] += v * dt;
             // The next force pass adds onto zero.
-            self.force[k] = Vec2::ZERO;
+            self.force[k] = Vector::ZERO;
             let v2 = v.norm2();
             v2_sum += v2;
             largest = largest.max(v2);
@@ -274,7 +274,7 @@ pub fn compact(radii: &[f64], region: &Region, settings: &CompactionSettings) ->
         let clearance = s0 * r;
         let mut tries = 0u32;
         loop {
-            let p = Vec2::new(lo.x + (hi.x - lo.x) * rng.next_f64(), lo.y + (hi.y - lo.y) * rng.next_f64());
+            let p = Vector::new(lo.x + (hi.x - lo.x) * rng.next_f64(), lo.y + (hi.y - lo.y) * rng.next_f64());
             if region.contains(p) && region.boundary_distance(p) >= clearance {
                 pos.push(p);
                 break;
@@ -300,15 +300,15 @@ pub fn compact(radii: &[f64], region: &Region, settings: &CompactionSettings) ->
         (cy * cols + cx, k)
     });
     let r0: Vec<f64> = order.iter().map(|&k| radii[k as usize]).collect();
-    let pos: Vec<Vec2> = order.iter().map(|&k| pos[k as usize]).collect();
+    let pos: Vec<Vector> = order.iter().map(|&k| pos[k as usize]).collect();
     // One mass, π <r²> (unit density): the dynamics only leads to the static packing.
     let mass = std::f64::consts::PI * r0.iter().map(|r| r * r).sum::<f64>() / n as f64;
     let inv_mass = 1.0 / mass;
     let mut p = Packing {
         region,
         r0,
-        vel: vec![Vec2::ZERO; n],
-        force: vec![Vec2::ZERO; n],
+        vel: vec![Vector::ZERO; n],
+        force: vec![Vector::ZERO; n],
         pos,
         inv_mass,
         scale: s0,
@@ -422,7 +422,7 @@ mod tests {
     }
 
     fn square(side: f64) -> Region {
-        Region::polygon(vec![Vec2::new(0.0, 0.0), Vec2::new(side, 0.0), Vec2::new(side, side), Vec2::new(0.0, side)])
+        Region::polygon(vec![Vector::new(0.0, 0.0), Vector::new(side, 0.0), Vector::new(side, side), Vector::new(0.0, side)])
     }
 
     /// 150 discs of mean area π (1.5 mm)² · 28/27 in a square sized for a
@@ -460,7 +460,7 @@ mod tests {
         let r = radii(120, 2);
         let area: f64 = r.iter().map(|r| std::f64::consts::PI * r * r).sum();
         let radius = (area / 0.8 / std::f64::consts::PI).sqrt();
-        let region = Region::Disc { centre: Vec2::new(0.0, 0.0), radius };
+        let region = Region::Disc { centre: Vector::new(0.0, 0.0), radius };
         let c = compact(&r, &region, &CompactionSettings::default()).unwrap();
         assert!((c.wall_stress / c.mean_stress - 1.0).abs() < 0.05, "{} {}", c.wall_stress, c.mean_stress);
     }

@@ -2,16 +2,16 @@
 //! a disc. Its boundary is the set of rigid, frictionless walls the grains
 //! are compacted against.
 
-use crate::math::Vec2;
+use crate::math::Vector;
 
 /// A closed region of the plane (m).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Region {
     /// A simple polygon, vertices in order (either orientation; stored
     /// counter-clockwise).
-    Polygon(Vec<Vec2>),
+    Polygon(Vec<Vector>),
     /// A disc of centre `centre` and radius `radius` (m).
-    Disc { centre: Vec2, radius: f64 },
+    Disc { centre: Vector, radius: f64 },
 }
 
 /// One contact of a disc with the boundary: the overlap (m, > 0) and the
@@ -19,16 +19,16 @@ pub enum Region {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WallContact {
     pub overlap: f64,
-    pub normal: Vec2,
+    pub normal: Vector,
 }
 
 /// Twice the signed area of a polygon (shoelace formula; > 0 counter-clockwise).
-fn twice_signed_area(v: &[Vec2]) -> f64 {
+fn twice_signed_area(v: &[Vector]) -> f64 {
     (0..v.len()).map(|k| v[k].cross(v[(k + 1) % v.len()])).sum()
 }
 
 /// The point of segment [a, b] closest to p.
-fn closest_on_segment(p: Vec2, a: Vec2, b: Vec2) -> Vec2 {
+fn closest_on_segment(p: Vector, a: Vector, b: Vector) -> Vector {
     let e = b - a;
     let t = ((p - a).dot(e) / e.norm2()).clamp(0.0, 1.0);
     a + e * t
@@ -36,7 +36,7 @@ fn closest_on_segment(p: Vec2, a: Vec2, b: Vec2) -> Vec2 {
 
 impl Region {
     /// A polygon region, stored counter-clockwise.
-    pub fn polygon(mut vertices: Vec<Vec2>) -> Self {
+    pub fn polygon(mut vertices: Vec<Vector>) -> Self {
         if twice_signed_area(&vertices) < 0.0 {
             vertices.reverse();
         }
@@ -60,13 +60,13 @@ impl Region {
     }
 
     /// Lower-left and upper-right corners of the bounding box (m).
-    pub fn bounding_box(&self) -> (Vec2, Vec2) {
+    pub fn bounding_box(&self) -> (Vector, Vector) {
         match self {
             Region::Polygon(v) => v.iter().fold((v[0], v[0]), |(lo, hi), p| {
-                (Vec2::new(lo.x.min(p.x), lo.y.min(p.y)), Vec2::new(hi.x.max(p.x), hi.y.max(p.y)))
+                (Vector::new(lo.x.min(p.x), lo.y.min(p.y)), Vector::new(hi.x.max(p.x), hi.y.max(p.y)))
             }),
             Region::Disc { centre, radius } => {
-                (*centre - Vec2::new(*radius, *radius), *centre + Vec2::new(*radius, *radius))
+                (*centre - Vector::new(*radius, *radius), *centre + Vector::new(*radius, *radius))
             }
         }
     }
@@ -80,7 +80,7 @@ impl Region {
     }
 
     /// Whether p lies inside the region (even–odd rule for the polygon).
-    pub fn contains(&self, p: Vec2) -> bool {
+    pub fn contains(&self, p: Vector) -> bool {
         match self {
             Region::Polygon(v) => {
                 let mut inside = false;
@@ -98,7 +98,7 @@ impl Region {
     }
 
     /// Distance (m) from an inside point p to wall `w`.
-    pub fn wall_distance(&self, p: Vec2, w: usize) -> f64 {
+    pub fn wall_distance(&self, p: Vector, w: usize) -> f64 {
         match self {
             Region::Polygon(v) => (p - closest_on_segment(p, v[w], v[(w + 1) % v.len()])).norm(),
             Region::Disc { centre, radius } => radius - (p - *centre).norm(),
@@ -106,14 +106,14 @@ impl Region {
     }
 
     /// Distance (m) from an inside point p to the boundary.
-    pub fn boundary_distance(&self, p: Vec2) -> f64 {
+    pub fn boundary_distance(&self, p: Vector) -> f64 {
         (0..self.walls()).map(|w| self.wall_distance(p, w)).fold(f64::INFINITY, f64::min)
     }
 
     /// The contact of a disc (centre p inside, radius r) with wall `w`, if
     /// they overlap: the overlap r − distance and the normal from the wall's
     /// closest point to the centre (for the disc wall, towards its centre).
-    pub fn wall_contact(&self, p: Vec2, r: f64, w: usize) -> Option<WallContact> {
+    pub fn wall_contact(&self, p: Vector, r: f64, w: usize) -> Option<WallContact> {
         match self {
             Region::Polygon(v) => {
                 let q = closest_on_segment(p, v[w], v[(w + 1) % v.len()]);
@@ -143,14 +143,14 @@ mod tests {
 
     fn square() -> Region {
         // Clockwise on purpose: stored counter-clockwise.
-        Region::polygon(vec![Vec2::new(0.0, 0.0), Vec2::new(0.0, 2.0), Vec2::new(2.0, 2.0), Vec2::new(2.0, 0.0)])
+        Region::polygon(vec![Vector::new(0.0, 0.0), Vector::new(0.0, 2.0), Vector::new(2.0, 2.0), Vector::new(2.0, 0.0)])
     }
 
     #[test]
     fn area_and_perimeter_are_the_analytic_ones() {
         assert_eq!(square().area(), 4.0);
         assert_eq!(square().perimeter(), 8.0);
-        let d = Region::Disc { centre: Vec2::new(1.0, 1.0), radius: 0.5 };
+        let d = Region::Disc { centre: Vector::new(1.0, 1.0), radius: 0.5 };
         assert!((d.area() - std::f64::consts::PI * 0.25).abs() < 1e-15);
         assert!((d.perimeter() - std::f64::consts::PI).abs() < 1e-15);
     }
@@ -159,27 +159,27 @@ mod tests {
     fn wall_contacts_push_into_the_region() {
         let s = square();
         // A disc of radius 0.3 at (0.2, 1): overlaps the left wall (x = 0) by 0.1, pushed +x.
-        let c: Vec<_> = (0..4).filter_map(|w| s.wall_contact(Vec2::new(0.2, 1.0), 0.3, w)).collect();
+        let c: Vec<_> = (0..4).filter_map(|w| s.wall_contact(Vector::new(0.2, 1.0), 0.3, w)).collect();
         assert_eq!(c.len(), 1);
-        assert!((c[0].overlap - 0.1).abs() < 1e-15 && (c[0].normal - Vec2::new(1.0, 0.0)).norm() < 1e-15);
-        let d = Region::Disc { centre: Vec2::new(0.0, 0.0), radius: 1.0 };
-        let c = d.wall_contact(Vec2::new(0.0, 0.8), 0.3, 0).unwrap();
-        assert!((c.overlap - 0.1).abs() < 1e-12 && (c.normal - Vec2::new(0.0, -1.0)).norm() < 1e-15);
-        assert!(d.wall_contact(Vec2::new(0.0, 0.6), 0.3, 0).is_none());
+        assert!((c[0].overlap - 0.1).abs() < 1e-15 && (c[0].normal - Vector::new(1.0, 0.0)).norm() < 1e-15);
+        let d = Region::Disc { centre: Vector::new(0.0, 0.0), radius: 1.0 };
+        let c = d.wall_contact(Vector::new(0.0, 0.8), 0.3, 0).unwrap();
+        assert!((c.overlap - 0.1).abs() < 1e-12 && (c.normal - Vector::new(0.0, -1.0)).norm() < 1e-15);
+        assert!(d.wall_contact(Vector::new(0.0, 0.6), 0.3, 0).is_none());
     }
 
     #[test]
     fn contains_follows_a_concave_polygon() {
         // An L shape: the notch (1.5, 1.5) is outside.
         let l = Region::polygon(vec![
-            Vec2::new(0.0, 0.0),
-            Vec2::new(2.0, 0.0),
-            Vec2::new(2.0, 1.0),
-            Vec2::new(1.0, 1.0),
-            Vec2::new(1.0, 2.0),
-            Vec2::new(0.0, 2.0),
+            Vector::new(0.0, 0.0),
+            Vector::new(2.0, 0.0),
+            Vector::new(2.0, 1.0),
+            Vector::new(1.0, 1.0),
+            Vector::new(1.0, 2.0),
+            Vector::new(0.0, 2.0),
         ]);
-        assert!(l.contains(Vec2::new(0.5, 1.5)) && l.contains(Vec2::new(1.5, 0.5)) && !l.contains(Vec2::new(1.5, 1.5)));
+        assert!(l.contains(Vector::new(0.5, 1.5)) && l.contains(Vector::new(1.5, 0.5)) && !l.contains(Vector::new(1.5, 1.5)));
         assert_eq!(l.area(), 3.0);
     }
 }

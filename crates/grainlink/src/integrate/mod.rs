@@ -3,7 +3,7 @@
 //!
 //! A driven degree of freedom (1/m = 0 or 1/I = 0) keeps its prescribed velocity.
 
-use crate::math::{Rotation, Vec2, SERIES_TURN};
+use crate::math::{Rotation, Vector, SERIES_TURN};
 use crate::par::{reduce, Partial};
 use crate::simd::{self, InstructionSet};
 use crate::state::{inverse_inertia, Grains, Masses};
@@ -21,7 +21,7 @@ use crate::state::{inverse_inertia, Grains, Masses};
 pub fn kick_drift(
     g: &mut Grains,
     dt: f64,
-    gravity: Vec2,
+    gravity: Vector,
     due: &[bool],
     partial: &mut Vec<Partial>,
     parallel: bool,
@@ -41,7 +41,7 @@ pub fn kick_drift(
         [g.velocity, g.angular_velocity, g.position, g.angle, g.rotation, g.force, g.torque],
         |o: usize,
          ((((((v, w), x), a), r), f), t): (
-            (((((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Rotation]), &mut [Vec2]),
+            (((((&mut [Vector], &mut [f64]), &mut [Vector]), &mut [f64]), &mut [Rotation]), &mut [Vector]),
             &mut [f64]
         )| {
             if due.get(o / crate::par::CHUNK) == Some(&false) {
@@ -62,15 +62,15 @@ pub fn kick_drift(
 pub fn kick_drift_chunk(
     masses: &Masses<'_>,
     o: usize,
-    v: &mut [Vec2],
+    v: &mut [Vector],
     w: &mut [f64],
-    x: &mut [Vec2],
+    x: &mut [Vector],
     a: &mut [f64],
     r: &mut [Rotation],
-    f: &mut [Vec2],
+    f: &mut [Vector],
     t: &mut [f64],
     dt: f64,
-    gravity: Vec2,
+    gravity: Vector,
     isa: InstructionSet,
 ) -> f64 {
     let g = masses.range(o, v.len());
@@ -98,16 +98,16 @@ pub fn kick_drift_chunk(
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn kick_drift_lanes(
-    v: &mut [Vec2],
+    v: &mut [Vector],
     w: &mut [f64],
-    x: &mut [Vec2],
+    x: &mut [Vector],
     a: &mut [f64],
     r: &mut [Rotation],
-    f: &mut [Vec2],
+    f: &mut [Vector],
     t: &mut [f64],
     g: &Masses<'_>,
     dt: f64,
-    gravity: Vec2,
+    gravity: Vector,
 ) -> (u64, bool) {
     let (n, h) = (v.len(), 0.5 * dt);
     let (w, x, a, r, f, t) = (&mut w[..n], &mut x[..n], &mut a[..n], &mut r[..n], &mut f[..n], &mut t[..n]);
@@ -145,9 +145,9 @@ fn kick_drift_lanes(
 pub fn damp_and_kick(
     g: &Masses<'_>,
     o: usize,
-    f: &mut [Vec2],
+    f: &mut [Vector],
     t: &mut [f64],
-    v: &mut [Vec2],
+    v: &mut [Vector],
     w: &mut [f64],
     alpha: f64,
     dt: f64,
@@ -190,9 +190,9 @@ pub fn damp_and_kick(
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn damp_kick_lanes(
-    f: &mut [Vec2],
+    f: &mut [Vector],
     t: &mut [f64],
-    v: &mut [Vec2],
+    v: &mut [Vector],
     w: &mut [f64],
     work: &mut [[f64; 2]],
     g: &Masses<'_>,
@@ -216,7 +216,7 @@ fn damp_kick_lanes(
 
 /// The second half kick without damping, for vector lanes.
 #[inline(always)]
-fn kick_lanes(f: &[Vec2], t: &[f64], v: &mut [Vec2], w: &mut [f64], g: &Masses<'_>, dt: f64) {
+fn kick_lanes(f: &[Vector], t: &[f64], v: &mut [Vector], w: &mut [f64], g: &Masses<'_>, dt: f64) {
     let (n, h) = (f.len(), 0.5 * dt);
     let g = g.range(0, n); // slices of length n: no bounds checks in the loop
     let (t, v, w, im) = (&t[..n], &mut v[..n], &mut w[..n], g.inv_mass);
@@ -234,17 +234,17 @@ fn kick_lanes(f: &[Vec2], t: &[f64], v: &mut [Vec2], w: &mut [f64], g: &Masses<'
 #[inline]
 pub fn local_damping(
     alpha: f64,
-    force: Vec2,
+    force: Vector,
     torque: f64,
-    velocity: Vec2,
+    velocity: Vector,
     angular_velocity: f64,
     inv_mass: f64,
     inv_inertia: f64,
-) -> (Vec2, f64) {
+) -> (Vector, f64) {
     let d = if inv_mass > 0.0 {
-        Vec2::new(damping_force(alpha, force.x, velocity.x), damping_force(alpha, force.y, velocity.y))
+        Vector::new(damping_force(alpha, force.x, velocity.x), damping_force(alpha, force.y, velocity.y))
     } else {
-        Vec2::ZERO
+        Vector::ZERO
     };
     let dt = if inv_inertia > 0.0 { damping_force(alpha, torque, angular_velocity) } else { 0.0 };
     (d, dt)
@@ -254,7 +254,7 @@ pub fn local_damping(
 /// (J), as velocity Verlet applies them: (dt/4) (d·(v + v') + d_θ (ω + ω')),
 /// exact for the scheme's kinetic energy, m Δv = (dt/2) F.
 #[inline]
-pub fn half_kick_damping_work(dt: f64, d: Vec2, dt_theta: f64, v: Vec2, w: f64, v1: Vec2, w1: f64) -> f64 {
+pub fn half_kick_damping_work(dt: f64, d: Vector, dt_theta: f64, v: Vector, w: f64, v1: Vector, w1: f64) -> f64 {
     0.25 * dt * (d.dot(v + v1) + dt_theta * (w + w1))
 }
 
@@ -282,9 +282,9 @@ mod tests {
     fn kick_drift_turns_each_grain_as_rotation_turned_does_on_every_instruction_set() {
         let specs: Vec<GrainSpec> = (0..3000)
             .map(|k| {
-                let mut s = GrainSpec::new(k, Vec2::new(0.01 * k as f64, 0.0), 0.003 + 1e-6 * (k % 13) as f64);
+                let mut s = GrainSpec::new(k, Vector::new(0.01 * k as f64, 0.0), 0.003 + 1e-6 * (k % 13) as f64);
                 s.angular_velocity = if k % 7 == 0 { 4e4 * (1.0 + (k % 5) as f64) } else { -30.0 * (k % 11) as f64 };
-                s.velocity = Vec2::new(0.1 * (k % 3) as f64, -0.2);
+                s.velocity = Vector::new(0.1 * (k % 3) as f64, -0.2);
                 s.fixed_rotation = k % 17 == 0;
                 s
             })
@@ -294,12 +294,12 @@ mod tests {
             let mut g = Grains::from_specs(&specs, &[1500.0], 0.02).unwrap();
             for k in 0..g.len() {
                 g.set_angle(k, 0.1 * k as f64);
-                g.force[k] = Vec2::new(1e-3 * k as f64, 2.0);
+                g.force[k] = Vector::new(1e-3 * k as f64, 2.0);
                 g.torque[k] = 1e-4 * (k % 9) as f64 - 4e-4;
             }
             let before = g.clone();
             let mut partial = Vec::new();
-            let max = kick_drift(&mut g, dt, Vec2::new(0.0, -9.81), &[], &mut partial, false, isa);
+            let max = kick_drift(&mut g, dt, Vector::new(0.0, -9.81), &[], &mut partial, false, isa);
             (before, g, max)
         };
         let (before, reference, max) = run(InstructionSet::Baseline);

@@ -17,7 +17,7 @@ use crate::bond::{
     bond_ends_unchecked, bond_kinematics, bond_pair_load, nonpotential_load, stiffness_scaled_loads, BondKinematics,
     BondLaw, BondLoads, BondMemory, PairLoad, Poses,
 };
-use crate::math::Vec2;
+use crate::math::Vector;
 use crate::par::Disjoint;
 use crate::par::Partial;
 use crate::rupture::{RuptureCriterion, StrengthScaled};
@@ -42,7 +42,7 @@ pub(super) struct Block {
 
 /// The non-potential loads of the lanes, by field.
 struct NonPotential {
-    force: [Vec2; LANES],
+    force: [Vector; LANES],
     ti: [f64; LANES],
     tj: [f64; LANES],
 }
@@ -74,7 +74,7 @@ impl LaneMemory {
 /// What the lanes compute: the pair loads, their non-potential part
 /// (`nonpotential_load`), the energy dissipated, whether the law fails.
 struct Outputs {
-    force: [Vec2; LANES],
+    force: [Vector; LANES],
     ti: [f64; LANES],
     tj: [f64; LANES],
     dissipated: [f64; LANES],
@@ -86,8 +86,8 @@ impl Default for Block {
         let z = [0.0; LANES];
         Block {
             memory: LaneMemory { damage: z, max_load_factor: z, final_load_factor: z },
-            out: Outputs { force: [Vec2::ZERO; LANES], ti: z, tj: z, dissipated: z, fails: [false; LANES] },
-            nonpotential: NonPotential { force: [Vec2::ZERO; LANES], ti: z, tj: z },
+            out: Outputs { force: [Vector::ZERO; LANES], ti: z, tj: z, dissipated: z, fails: [false; LANES] },
+            nonpotential: NonPotential { force: [Vector::ZERO; LANES], ti: z, tj: z },
             strength_factor: [1.0; LANES],
             stiffness_factor: [1.0; LANES],
         }

@@ -5,7 +5,7 @@ use crate::bond::Bonds;
 use crate::config::{Config, MAX_DT_FRACTION};
 use crate::energy::EnergyReport;
 use crate::error::{Error, Result};
-use crate::math::Vec2;
+use crate::math::Vector;
 use crate::state::Grains;
 
 /// What is not finite in grain k's state, if anything: the quantity and its value.
@@ -347,7 +347,7 @@ impl Simulation {
     /// this id: a driven grain's prescribed motion, or a kick of a free one,
     /// whose change of kinetic energy is booked as external work (the
     /// energy balance, and its divergence check, count it as done from outside).
-    pub fn set_grain_velocity(&mut self, id: u64, v: Vec2, angular: f64) -> Result<()> {
+    pub fn set_grain_velocity(&mut self, id: u64, v: Vector, angular: f64) -> Result<()> {
         let k = self.grains.slot_of(id).ok_or_else(|| Error::invalid("grain id", id, "the id of an existing grain"))?;
         if !(v.is_finite() && angular.is_finite()) {
             return Err(Error::invalid(
@@ -371,7 +371,7 @@ impl Simulation {
     }
 
     /// Changes a platen's prescribed velocity (m/s).
-    pub fn set_platen_velocity(&mut self, platen: usize, v: Vec2) -> Result<()> {
+    pub fn set_platen_velocity(&mut self, platen: usize, v: Vector) -> Result<()> {
         let n = self.platens.len();
         let p = self
             .platens

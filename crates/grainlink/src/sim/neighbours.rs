@@ -14,7 +14,7 @@
 use crate::bond::Bonds;
 use crate::boundary::Platen;
 use crate::detect::CellList;
-use crate::math::Vec2;
+use crate::math::Vector;
 use crate::state::Grains;
 
 #[derive(Clone, Debug, Default)]
@@ -27,7 +27,7 @@ pub(crate) struct Neighbours {
     /// a grain, read only by `stale` when `travelled` passes the limit.
     built_at: Vec<[f32; 2]>,
     /// The lower corner of the grains' centres at the build (m).
-    origin: Vec2,
+    origin: Vector,
     /// How far an f32 of `built_at` may be from the centre it was made of
     /// (m, a bound: 2⁻²³ of the largest coordinate, times √2).
     rounding: f64,
@@ -36,7 +36,7 @@ pub(crate) struct Neighbours {
     /// largest displacement it found plus the steps after.
     travelled: f64,
     /// Platen points at the build (m).
-    platen_reference: Vec<Vec2>,
+    platen_reference: Vec<Vector>,
     /// Skin (m).
     pub skin: f64,
     pub valid: bool,
@@ -63,7 +63,7 @@ impl Neighbours {
     /// when `travelled` is past the limit; then the centres (`position`)
     /// are compared with those at the build, and if none moved that far,
     /// `travelled` restarts from the largest displacement found.
-    pub fn stale(&mut self, position: &[Vec2], platens: &[Platen]) -> bool {
+    pub fn stale(&mut self, position: &[Vector], platens: &[Platen]) -> bool {
         if !self.valid || position.len() != self.built_at.len() {
             return true;
         }
@@ -100,8 +100,8 @@ impl Neighbours {
             }
         }
         let (lo, hi) = g.position.iter().fold(
-            (Vec2::new(f64::INFINITY, f64::INFINITY), Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY)),
-            |(lo, hi), c| (Vec2::new(lo.x.min(c.x), lo.y.min(c.y)), Vec2::new(hi.x.max(c.x), hi.y.max(c.y))),
+            (Vector::new(f64::INFINITY, f64::INFINITY), Vector::new(f64::NEG_INFINITY, f64::NEG_INFINITY)),
+            |(lo, hi), c| (Vector::new(lo.x.min(c.x), lo.y.min(c.y)), Vector::new(hi.x.max(c.x), hi.y.max(c.y))),
         );
         self.origin = lo;
         self.built_at.clear();
@@ -118,16 +118,16 @@ impl Neighbours {
 }
 
 /// A centre less `origin`, in f32 (m).
-fn from_origin(c: Vec2, origin: Vec2) -> [f32; 2] {
+fn from_origin(c: Vector, origin: Vector) -> [f32; 2] {
     [(c.x - origin.x) as f32, (c.y - origin.y) as f32]
 }
 
 /// The largest squared distance of a centre from its place at the build
 /// (`built_at`, less `origin`, in f32) (m²).
-fn largest_displacement2(position: &[Vec2], built_at: &[[f32; 2]], origin: Vec2) -> f64 {
+fn largest_displacement2(position: &[Vector], built_at: &[[f32; 2]], origin: Vector) -> f64 {
     let mut largest = 0.0f64;
     for (c, b) in position.iter().zip(built_at) {
-        let d = Vec2::new(c.x - origin.x - b[0] as f64, c.y - origin.y - b[1] as f64);
+        let d = Vector::new(c.x - origin.x - b[0] as f64, c.y - origin.y - b[1] as f64);
         largest = largest.max(d.norm2());
     }
     largest
@@ -155,7 +155,7 @@ mod tests {
     /// row's corner), lists built with a skin of 0.3 mm.
     fn built() -> (Grains, Neighbours) {
         let specs: Vec<GrainSpec> =
-            (0..10).map(|k| GrainSpec::new(k, Vec2::new(100.0 + 0.0025 * k as f64, 50.0), 0.001)).collect();
+            (0..10).map(|k| GrainSpec::new(k, Vector::new(100.0 + 0.0025 * k as f64, 50.0), 0.001)).collect();
         let g = Grains::from_specs(&specs, &[1500.0], 0.01).unwrap();
         let bonds = Bonds::from_specs(&[], &g, false).unwrap();
         let mut first = Vec::new();
@@ -189,11 +189,11 @@ mod tests {
         assert!(!nb.stale(&g.position, &[]), "only travelled");
         assert!(nb.travelled < 1e-8, "the bound restarts from the displacement found: {}", nb.travelled);
         // Moved for good: 130 µm (within the limit), then 140 µm (past it).
-        g.position[7] += Vec2::new(0.0, 1.3e-4);
+        g.position[7] += Vector::new(0.0, 1.3e-4);
         nb.advance(1.3e-4 * 1.3e-4);
         assert!(!nb.stale(&g.position, &[]), "130 µm");
         assert!((nb.travelled - 1.3e-4).abs() < 1e-8, "{}", nb.travelled);
-        g.position[7] += Vec2::new(0.0, 1e-5);
+        g.position[7] += Vector::new(0.0, 1e-5);
         nb.advance(1e-10);
         assert!(nb.stale(&g.position, &[]), "140 µm");
     }
@@ -218,9 +218,9 @@ mod tests {
     fn a_platen_past_the_limit_an_other_sample_or_a_broken_bond_make_the_lists_stale() {
         let (g, mut nb) = built();
         let spec = crate::boundary::PlatenSpec {
-            point: Vec2::new(0.0, 49.0),
-            normal: Vec2::new(0.0, 1.0),
-            velocity: Vec2::ZERO,
+            point: Vector::new(0.0, 49.0),
+            normal: Vector::new(0.0, 1.0),
+            velocity: Vector::ZERO,
             material: 0,
             control: Default::default(),
         };

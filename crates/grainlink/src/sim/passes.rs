@@ -14,7 +14,7 @@ use crate::contact::{
 };
 use crate::events::BondBroken;
 use crate::integrate::{damp_and_kick, kick_drift, kick_drift_chunk};
-use crate::math::{Rotation, Vec2};
+use crate::math::{Rotation, Vector};
 use crate::par::Disjoint;
 use crate::par::{reduce, Partial, CHUNK};
 use crate::rupture::{RuptureCriterion, StrengthScaled};
@@ -91,7 +91,7 @@ impl Simulation {
 
     pub(super) fn clear_platen_loads(&mut self) {
         for p in &mut self.platens {
-            p.force = Vec2::ZERO;
+            p.force = Vector::ZERO;
         }
     }
 
@@ -262,14 +262,14 @@ impl Simulation {
             [g.force, g.torque, g.velocity, g.angular_velocity, g.position, g.angle, g.rotation],
             |o: usize,
              ((((((f, t), v), w), x), a), r): (
-                (((((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Vec2]), &mut [f64]),
+                (((((&mut [Vector], &mut [f64]), &mut [Vector]), &mut [f64]), &mut [Vector]), &mut [f64]),
                 &mut [Rotation]
             )| {
                 let (c, n) = (o / CHUNK, f.len());
                 let end = o + n;
                 let (law, criterion, mut p) = (*law, *criterion, Partial::default());
                 // The non-potential part of each grain's bond loads (its work is booked, not applied).
-                let (mut gf, mut gt) = ([Vec2::ZERO; CHUNK], [0.0; CHUNK]);
+                let (mut gf, mut gt) = ([Vector::ZERO; CHUNK], [0.0; CHUNK]);
                 // Bonds from earlier chunks: first in bond order.
                 for &e in &incoming[in_start[c] as usize..in_start[c + 1] as usize] {
                     let b = outgoing[e as usize] as usize;
@@ -493,13 +493,13 @@ impl Simulation {
 /// moves by (dt/2) Δf/m, so the work (dt/4) d·(v + v') by (dt²/8) d·Δf/m.
 /// d is recovered from the damped load f = F − α|F| sign(v) (F and f have
 /// the same sign: F = f / (1 − α sign(v) sign(f))).
-fn damping_work_change(g: &Grains, k: usize, df: Vec2, dtorque: f64, alpha: f64, dt: f64) -> f64 {
+fn damping_work_change(g: &Grains, k: usize, df: Vector, dtorque: f64, alpha: f64, dt: f64) -> f64 {
     let damping =
         |f: f64, v: f64| if v == 0.0 || f == 0.0 { 0.0 } else { f / (1.0 - alpha * v.signum() * f.signum()) - f };
     let m = g.masses();
     let (im, ii) = (g.inv_mass[k], m.inverse_inertia(k));
     let (f, v) = (g.force[k], g.velocity[k]);
-    let d = if im > 0.0 { Vec2::new(damping(f.x, v.x), damping(f.y, v.y)) } else { Vec2::ZERO };
+    let d = if im > 0.0 { Vector::new(damping(f.x, v.x), damping(f.y, v.y)) } else { Vector::ZERO };
     let dw = if ii > 0.0 { damping(g.torque[k], g.angular_velocity[k]) } else { 0.0 };
     0.125 * dt * dt * (d.dot(df) * im + dw * dtorque * ii)
 }

@@ -2,7 +2,7 @@
 //! per grain (`id[slot]`) that outputs and bonds refer to.
 
 use crate::error::{Error, Result};
-use crate::math::{disc_inertia, disc_mass, Angular, Rotation, Vec2};
+use crate::math::{disc_inertia, disc_mass, AngVector, Rotation, Vector};
 
 /// 1/I of a disc of mass `mass` (kg) and radius `radius` (m) whose rotation
 /// is free, 0 when it is driven (1/(kg·m²)).
@@ -63,15 +63,15 @@ pub struct GrainSpec {
     /// Stable id, unique (any u64).
     pub id: u64,
     /// Centre (m).
-    pub position: Vec2,
+    pub position: Vector,
     /// Radius (m), > 0.
     pub radius: f64,
     /// Index into the material table.
     pub material: usize,
     /// Initial velocity (m/s).
-    pub velocity: Vec2,
+    pub velocity: Vector,
     /// Initial angular velocity (rad/s).
-    pub angular_velocity: Angular,
+    pub angular_velocity: AngVector,
     /// Translation driven (velocity prescribed, not integrated from forces).
     pub fixed_translation: bool,
     /// Rotation driven (angular velocity prescribed).
@@ -79,13 +79,13 @@ pub struct GrainSpec {
 }
 
 impl GrainSpec {
-    pub fn new(id: u64, position: Vec2, radius: f64) -> Self {
+    pub fn new(id: u64, position: Vector, radius: f64) -> Self {
         GrainSpec {
             id,
             position,
             radius,
             material: 0,
-            velocity: Vec2::ZERO,
+            velocity: Vector::ZERO,
             angular_velocity: 0.0,
             fixed_translation: false,
             fixed_rotation: false,
@@ -98,24 +98,24 @@ impl GrainSpec {
 pub struct Grains {
     pub id: Vec<u64>,
     /// Centre (m).
-    pub position: Vec<Vec2>,
+    pub position: Vec<Vector>,
     /// Velocity (m/s).
-    pub velocity: Vec<Vec2>,
+    pub velocity: Vec<Vector>,
     /// Rotation since the reference state (rad).
-    pub angle: Vec<Angular>,
+    pub angle: Vec<AngVector>,
     /// cos θ and sin θ of `angle`, refreshed after each drift.
     pub rotation: Vec<Rotation>,
     /// Angular velocity (rad/s).
-    pub angular_velocity: Vec<Angular>,
+    pub angular_velocity: Vec<AngVector>,
     /// Force summed this step (N).
-    pub force: Vec<Vec2>,
+    pub force: Vec<Vector>,
     /// Torque summed this step (N·m).
-    pub torque: Vec<Angular>,
+    pub torque: Vec<AngVector>,
     /// Radius (m).
     pub radius: Vec<f64>,
     /// Centre in the reference state, when the bonds were made (m): the bond
     /// axes of Eq. (1) are read from it.
-    pub reference_position: Vec<Vec2>,
+    pub reference_position: Vec<Vector>,
     /// 1/m, 0 for a grain whose translation is driven (1/kg).
     pub inv_mass: Vec<f64>,
     /// Whether the rotation is free (integrated from torques); false when
@@ -205,7 +205,7 @@ impl Grains {
             g.angle.push(0.0);
             g.rotation.push(Rotation::from_angle(0.0));
             g.angular_velocity.push(s.angular_velocity);
-            g.force.push(Vec2::ZERO);
+            g.force.push(Vector::ZERO);
             g.torque.push(0.0);
             g.radius.push(s.radius);
             g.inv_mass.push(if s.fixed_translation { 0.0 } else { 1.0 / m });
@@ -238,7 +238,7 @@ impl Grains {
 
     /// Sets grain `k`'s angle θ (rad) and, with it, its rotation (cos θ,
     /// sin θ): the two must agree (the step carries both).
-    pub fn set_angle(&mut self, k: usize, theta: Angular) {
+    pub fn set_angle(&mut self, k: usize, theta: AngVector) {
         self.angle[k] = theta;
         self.rotation[k] = Rotation::from_angle(theta);
     }
@@ -288,8 +288,8 @@ impl Grains {
     }
 
     /// Total linear momentum (kg·m/s) of all grains.
-    pub fn momentum(&self) -> Vec2 {
-        let mut p = Vec2::ZERO;
+    pub fn momentum(&self) -> Vector {
+        let mut p = Vector::ZERO;
         for k in 0..self.len() {
             p += self.velocity[k] * self.mass(k);
         }

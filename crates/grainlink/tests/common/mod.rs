@@ -1,7 +1,7 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use grainlink::{BondSpec, Config, GrainSpec, PlatenSpec, Simulation, Vec2};
+use grainlink::{BondSpec, Config, GrainSpec, PlatenSpec, Simulation, Vector};
 
 /// The paper's grain: an aluminium cylinder of diameter 8 mm (MODEL.md §1).
 pub const R: f64 = 0.004;
@@ -13,8 +13,8 @@ pub fn paper_mass() -> f64 {
 
 /// Two tangent discs along x, bonded; grain 1 at the origin.
 pub fn doublet(config: Config, hold_1: (bool, bool), hold_2: (bool, bool)) -> Simulation {
-    let mut a = GrainSpec::new(1, Vec2::new(0.0, 0.0), R);
-    let mut b = GrainSpec::new(2, Vec2::new(2.0 * R, 0.0), R);
+    let mut a = GrainSpec::new(1, Vector::new(0.0, 0.0), R);
+    let mut b = GrainSpec::new(2, Vector::new(2.0 * R, 0.0), R);
     (a.fixed_translation, a.fixed_rotation) = hold_1;
     (b.fixed_translation, b.fixed_rotation) = hold_2;
     Simulation::new(config, &[a, b], &[BondSpec { id: 1, grain_i: 1, grain_j: 2 }], &[], 1).unwrap()
@@ -33,7 +33,7 @@ pub fn shake(grains: &mut [GrainSpec], seed: u64, speed: f64) {
     let mut seed = seed;
     for s in grains.iter_mut() {
         let (u, w) = (next_uniform(&mut seed), next_uniform(&mut seed));
-        s.velocity = Vec2::new(speed * u, speed * w);
+        s.velocity = Vector::new(speed * u, speed * w);
     }
 }
 
@@ -44,7 +44,7 @@ pub fn hex_patch(rows: usize, cols: usize) -> (Vec<GrainSpec>, Vec<BondSpec>) {
         for c in 0..cols {
             let x = 2.0 * R * c as f64 + if r % 2 == 1 { R } else { 0.0 };
             let y = R * 3f64.sqrt() * r as f64;
-            g.push(GrainSpec::new((r * cols + c + 1) as u64, Vec2::new(x, y + R), R));
+            g.push(GrainSpec::new((r * cols + c + 1) as u64, Vector::new(x, y + R), R));
         }
     }
     let b = grainlink::generate::bonds_at_contacts(&g, 1e-9);
@@ -57,16 +57,16 @@ pub fn platens_around(g: &[GrainSpec], top_velocity: f64) -> Vec<PlatenSpec> {
     let ymax = g.iter().map(|s| s.position.y + s.radius).fold(f64::NEG_INFINITY, f64::max);
     vec![
         PlatenSpec {
-            point: Vec2::new(0.0, ymin),
-            normal: Vec2::new(0.0, 1.0),
-            velocity: Vec2::ZERO,
+            point: Vector::new(0.0, ymin),
+            normal: Vector::new(0.0, 1.0),
+            velocity: Vector::ZERO,
             material: 0,
             control: Default::default(),
         },
         PlatenSpec {
-            point: Vec2::new(0.0, ymax),
-            normal: Vec2::new(0.0, -1.0),
-            velocity: Vec2::new(0.0, -top_velocity),
+            point: Vector::new(0.0, ymax),
+            normal: Vector::new(0.0, -1.0),
+            velocity: Vector::new(0.0, -top_velocity),
             material: 0,
             control: Default::default(),
         },
