@@ -22,7 +22,8 @@ fn a_radius_not_above_zero_is_refused_with_the_grain_id() {
 
 #[test]
 fn nan_coordinates_are_refused() {
-    let m = message(Simulation::new(Config::default(), &[GrainSpec::new(3, Vector::new(f64::NAN, 0.0), R)], &[], &[], 1));
+    let m =
+        message(Simulation::new(Config::default(), &[GrainSpec::new(3, Vector::new(f64::NAN, 0.0), R)], &[], &[], 1));
     assert!(m.contains("position of grain id 3") && m.contains("NaN") && m.contains("finite"), "{m}");
 }
 

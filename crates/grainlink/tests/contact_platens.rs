@@ -190,7 +190,8 @@ fn friction_dissipates_what_the_friction_force_works() {
     // ledger's friction must be that, within the O(dt) of the scheme.
     for law in [ContactLawKind::default(), ContactLawKind::CundallStrack(CundallStrack::default())] {
         let config = Config { gravity: [0.0, -G], contact_law: law, ..Config::default() };
-        let mut sim = Simulation::new(config, &[resting_grain(Vector::new(0.2, 0.0), true)], &[], &[floor()], 1).unwrap();
+        let mut sim =
+            Simulation::new(config, &[resting_grain(Vector::new(0.2, 0.0), true)], &[], &[floor()], 1).unwrap();
         let m = paper_mass();
         let kx = |s: &Simulation| 0.5 * m * s.grains.velocity[0].x.powi(2);
         let k0 = kx(&sim);

@@ -504,7 +504,8 @@ fn contact_loads_are_objective() {
             let big_v = Vector::new(next_uniform(&mut seed), next_uniform(&mut seed));
             let spin = 2.0 * next_uniform(&mut seed);
             let pos = |c: Vector| pivot + (c - pivot).rotated(phi) + shift;
-            let vel = |v: Vector, c: Vector| v.rotated(phi) + big_v + grainlink::math::spin_velocity(spin, pos(c) - pivot);
+            let vel =
+                |v: Vector, c: Vector| v.rotated(phi) + big_v + grainlink::math::spin_velocity(spin, pos(c) - pivot);
             let q = Touch {
                 ci: pos(t.ci),
                 cj: pos(t.cj),

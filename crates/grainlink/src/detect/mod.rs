@@ -149,7 +149,9 @@ mod tests {
     /// (no overflow, no allocation of 1e16 bytes) and finds the brute-force pairs.
     #[test]
     fn extents_far_beyond_the_grains_give_a_bounded_grid_and_the_same_pairs() {
-        for far in [Vector::new(0.0, 1e140), Vector::new(1e300, 0.0), Vector::new(1e300, -1e300), Vector::new(3.0, 1e12)] {
+        for far in
+            [Vector::new(0.0, 1e140), Vector::new(1e300, 0.0), Vector::new(1e300, -1e300), Vector::new(3.0, 1e12)]
+        {
             let mut position: Vec<Vector> =
                 (0..50).map(|k| Vector::new(0.0021 * (k % 7) as f64, 0.0021 * (k / 7) as f64)).collect();
             position.push(far);
@@ -184,7 +186,8 @@ mod tests {
     fn cell_list_matches_brute_force() {
         let mut s = 7u64;
         for &(n, box_size) in &[(2usize, 0.01), (50, 0.05), (400, 0.1), (1000, 2.0)] {
-            let pos: Vec<Vector> = (0..n).map(|_| Vector::new(rng(&mut s) * box_size, rng(&mut s) * box_size)).collect();
+            let pos: Vec<Vector> =
+                (0..n).map(|_| Vector::new(rng(&mut s) * box_size, rng(&mut s) * box_size)).collect();
             let rad: Vec<f64> = (0..n).map(|_| 0.002 + 0.003 * rng(&mut s)).collect();
             let mut cl = CellList::default();
             let mut out = Vec::new();

@@ -422,7 +422,12 @@ mod tests {
     }
 
     fn square(side: f64) -> Region {
-        Region::polygon(vec![Vector::new(0.0, 0.0), Vector::new(side, 0.0), Vector::new(side, side), Vector::new(0.0, side)])
+        Region::polygon(vec![
+            Vector::new(0.0, 0.0),
+            Vector::new(side, 0.0),
+            Vector::new(side, side),
+            Vector::new(0.0, side),
+        ])
     }
 
     /// 150 discs of mean area π (1.5 mm)² · 28/27 in a square sized for a

@@ -143,7 +143,12 @@ mod tests {
 
     fn square() -> Region {
         // Clockwise on purpose: stored counter-clockwise.
-        Region::polygon(vec![Vector::new(0.0, 0.0), Vector::new(0.0, 2.0), Vector::new(2.0, 2.0), Vector::new(2.0, 0.0)])
+        Region::polygon(vec![
+            Vector::new(0.0, 0.0),
+            Vector::new(0.0, 2.0),
+            Vector::new(2.0, 2.0),
+            Vector::new(2.0, 0.0),
+        ])
     }
 
     #[test]
@@ -179,7 +184,11 @@ mod tests {
             Vector::new(1.0, 2.0),
             Vector::new(0.0, 2.0),
         ]);
-        assert!(l.contains(Vector::new(0.5, 1.5)) && l.contains(Vector::new(1.5, 0.5)) && !l.contains(Vector::new(1.5, 1.5)));
+        assert!(
+            l.contains(Vector::new(0.5, 1.5))
+                && l.contains(Vector::new(1.5, 0.5))
+                && !l.contains(Vector::new(1.5, 1.5))
+        );
         assert_eq!(l.area(), 3.0);
     }
 }
