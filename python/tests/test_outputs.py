@@ -213,6 +213,21 @@ def _same_files(a: Path, b: Path) -> None:
     assert (a / "state.json").read_bytes() == (b / "state.json").read_bytes()
 
 
+def _stopped_at(p, when) -> bool:
+    """True with the process stopped (SIGSTOP) where ``when`` holds; the
+    condition is read again once it is stopped, so that no file is written
+    between the check and the signal that follows (the kill used to land,
+    on a loaded machine, after the state had caught up with the series)."""
+    if not when():
+        return False
+    p.send_signal(signal.SIGSTOP)
+    time.sleep(0.05)  # a write in flight when it stopped is then visible
+    if when():
+        return True
+    p.send_signal(signal.SIGCONT)
+    return False
+
+
 def test_a_run_interrupted_and_resumed_in_place_gives_the_uninterrupted_files_bitwise(straight, tmp_path):
     # SIGINT and SIGKILL at several points of one run, each time resumed in
     # place (--restart B/state.json --out B); a SIGKILL that lands when the
@@ -232,11 +247,12 @@ def test_a_run_interrupted_and_resumed_in_place_gives_the_uninterrupted_files_bi
     dropped = False
     for sig, when in stages:
         p = _popen(["run", sc, "--out", b, "--quiet", *restart])
-        while sig is not None and not when():
+        while sig is not None and not _stopped_at(p, when):
             assert p.poll() is None, f"the run ended before the kill point: {p.communicate()}"
             time.sleep(0.005)
         if sig is not None:
             p.send_signal(sig)
+            p.send_signal(signal.SIGCONT)
         _, err = p.communicate(timeout=120)
         assert p.returncode == {signal.SIGINT: 130, signal.SIGKILL: -9, None: 0}[sig], err
         if sig is signal.SIGKILL:
