@@ -5,7 +5,9 @@ in chunks of steps up to the next check, calls ``on_chunk(sim)`` after each
 (records, snapshots, progress) and stops at the first condition of
 :class:`StopConditions` reached, which it returns by name. ``grainlink
 run`` (runner.py), ``compress`` and ``reproduce`` (compression.py), the
-doublet laboratory (lab.py) and ``Simulation.run_until`` all run through it.
+doublet laboratory (lab.py), the material tests (material_drive.py: a row of
+the curve and the servo targets by ``on_chunk`` and ``before_chunk``) and
+``Simulation.run_until`` all run through it.
 
 The engine's results do not depend on how the steps are cut into chunks
 (``Simulation.run`` is bitwise the same in one call or many); the checks,

@@ -5,10 +5,10 @@ cracks by mode and the movie's snapshots. SI units."""
 
 from __future__ import annotations
 
-
 from grainlink import laws
 from grainlink._core import SimulationError
 from grainlink.compression import STEEL
+from grainlink.loop import StopConditions, run_loop
 from grainlink.material_quantities import Geometry, _param, crack_mode, wave_speed
 from grainlink.material_settings import POINTS_PER_TRANSIT, TestSettings
 from grainlink.materials import BondMaterial
@@ -17,36 +17,47 @@ from grainlink.sample import Material, Sample
 from grainlink.simulation import Simulation
 
 
+class _Curve:
+    """The rows of a test's curve as the run loop makes them: after each
+    chunk a row by ``measure(sim)`` (with ``_strength``, the quantity whose
+    peak is the test's strength), the peak so far, the reason ``stop(row,
+    peak)`` gives, and a snapshot of every ``stride``-th row for the movie."""
+
+    def __init__(self, sim: Simulation, measure, stop, snapshots: list | None, snapshot) -> None:
+        self.measure, self.stop, self.snapshots, self.snapshot = measure, stop, snapshots, snapshot
+        self.rows = [measure(sim)]
+        self.peak = self.rows[0]["_strength"]
+        self.reason = None
+        self.stride = 1
+        if snapshots is not None:
+            snapshots.append(snapshot(sim, self.rows[0]))
+
+    def after_chunk(self, sim: Simulation) -> None:
+        row = self.measure(sim)
+        self.rows.append(row)
+        self.peak = max(self.peak, row["_strength"])
+        self.reason = self.stop(row, self.peak)
+        if self.snapshots is not None and (len(self.rows) % self.stride == 0 or self.reason):
+            self.snapshots.append(self.snapshot(sim, row))
+            if len(self.snapshots) > 300:  # keep about 150 frames whatever the length
+                del self.snapshots[1::2]
+                self.stride *= 2
+
+
 def _drive(sim: Simulation, chunk: int, measure, stop, before=None, snapshots: list | None = None, snapshot=None) -> tuple[list, str]:
-    """Runs ``sim`` in chunks of ``chunk`` steps: ``before(sim)`` before each
-    chunk (the servo targets), ``measure(sim)`` after it (a row of the curve,
-    with ``_strength``, the quantity whose peak is the test's strength), until
+    """Runs ``sim`` through the one run loop (:func:`grainlink.loop.run_loop`)
+    in chunks of ``chunk`` steps: ``before(sim)`` before each chunk (the servo
+    targets), a row of the curve after it (:class:`_Curve`), until
     ``stop(row, peak)`` gives a reason. Returns the rows and the reason; a
     divergence raises SimulationError with ``.rows``."""
-    rows = [measure(sim)]
-    peak = rows[0]["_strength"]
-    stride = 1
-    if snapshots is not None:
-        snapshots.append(snapshot(sim, rows[0]))
-    while True:
-        if before is not None:
-            before(sim)
-        try:
-            sim.run(chunk)
-        except SimulationError as e:
-            e.rows, e.simulation = rows, sim
-            raise
-        row = measure(sim)
-        rows.append(row)
-        peak = max(peak, row["_strength"])
-        reason = stop(row, peak)
-        if snapshots is not None and (len(rows) % stride == 0 or reason):
-            snapshots.append(snapshot(sim, row))
-            if len(snapshots) > 300:  # keep about 150 frames whatever the length
-                del snapshots[1::2]
-                stride *= 2
-        if reason:
-            return rows, reason
+    curve = _Curve(sim, measure, stop, snapshots, snapshot)
+    stops = StopConditions(until=lambda s: curve.reason is not None, every=chunk, origin=sim.step)
+    try:
+        run_loop(sim, stops, curve.after_chunk, before_chunk=before)
+    except SimulationError as e:
+        e.rows, e.simulation = curve.rows, sim
+        raise
+    return curve.rows, curve.reason
 
 
 def _post_peak(settings: TestSettings):
