@@ -359,7 +359,8 @@ def check(scenario: Path = typer.Argument(..., help="Scenario file (TOML).")) ->
         sc = Scenario.load(scenario)
     except InputError as e:
         _fail(e)
-    _print(f"# {scenario}: valid; {len(sc.sample)} grains, {len(sc.sample.bonds)} bonds, {len(sc.platen_list)} platens\n"
+    what = f"a {sc.model.test.kind} test" if sc.model.test is not None else f"{len(sc.platen_list)} platens"
+    _print(f"# {scenario}: valid; {len(sc.sample)} grains, {len(sc.sample.bonds)} bonds, {what}\n"
            + tomli_w.dumps(_drop_none(sc.resolved())))
 
 
@@ -380,6 +381,8 @@ def run(
     try:
         sc = Scenario.load(scenario)
         threads = _threads(threads)
+        if sc.model.test is not None:
+            return _run_test_scenario(sc, out, restart, threads, overwrite)
         results = run_scenario(sc, out, restart=restart, progress=not quiet, threads=threads, overwrite=overwrite)
     except SimulationError as e:
         typer.echo(f"grainlink: diverged: {e}; the outputs so far are in {out} (manifest.json status diverged)", err=True)
@@ -585,7 +588,7 @@ def material_test(
         settings.check()
         folder = _out_folder(out, overwrite, inputs=[sample, material])
         run = getattr(mt, kind.value)
-        kw = {"confining": confining or (1e6, 2e6)} if kind is MaterialTestName.biaxial else {}
+        kw = {"confining": confining or mt.DEFAULT_CONFINING} if kind is MaterialTestName.biaxial else {}
         result = run(smp, mat, settings, length=length, check_rate=check_rate, **kw)
     except SimulationError as e:
         if getattr(e, "result", None) is not None:
@@ -597,15 +600,20 @@ def material_test(
         _fail(e)
     with folder.writing() as d:
         files = _shown(write_test(result, d, f"{kind.value}, {len(smp)} grains", movie=movie), d, folder)
+    _report_test(kind.value, result, files)
+
+
+def _report_test(kind: str, result, files: dict) -> None:
+    """What `grainlink test` (and `grainlink run` of a [test] scenario) prints."""
     s = result.summary
-    if kind is MaterialTestName.biaxial:
+    if kind == "biaxial":
         for p in s["peaks"]:
             typer.echo(f"biaxial: σ3 {p['lateral_stress_Pa'] / 1e6:.4g} MPa, peak deviator {p['peak_deviator_Pa'] / 1e6:.4g} MPa")
         c, phi = s["cohesion_Pa"], s["friction_angle_deg"]
         typer.echo("Mohr-Coulomb: " + ("needs two confinements" if c is None else f"c = {c / 1e6:.4g} MPa, φ = {phi:.3g}°"))
     else:
         E = s["youngs_modulus_Pa"]
-        typer.echo(f"{kind.value}: peak {s['peak_stress_Pa'] / 1e6:.4g} MPa at strain {s['strain_at_peak']:.4g}, "
+        typer.echo(f"{kind}: peak {s['peak_stress_Pa'] / 1e6:.4g} MPa at strain {s['strain_at_peak']:.4g}, "
                    f"E {'—' if E is None else f'{E / 1e9:.4g} GPa'}, {s['cracks']['total']} cracks, "
                    f"inertial number {s['inertial_number']:.2g}, {s['steps']} steps in {s['wall_time_s']:.2f} s")
         if "rate_check" in s:
@@ -614,6 +622,22 @@ def material_test(
                        f"({'within' if rc['within_2_percent'] else 'NOT within'} 2%)")
     for name, p in files.items():
         typer.echo(f"  {name}: {p}")
+
+
+def _run_test_scenario(sc, out: Path, restart: Optional[Path], threads: Optional[int], overwrite: bool) -> None:
+    """`grainlink run` of a scenario with a [test] table: what `grainlink
+    test` writes, and manifest.json."""
+    from grainlink.material_scenario import run_test_scenario
+
+    if restart is not None:
+        raise InputError("invalid --restart: a scenario with a [test] table runs whole, from its sample (no state.json)")
+    try:
+        result, files, _ = run_test_scenario(sc, out, overwrite=overwrite, threads=threads)
+    except SimulationError as e:
+        if getattr(e, "result", None) is not None:
+            typer.echo(f"grainlink: the curve up to the divergence is in {out} (summary.json status diverged)", err=True)
+        _fail(e)
+    _report_test(sc.model.test.kind, result, files)
 
 
 @app.command()

@@ -328,37 +328,51 @@ def sample_from_file(path: str | Path) -> Sample:
     return sample
 
 
+def folder_keys(path: Path, what: str) -> tuple[dict, dict]:
+    """The sample.json of a folder written by ``grainlink sample`` ({} if it
+    has none) and the ``[sample]`` keys that read it back with the ``file``
+    generator: grains, bonds (paths under ``path``), and the folder's gap
+    tolerance, length and overlap tolerance."""
+    import json
+
+    grains, bonds, meta = path / "grains.csv", path / "bonds.csv", path / "sample.json"
+    if not grains.is_file():
+        raise InputError(f"invalid {what}: folder {path} holds no grains.csv, expected a folder written by "
+                         "`grainlink sample` (grains.csv, bonds.csv, sample.json)")
+    info = {}
+    if meta.is_file():
+        try:
+            info = json.loads(meta.read_text(encoding="utf-8"))
+        except (ValueError, UnicodeDecodeError) as e:
+            raise InputError(f"invalid {what}: {meta} is not JSON ({e})") from None
+    sample = {"grains": str(grains), "bonds": str(bonds) if bonds.is_file() else "none"}
+    if isinstance(info.get("gap_tolerance_m"), (int, float)):
+        sample["gap_tolerance"] = float(info["gap_tolerance_m"])
+    if isinstance(info.get("length_m"), (int, float)):
+        sample["length"] = float(info["length_m"])
+    if isinstance(info.get("largest_overlap_m"), (int, float)):
+        # A compacted sample's grains overlap by what the compaction left
+        # (docs/material-tests.md): allow that much, not the default 1e-6 m.
+        sample["overlap_tolerance"] = max(1e-6, 1.01 * float(info["largest_overlap_m"]))
+    return info, sample
+
+
 def load_sample(path: str | Path) -> Sample:
     """A sample from a SAMPLE.toml (built) or a folder written by ``grainlink
     sample`` (its grains.csv and bonds.csv read by the ``file`` generator,
     with the folder's gap tolerance and length from sample.json, which is
     its ``.report``). For the
     ``--sample`` option of the commands; InputError with a clear message."""
-    import json
-
     from grainlink.scenario import Scenario
 
     path = Path(path)
     if path.is_dir():
-        grains, bonds, meta = path / "grains.csv", path / "bonds.csv", path / "sample.json"
-        if not grains.is_file():
+        if not (path / "grains.csv").is_file():
             raise InputError(f"invalid --sample: folder {path} holds no grains.csv, expected a folder written by "
                              "`grainlink sample` (grains.csv, bonds.csv, sample.json) or a SAMPLE.toml")
-        info = {}
-        if meta.is_file():
-            try:
-                info = json.loads(meta.read_text(encoding="utf-8"))
-            except (ValueError, UnicodeDecodeError) as e:
-                raise InputError(f"invalid --sample: {meta} is not JSON ({e})") from None
-        sample = {"generator": "file", "grains": "grains.csv", "bonds": "bonds.csv" if bonds.is_file() else "none"}
-        if isinstance(info.get("gap_tolerance_m"), (int, float)):
-            sample["gap_tolerance"] = float(info["gap_tolerance_m"])
-        if isinstance(info.get("length_m"), (int, float)):
-            sample["length"] = float(info["length_m"])
-        if isinstance(info.get("largest_overlap_m"), (int, float)):
-            # A compacted sample's grains overlap by what the compaction left
-            # (docs/material-tests.md): allow that much, not the default 1e-6 m.
-            sample["overlap_tolerance"] = max(1e-6, 1.01 * float(info["largest_overlap_m"]))
+        info, sample = folder_keys(path, "--sample")
+        sample = {"generator": "file", **{k: (Path(v).name if k in ("grains", "bonds") and v != "none" else v)
+                                          for k, v in sample.items()}}
         read = Scenario.from_dict({"sample": sample}, path, str(path)).sample
         back = CompactedSample(**{k: getattr(read, k) for k in ("positions", "radii", "ids", "bonds", "materials")})
         back.report = info or None  # the folder's sample.json, as written

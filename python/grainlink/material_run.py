@@ -17,7 +17,7 @@ from grainlink.material_platens import _check_disc, _platen_test
 from grainlink.material_quantities import (Geometry, crack_mode, elastic_constants, inertial_number,
                                            quasi_static_strain_rate)
 from grainlink.material_settings import CURVE_COLUMNS, WAVE_TRANSITS, TestResult, TestSettings
-from grainlink.material_tension import _tension
+from grainlink.material_tension import _tension, end_bands
 from grainlink.materials import BondMaterial
 from grainlink.plots import TERM_NAMES
 from grainlink.sample import Sample
@@ -29,8 +29,12 @@ def _bond_rows(sim: Simulation) -> np.ndarray:
     return np.array([(row[int(a)], row[int(b)]) for a, b in sim.bond_grains], dtype=int).reshape(-1, 2)
 
 
-def _run(test: str, sample: Sample, material: BondMaterial | None, settings: TestSettings | None, length: float | None,
-         confining: float | None = None) -> TestResult:
+def check_inputs(test: str, sample: Sample, material: BondMaterial | None, settings: TestSettings | None,
+                 length: float | None) -> tuple[BondMaterial, TestSettings, Geometry]:
+    """What a test refuses before it runs (InputError): a material, settings
+    out of bounds, a sample without bonds, a brazilian sample that is not a
+    disc, tension end bands that leave no free grain. Returns the material,
+    the settings (defaults filled in) and the sample's geometry."""
     material = material or BondMaterial()
     settings = settings or TestSettings()
     if not isinstance(material, BondMaterial):
@@ -44,6 +48,14 @@ def _run(test: str, sample: Sample, material: BondMaterial | None, settings: Tes
     geometry = Geometry.of(sample, length if length is not None else material.length)
     if test == "brazilian":
         _check_disc(sample, geometry)
+    if test == "tension":
+        end_bands(sample, geometry, settings.band)
+    return material, settings, geometry
+
+
+def _run(test: str, sample: Sample, material: BondMaterial | None, settings: TestSettings | None, length: float | None,
+         confining: float | None = None) -> TestResult:
+    material, settings, geometry = check_inputs(test, sample, material, settings, length)
     rate = settings.strain_rate if settings.strain_rate is not None else quasi_static_strain_rate(material, geometry, test)
     started = time.perf_counter()
     diverged = None

@@ -4,6 +4,7 @@ of ``--sample`` (a TOML file with a ``[sample]`` table or a folder written by
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from grainlink._core import InputError
@@ -38,63 +39,160 @@ def load_sample(path: str | Path) -> tuple[Sample, float | None]:
 
 
 # -- the [test] table of a scenario file -----------------------------------------------------
-def _test_section_model():
-    """The pydantic model of a ``[test]`` table (built on first use: pydantic
-    is not needed by the tests' Python API)."""
-    from typing import Annotated, Literal, Optional
-
-    from pydantic import BaseModel, ConfigDict, Field
-
-    class TestSection(BaseModel):
-        """The material test a scenario file runs on its ``[sample]``: the
-        keys are the command's flags and TestSettings' fields (SI)."""
-
-        __test__ = False
-        model_config = ConfigDict(extra="forbid", validate_default=True, strict=True, allow_inf_nan=False)
-        type: Literal["ucs", "tension", "brazilian", "biaxial"] = Field(description="The test.")
-        confining: Annotated[list[Annotated[float, Field(ge=0)]], Field(min_length=1)] = Field(
-            default_factory=lambda: [1e6, 2e6], description="biaxial: lateral stresses (Pa, compression positive).")
-        strain_rate: Optional[Annotated[float, Field(gt=0)]] = Field(None, description="Axial strain rate (1/s); default the quasi-static rule.")
-        platen_friction: float = Field(0.0, ge=0, description="μ between grains and platens.")
-        grain_friction: float = Field(0.3, ge=0, description="μ between grains.")
-        local_damping: float = Field(0.7, ge=0, lt=1, description="Local damping α.")
-        post_peak_fraction: float = Field(0.8, gt=0, lt=1, description="Stop below this fraction of the peak after a rupture.")
-        max_strain: float = Field(0.05, gt=0, lt=1, description="Stop at this axial strain.")
-        band: Optional[Annotated[float, Field(gt=0)]] = Field(None, description="tension: end band thickness (m); default 2 largest radii.")
-        check_rate: bool = Field(False, description="Run again at half the rate and report the change of the strength.")
-        movie: bool = Field(False, description="Keep snapshots for a movie.")
-
-    return TestSection
+#: The sections a scenario with a [test] table may not set: the test makes its
+#: own platens, loading, stops and outputs; why, and what sets it instead.
+NOT_IN_A_TEST = {
+    "platens": "the test places its own platens", "driven": "the test drives its own grains",
+    "loading": "the test has no gravity", "friction": "the test's frictions are test.grain_friction and "
+    "test.platen_friction", "damping": "the test's damping is test.local_damping", "stop": "the test stops by "
+    "test.post_peak_fraction and test.max_strain", "output": "the test writes its own outputs",
+    "speed": "the test runs with the engine's defaults",
+}
+#: Keys of [test] for one test only.
+ONLY_FOR = {"confining": "biaxial", "servo_gain_fraction": "biaxial", "band": "tension"}
 
 
-def parse_test_table(table: dict):
-    """A validated ``[test]`` table; errors name the dotted key (``test.strain_rate``),
-    the value and what was expected."""
-    from pydantic import ValidationError
+def _refuse(key: str, why: str):
+    raise InputError(f"invalid scenario key {key}: {why}")
 
-    if not isinstance(table, dict):
-        raise InputError(f"invalid scenario key test: got {table!r}, expected a table")
+
+def refuse_sections(scenario) -> None:
+    """A [test] scenario's sections that the test sets itself, refused
+    naming the key (before anything else is checked against them)."""
+    m = scenario.model
+    for section, why in NOT_IN_A_TEST.items():
+        if section in m.model_fields_set:
+            _refuse(section, f"a scenario with a [test] table cannot set it ({why})")
+    extra = sorted(m.time.model_fields_set - {"threads"})
+    if extra:
+        _refuse(f"time.{extra[0]}", "a scenario with a [test] table cannot set it (the test's time step is the "
+                                    "engine's rule; time.threads only)")
+    if len(m.materials) > 1:
+        _refuse("materials.1", "a scenario with a [test] table has one material, the grains' (the platens are steel)")
+    t = m.test
+    for key, kind in ONLY_FOR.items():
+        if key in t.model_fields_set and t.kind != kind:
+            _refuse(f"test.{key}", f"got {getattr(t, key)!r}, but only the {kind} test takes it (test.kind = {t.kind!r})")
+    if t.kind == "biaxial" and len(set(t.confining)) != len(t.confining):
+        _refuse("test.confining", f"got {t.confining}, expected each lateral stress once")
+
+
+def scenario_material(scenario) -> BondMaterial:
+    """The material of a [test] scenario: its bond law, criterion, contact
+    law (the tests' default, elastic–frictional, unless [contact_law] is
+    given), the density of its one material and sample.length."""
+    m = scenario.model
+    return BondMaterial(bond_law=scenario.bond_law, criterion=scenario.criterion, contact_law=scenario.contact_law,
+                        density=m.materials[0].density, length=m.sample.length)
+
+
+def scenario_settings(scenario, threads: int | None = None) -> TestSettings:
+    """The TestSettings of a [test] scenario: its [test] keys by their names;
+    the engine's threads from ``threads`` or time.threads (0: one per core)."""
+    from grainlink.material_settings import BOUNDS
+
+    t = scenario.model.test
+    n = threads or scenario.model.time.threads
+    if n == 0:
+        n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return TestSettings(**{k: getattr(t, k) for k in BOUNDS}, movie=t.movie, threads=n)
+
+
+def check_test_scenario(scenario) -> None:
+    """What the test would refuse (material_run.check_inputs), named by the
+    scenario's keys; the engine built once on the sample (it checks the laws)."""
+    from grainlink.material_drive import _simulation
+    from grainlink.material_run import check_inputs
+
+    t = scenario.model.test
+    material, settings = scenario_material(scenario), scenario_settings(scenario, threads=1)
     try:
-        return _test_section_model().model_validate(table)
-    except ValidationError as e:
-        err = e.errors()[0]
-        key = ".".join(["test", *(str(p) for p in err["loc"])])
-        if err["type"] == "extra_forbidden":
-            names = ", ".join(_test_section_model().model_fields)
-            raise InputError(f"invalid scenario key {key}: unknown key (expected one of {names})") from None
-        shown = "nothing" if err["type"] == "missing" else repr(err.get("input"))
-        expected = "a value (the key is required)" if err["type"] == "missing" else err["msg"].removeprefix("Input should be ")
-        raise InputError(f"invalid scenario key {key}: got {shown}, expected {expected}") from None
+        _, _, geometry = check_inputs(t.kind, scenario.sample, material, settings, material.length)
+    except InputError as e:
+        text = str(e)
+        if text.startswith("invalid band:"):
+            raise InputError("invalid scenario key test.band:" + text.removeprefix("invalid band:")) from None
+        raise
+    _simulation(scenario.sample, material, settings, geometry)
+
+
+def run_test(scenario, threads: int | None = None) -> TestResult:
+    """Runs the test of a [test] scenario and returns its result."""
+    from grainlink.material_tests import biaxial, brazilian, tension, ucs
+
+    t = scenario.model.test
+    run = {"ucs": ucs, "tension": tension, "brazilian": brazilian, "biaxial": biaxial}[t.kind]
+    kw = {"confining": t.confining} if t.kind == "biaxial" else {}
+    material = scenario_material(scenario)
+    return run(scenario.sample, material, scenario_settings(scenario, threads), length=material.length,
+               check_rate=t.check_rate, **kw)
+
+
+def _manifest(scenario, result: TestResult | None, status: str, error: str | None, threads: int, wall: float) -> dict:
+    import grainlink
+    from grainlink.io import finite_json
+    from grainlink.runner import _sha256
+
+    s = result.summary if result is not None else {}
+    parts = [] if result is None else (result.confinements or [result])
+    resolved = scenario.resolved()
+    return {"grainlink_version": grainlink.__version__, "status": status, "test": scenario.model.test.kind,
+            "stopped_by": s.get("stopped_by"), "error": error, "scenario_file": scenario.source, "scenario": resolved,
+            "scenario_digest": _sha256(finite_json(resolved)), "seed": scenario.model.scenario.seed, "threads": threads,
+            "steps": sum(int(r.summary["steps"]) for r in parts), "wall_time_s": wall}
+
+
+def run_test_scenario(scenario, out: str | Path, overwrite: bool = False, threads: int | None = None):
+    """Runs a [test] scenario into ``out`` (the rules of every --out,
+    grainlink.outdir): what ``grainlink test`` writes (material_outputs), and
+    manifest.json (status ``finished`` or ``diverged``, the resolved scenario
+    and its digest, seed, threads, steps, wall time). Returns (the result,
+    the files written by name, the output folder). A divergence writes the
+    curve up to it (status ``diverged``) and raises SimulationError."""
+    import time
+
+    from grainlink._core import SimulationError
+    from grainlink.io import write_json
+    from grainlink.material_outputs import write_test
+    from grainlink.outdir import output_folder
+
+    folder = output_folder(Path(out), overwrite, inputs=[scenario.source] if scenario.source else [])
+    settings = scenario_settings(scenario, threads)
+    kind = scenario.model.test.kind
+    title = f"{kind}, {len(scenario.sample)} grains"
+    started = time.perf_counter()
+    try:
+        result = run_test(scenario, threads)
+    except SimulationError as e:
+        partial = getattr(e, "result", None)
+        if partial is not None:
+            with folder.writing() as d:
+                write_test(partial, d, f"{kind}, diverged")
+                write_json(d / "manifest.json", _manifest(scenario, partial, "diverged", str(e), settings.threads,
+                                                          time.perf_counter() - started))
+        raise
+    with folder.writing() as d:
+        files = write_test(result, d, title, movie=scenario.model.test.movie)
+        files["manifest"] = write_json(d / "manifest.json", _manifest(scenario, result, "finished", None, settings.threads,
+                                                                      time.perf_counter() - started))
+    return result, {k: folder.shown / Path(p).relative_to(d) for k, p in files.items()}, folder
 
 
 def run_section(table: dict, sample: Sample, material: BondMaterial | None = None, length: float | None = None) -> TestResult:
-    """Runs the test of a ``[test]`` table (see :func:`parse_test_table`) on ``sample``."""
-    t = parse_test_table(table)
-    settings = TestSettings(strain_rate=t.strain_rate, platen_friction=t.platen_friction, grain_friction=t.grain_friction,
-                            local_damping=t.local_damping, post_peak_fraction=t.post_peak_fraction, max_strain=t.max_strain,
-                            band=t.band, movie=t.movie)
+    """Runs the test of a ``[test]`` table (the scenario's schema, errors
+    naming ``test.KEY``) on ``sample`` with ``material`` (the Python API's
+    form of a [test] scenario)."""
+    from grainlink.material_settings import BOUNDS
     from grainlink.material_tests import biaxial, brazilian, tension, ucs
+    from grainlink.scenario import ScenarioModel, _explain
 
-    run = {"ucs": ucs, "tension": tension, "brazilian": brazilian, "biaxial": biaxial}[t.type]
-    kw = {"confining": t.confining} if t.type == "biaxial" else {}
+    from pydantic import ValidationError
+
+    try:
+        t = ScenarioModel.model_validate({"test": table}).test
+    except ValidationError as e:
+        raise InputError(_explain(e)) from None
+    settings = TestSettings(**{k: getattr(t, k) for k in BOUNDS}, movie=t.movie)
+    run = {"ucs": ucs, "tension": tension, "brazilian": brazilian, "biaxial": biaxial}[t.kind]
+    kw = {"confining": t.confining} if t.kind == "biaxial" else {}
     return run(sample, material, settings, length=length, check_rate=t.check_rate, **kw)

@@ -11,6 +11,7 @@ import numpy as np
 
 from grainlink import laws
 from grainlink._core import InputError
+from grainlink.schema import engine_default
 from grainlink.simulation import Simulation
 
 TESTS = ("ucs", "tension", "brazilian", "biaxial")
@@ -28,13 +29,50 @@ CURVE_COLUMNS = ["axial_strain", "axial_stress_Pa", "lateral_strain", "volumetri
                  "kinetic_to_elastic"]
 
 
+#: The lateral stresses (Pa) of a biaxial test unless given: the function's,
+#: the command's and the [test] table's default.
+DEFAULT_CONFINING = (1e6, 2e6)
+
+#: The bounds and the meaning (SI unit) of each numeric setting of
+#: :class:`TestSettings`: the one declaration, read by ``TestSettings.check``
+#: and by the schema of a scenario's ``[test]`` table (scenario.py), whose
+#: keys are these names.
+BOUNDS: dict[str, tuple[dict, str]] = {
+    "strain_rate": ({"gt": 0}, "Axial strain rate (1/s); unset: the quasi-static rule (straining by one bond's rupture "
+                               "strain takes 300 transits of a wave over the height)."),
+    "platen_friction": ({"ge": 0}, "Friction coefficient μ between grains and platens (and side walls); 0: lubricated ends."),
+    "grain_friction": ({"ge": 0}, "Friction coefficient μ between grains."),
+    "local_damping": ({"ge": 0, "lt": 1}, "Local damping α of the grains' motion (PFC's 0.7 vanishes at equilibrium)."),
+    "post_peak_fraction": ({"gt": 0, "lt": 1}, "The test stops once, after a rupture, the stress has fallen below this "
+                                               "fraction of its peak."),
+    "max_strain": ({"gt": 0, "lt": 1}, "The test stops at this axial strain anyway."),
+    "band": ({"gt": 0}, "tension: thickness of the driven end bands (m); unset: 2 largest radii."),
+    "servo_gain_fraction": ({"gt": 0, "le": 1}, "biaxial: the side walls' servo gain as a fraction of the stable one."),
+}
+#: The unit of a setting that has one (the others are dimensionless).
+UNITS = {"strain_rate": "1/s", "band": "m"}
+_WORDS = {"gt": ">", "ge": "≥", "lt": "<", "le": "≤"}
+
+
+def bounds_words(bounds: dict) -> str:
+    """``{"gt": 0, "lt": 1}`` in words: "> 0 and < 1"."""
+    return " and ".join(f"{_WORDS[k]} {v:g}" for k, v in bounds.items())
+
+
+def _within(v: float, bounds: dict) -> bool:
+    tests = {"gt": lambda x, b: x > b, "ge": lambda x, b: x >= b, "lt": lambda x, b: x < b, "le": lambda x, b: x <= b}
+    return all(tests[k](v, b) for k, b in bounds.items())
+
+
 @dataclass
 class TestSettings:
-    """Settings of a material test (SI).
+    """Settings of a material test (SI), each numeric one bounded and
+    explained in :data:`BOUNDS`.
 
     strain_rate: axial strain rate (1/s), None for :func:`quasi_static_strain_rate`;
     platen_friction: μ between grains and platens (0: lubricated ends, a
-    uniform stress state); grain_friction: μ between grains; contact_law: a
+    uniform stress state); grain_friction: μ between grains (the engine's
+    default friction); contact_law: a
     contact law of :mod:`grainlink.laws` (default the elastic–frictional
     ``CundallStrack``, unless the material gives one); local_damping: α of the
     grain motion (0.7, PFC's default: it vanishes at equilibrium);
@@ -43,7 +81,7 @@ class TestSettings:
     strain anyway; band: thickness (m) of the tension test's driven end bands
     (default 2 largest radii); servo_gain_fraction: the side walls' servo
     gain of the biaxial test as a fraction of the stable one (see
-    :func:`_servo`); movie: keep snapshots for a movie; threads: the
+    ``material_biaxial._servo``); movie: keep snapshots for a movie; threads: the
     engine's threads (the same bits for any number).
     """
 
@@ -51,7 +89,7 @@ class TestSettings:
 
     strain_rate: float | None = None
     platen_friction: float = 0.0
-    grain_friction: float = 0.3
+    grain_friction: float = engine_default("friction.default")
     contact_law: laws.Law | None = None
     local_damping: float = 0.7
     post_peak_fraction: float = 0.8
@@ -62,28 +100,16 @@ class TestSettings:
     threads: int = 1
 
     def check(self) -> None:
-        def bad(name, v, expected):
-            raise InputError(f"invalid {name}: got {v!r}, expected {expected}")
-
-        def number(v):
-            return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
-
-        if self.strain_rate is not None and not (number(self.strain_rate) and self.strain_rate > 0):
-            bad("strain_rate", self.strain_rate, "a finite strain rate > 0 (1/s)")
-        for name in ("platen_friction", "grain_friction"):
+        """InputError naming the first setting out of its bounds (:data:`BOUNDS`)."""
+        for name, (bounds, _) in BOUNDS.items():
             v = getattr(self, name)
-            if not (number(v) and v >= 0):
-                bad(name, v, "a finite friction coefficient ≥ 0")
-        if not (number(self.local_damping) and 0 <= self.local_damping < 1):
-            bad("local_damping", self.local_damping, "a damping coefficient in [0, 1)")
-        if not (number(self.post_peak_fraction) and 0 < self.post_peak_fraction < 1):
-            bad("post_peak_fraction", self.post_peak_fraction, "a fraction in (0, 1)")
-        if not (number(self.max_strain) and 0 < self.max_strain < 1):
-            bad("max_strain", self.max_strain, "a strain in (0, 1)")
-        if self.band is not None and not (number(self.band) and self.band > 0):
-            bad("band", self.band, "a thickness > 0 (m)")
-        if not (number(self.servo_gain_fraction) and 0 < self.servo_gain_fraction <= 1):
-            bad("servo_gain_fraction", self.servo_gain_fraction, "a fraction in (0, 1]")
+            if v is None and name in ("strain_rate", "band"):
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and _within(v, bounds)):
+                raise InputError(f"invalid {name}: got {v!r}, expected a finite number {bounds_words(bounds)}"
+                                 + (f" ({UNITS[name]})" if name in UNITS else ""))
+        if isinstance(self.threads, bool) or not isinstance(self.threads, int) or self.threads < 1:
+            raise InputError(f"invalid threads: got {self.threads!r}, expected a count ≥ 1")
 
 
 @dataclass

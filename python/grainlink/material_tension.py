@@ -16,19 +16,28 @@ from grainlink.simulation import Simulation
 BAND_RADII = 2.0
 
 
+def end_bands(sample, geometry, band: float | None) -> tuple[float, np.ndarray, np.ndarray]:
+    """The thickness (m; default :data:`BAND_RADII` largest radii) and the
+    rows of the grains of the top and bottom end bands: those whose centres
+    lie within it of the sample's top (bottom). InputError if a band holds
+    no grain, or they meet, or leave no free grain between them."""
+    band = band if band is not None else BAND_RADII * geometry.r_max
+    p = sample.positions
+    top = np.flatnonzero(p[:, 1] > geometry.ymax - band)
+    bottom = np.flatnonzero(p[:, 1] < geometry.ymin + band)
+    if len(top) == 0 or len(bottom) == 0 or np.intersect1d(top, bottom).size or len(top) + len(bottom) >= len(sample):
+        raise InputError(f"invalid band: got {band:.6g} m, which leaves no free grain between the end bands or no grain "
+                         f"in one (sample height {geometry.height:.6g} m); expected a thickness below half the height holding grains")
+    return band, top, bottom
+
+
 def _tension(sample, material, settings, geometry, rate):
     """Direct tension: the grains whose centres lie within the band of the top
     (bottom) of the sample are driven up (down) at half the speed each,
     translation and rotation prescribed; the rest is free, no platens. The
     force is the mean of the two bands' reactions."""
     H, W, L = geometry.height, geometry.width, geometry.length
-    band = settings.band if settings.band is not None else BAND_RADII * geometry.r_max
-    p = sample.positions
-    top = np.flatnonzero(p[:, 1] > geometry.ymax - band)
-    bottom = np.flatnonzero(p[:, 1] < geometry.ymin + band)
-    if len(top) == 0 or len(bottom) == 0 or np.intersect1d(top, bottom).size or len(top) + len(bottom) >= len(sample):
-        raise InputError(f"invalid band: got {band:.6g} m, which leaves no free grain between the end bands or no grain "
-                         f"in one (sample height {H:.6g} m); expected a thickness below half the height holding grains")
+    band, top, bottom = end_bands(sample, geometry, settings.band)
     speed = rate * H
     driven = dataclasses.replace(sample, fixed_translation=sample.fixed_translation.copy(), fixed_rotation=sample.fixed_rotation.copy(),
                                  velocities=sample.velocities.copy(), angular_velocities=sample.angular_velocities.copy())

@@ -30,17 +30,17 @@ from grainlink.material_quantities import (EDGE_FRACTION, Geometry, brazilian_st
                                            elastic_constants, inertial_number, lateral_strain_of, mohr_coulomb,
                                            quasi_static_strain_rate, wave_speed)
 from grainlink.material_run import _run, _with_rate_check
-from grainlink.material_scenario import load_sample, parse_test_table, run_section
-from grainlink.material_settings import (CURVE_COLUMNS, POINTS_PER_TRANSIT, TESTS, WAVE_TRANSITS, TestResult,
+from grainlink.material_scenario import load_sample, run_section
+from grainlink.material_settings import (CURVE_COLUMNS, DEFAULT_CONFINING, POINTS_PER_TRANSIT, TESTS, WAVE_TRANSITS, TestResult,
                                          TestSettings)
 from grainlink.material_tension import BAND_RADII
 from grainlink.materials import BondMaterial
 from grainlink.sample import Sample
 
-__all__ = ["BAND_RADII", "CURVE_COLUMNS", "EDGE_FRACTION", "POINTS_PER_TRANSIT", "SERVO_INTEGRAL", "TESTS",
+__all__ = ["BAND_RADII", "CURVE_COLUMNS", "DEFAULT_CONFINING", "EDGE_FRACTION", "POINTS_PER_TRANSIT", "SERVO_INTEGRAL", "TESTS",
            "WAVE_TRANSITS", "Geometry", "TestResult", "TestSettings", "biaxial", "brazilian", "brazilian_stress",
            "crack_mode", "edge_grains", "elastic_constants", "inertial_number", "lateral_strain_of", "load_sample",
-           "mohr_coulomb", "parse_test_table", "quasi_static_strain_rate", "run_section", "tension", "ucs",
+           "mohr_coulomb", "quasi_static_strain_rate", "run_section", "tension", "ucs",
            "wave_speed"]
 
 
@@ -67,7 +67,7 @@ def brazilian(sample: Sample, material: BondMaterial | None = None, settings: Te
 
 
 def biaxial(sample: Sample, material: BondMaterial | None = None, settings: TestSettings | None = None, *,
-            confining=(1e6, 2e6), length: float | None = None, check_rate: bool = False) -> TestResult:
+            confining=DEFAULT_CONFINING, length: float | None = None, check_rate: bool = False) -> TestResult:
     """Axial compression at ε̇ under each lateral stress of ``confining``
     (Pa, compression positive), held by two servo-controlled frictionless
     side walls; the Mohr–Coulomb fit of the peaks (≥ 2 confinements) gives

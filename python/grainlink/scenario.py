@@ -18,13 +18,14 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, Optional, Union
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, model_validator
 
 from grainlink import _core, dispersion, laws
 from grainlink.dispersion import DispersionSection
 from grainlink._core import InputError
 from grainlink.genesis import CompactedKeys
 from grainlink.inputs import read_text, read_toml
+from grainlink.material_settings import BOUNDS, DEFAULT_CONFINING, TESTS, TestSettings
 from grainlink.sample import Material, Platen, Sample
 from grainlink.schema import engine_bounds, engine_default, engine_doc, engine_field
 
@@ -86,7 +87,9 @@ class SampleSection(Strict, CompactedKeys):  # CompactedKeys: the keys of genera
         None, description="delenne2002, triangular_rows: discs per row, bottom to top (default 6, 5, 6, 5, 6, 5).")
     radius: Length = Field(0.004, description="delenne2002, triangular_rows: disc radius; random_packing, compacted: largest radius (m).")
     grains: Optional[str] = Field(None, description="file: CSV of grains, columns id,x_m,y_m,radius_m[,material] "
-                                                    "(path relative to the scenario file).")
+                                                    "(path relative to the scenario file), or a folder written by "
+                                                    "`grainlink sample` (its grains.csv, bonds.csv and sample.json's "
+                                                    "tolerances and length).")
     bonds: str = Field("contacts", description="'contacts' (bond every pair within gap_tolerance), 'none', or a CSV "
                                                "of bonds with columns id,grain_i,grain_j and optionally strength_factor, stiffness_factor (each pair within gap_tolerance).")
     gap_tolerance: float = Field(1e-9, ge=0, le=MAX_LENGTH, description="Gap within which tangent discs are bonded (m).")
@@ -193,6 +196,31 @@ class OutputSection(Strict):
     flush_seconds: float = Field(2.0, gt=0, description="Wall time between two rewrites of series.csv and events.csv (s).")
 
 
+def _test_setting(name: str):
+    """A [test] key: the bounds, default and meaning of TestSettings' own
+    (material_settings.BOUNDS, the one declaration)."""
+    bounds, doc = BOUNDS[name]
+    default = TestSettings.__dataclass_fields__[name].default
+    kind = Annotated[float, Field(**bounds)]
+    return (Optional[kind] if default is None else kind), Field(default, description=doc)
+
+
+#: The [test] table: the material test a scenario runs on its [sample]
+#: (docs/material-tests.md); its keys are the names of ``grainlink test``'s
+#: options and of TestSettings' fields.
+TestSection = create_model(
+    "TestSection", __base__=Strict,
+    kind=(Literal[TESTS], Field(description="The test: ucs, tension, brazilian or biaxial (`grainlink test KIND`).")),
+    confining=(Annotated[list[Annotated[float, Field(ge=0)]], Field(min_length=1)],
+               Field(list(DEFAULT_CONFINING), description="biaxial: the lateral stresses (Pa, compression positive), "
+                                                          "one test each, each once.")),
+    **{name: _test_setting(name) for name in BOUNDS},
+    check_rate=(bool, Field(False, description="Run again at half the strain rate and report the change of the strength "
+                                               "(summary.json rate_check).")),
+    movie=(bool, Field(False, description="Also write movie.mp4 of the test.")),
+)
+
+
 class ScenarioModel(Strict):
     scenario: ScenarioInfo = Field(default_factory=ScenarioInfo)
     sample: SampleSection = Field(default_factory=SampleSection)
@@ -210,6 +238,8 @@ class ScenarioModel(Strict):
     stop: StopSection = Field(default_factory=StopSection)
     output: OutputSection = Field(default_factory=OutputSection)
     dispersion: Optional[DispersionSection] = Field(None, description="Per-bond strength factors (docs/dispersion.md).")
+    test: Optional[TestSection] = Field(None, description="A material test on the sample instead of the platens, "  # type: ignore[valid-type]
+                                                          "loading and stops of the sections above (docs/material-tests.md).")
 
 
 def dotted(loc: tuple) -> str:
@@ -337,8 +367,20 @@ class Scenario:
         self.bond_law = laws.from_dict("bond_law", model.bond_law)
         self.criterion = laws.from_dict("criterion", model.criterion)
         self.contact_law = laws.from_dict("contact_law", model.contact_law)
+        if model.test is not None:  # a material test (material_scenario.py): its own platens, loading and outputs
+            from grainlink import material_scenario
+
+            material_scenario.refuse_sections(self)
+            if "contact_law" not in model.model_fields_set:
+                self.contact_law = laws.CundallStrack()  # the tests' default, elastic–frictional
+        self._read_folder()
         self._check_indices()
         self.sample = self._build_sample()
+        if model.test is not None:
+            material_scenario.check_test_scenario(self)
+            self.platen_list = []
+            self._check_geometry()
+            return
         self.platen_list = self._build_platens()
         # Building the engine checks every grain (radius, coordinates), the laws and dt.
         self._prepared = self.simulation()
@@ -360,6 +402,25 @@ class Scenario:
         except ValidationError as e:
             raise InputError(_explain(e)) from None
         return cls(model, Path(base), source)
+
+    def _read_folder(self) -> None:
+        """generator 'file' with sample.grains a folder written by ``grainlink
+        sample``: its grains.csv, bonds.csv and, unless the file gives them,
+        the gap tolerance, length and overlap tolerance of its sample.json
+        (genesis.folder_keys), set as the scenario's own keys."""
+        s = self.model.sample
+        if s.generator != "file" or not (self.base / s.grains).is_dir():
+            return
+        from grainlink.genesis import folder_keys
+
+        folder = Path(s.grains)
+        _, keys = folder_keys(self.base / folder, "scenario key sample.grains")
+        for k, v in keys.items():
+            if k in ("grains", "bonds"):
+                if k == "grains" or "bonds" not in s.model_fields_set:
+                    setattr(s, k, v if v == "none" else str(folder / Path(v).name))
+            elif k not in s.model_fields_set:
+                setattr(s, k, v)
 
     def _check_indices(self) -> None:
         """What a key can only be checked against another: material indices,
@@ -407,6 +468,14 @@ class Scenario:
         d["contact_law"] = self.contact_law.to_dict()
         if d.get("dispersion") is None:  # absent: the digests of uniform runs stay as they were
             d.pop("dispersion", None)
+        if d.get("test") is None:  # likewise
+            d.pop("test", None)
+        else:  # a material test: only the sections it reads
+            from grainlink.material_scenario import NOT_IN_A_TEST
+
+            for section in NOT_IN_A_TEST:
+                d.pop(section, None)
+            d["time"] = {"threads": d["time"]["threads"]}
         return d
 
     # -- building ---------------------------------------------------------------
@@ -581,7 +650,15 @@ class Scenario:
         """Runs the scenario into ``out`` (see docs/scenario.md for the files
         and the rules of the output folder: a folder that holds files is
         refused unless ``overwrite``, or a restart into its own folder) and
-        returns its :class:`grainlink.results.Results`."""
+        returns its :class:`grainlink.results.Results`; a scenario with a
+        [test] table runs its material test (docs/material-tests.md) and
+        returns its :class:`~grainlink.material_settings.TestResult`."""
+        if self.model.test is not None:
+            from grainlink.material_scenario import run_test_scenario
+
+            if restart is not None:
+                raise InputError("invalid restart: a scenario with a [test] table runs whole, from its sample (no state.json)")
+            return run_test_scenario(self, out, overwrite=overwrite, threads=threads)[0]
         from grainlink.runner import run_scenario
 
         return run_scenario(self, Path(out), restart=None if restart is None else Path(restart), progress=progress, threads=threads,

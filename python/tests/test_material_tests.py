@@ -282,19 +282,19 @@ def test_a_test_table_runs_the_same_test_as_the_api(lattice):
     curve, bit for bit."""
     from grainlink.material_tests import run_section
 
-    a = run_section({"type": "ucs", "platen_friction": 0.1, "max_strain": 0.002}, lattice)
+    a = run_section({"kind": "ucs", "platen_friction": 0.1, "max_strain": 0.002}, lattice)
     b = gl.tests.ucs(lattice, settings=gl.tests.TestSettings(platen_friction=0.1, max_strain=0.002))
     for k in a.curve:
         assert np.array_equal(a.curve[k], b.curve[k], equal_nan=True)
 
 
 @pytest.mark.parametrize("table, pattern", [
-    ({"type": "ucs", "strain_rate": -1.0}, r"test\.strain_rate: got -1\.0"),
-    ({"type": "ucss"}, r"test\.type: got 'ucss'"),
-    ({"type": "ucs", "speed": 1.0}, r"test\.speed"),
-    ({"type": "biaxial", "confining": [1e6, -2.0]}, r"test\.confining\.1"),
-    ({"type": "ucs", "platen_friction": "0.3"}, r"test\.platen_friction"),
-    ({}, r"test\.type: got nothing"),
+    ({"kind": "ucs", "strain_rate": -1.0}, r"test\.strain_rate: got -1\.0"),
+    ({"kind": "ucss"}, r"test\.kind: got 'ucss'"),
+    ({"kind": "ucs", "speed": 1.0}, r"test\.speed"),
+    ({"kind": "biaxial", "confining": [1e6, -2.0]}, r"test\.confining\.1"),
+    ({"kind": "ucs", "platen_friction": "0.3"}, r"test\.platen_friction"),
+    ({}, r"test\.kind: .*required"),
 ])
 def test_a_bad_test_table_is_refused_naming_its_key(table, pattern, lattice):
     import re
