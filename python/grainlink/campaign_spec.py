@@ -131,6 +131,28 @@ def load_base(path: Path, what: str) -> tuple[dict, dict]:
     return raw, resolved
 
 
+def material_base_of(table: dict, path: Path, where: str) -> tuple[dict, dict]:
+    """The base of a campaign or a fit given as a material test (``test``,
+    ``sample``, ``material`` in ``table``, paths relative to ``path``'s
+    folder, never with ``base``): its scenario's TOML dict and its resolved
+    scenario (material_scenario.material_base)."""
+    from grainlink.material_scenario import material_base
+    from grainlink.scenario import Scenario
+
+    if "base" in table:
+        raise InputError(f"invalid {where} key {where}.base: given with {where}.test, expected one of the two (a scenario "
+                         "file, or a material test)")
+    if "sample" not in table:
+        raise InputError(f"invalid {where} key {where}.sample: missing, expected the sample of the {where}'s test (a "
+                         "SAMPLE.toml or a folder written by grainlink sample)")
+    raw = material_base(table["test"], table["sample"], table.get("material"), path.parent, where)
+    try:
+        resolved = Scenario.from_dict(copy.deepcopy(raw), path.parent, str(path)).resolved()
+    except InputError as e:
+        raise InputError(f"invalid {where} key {where}.test: the test's scenario is invalid: {e}") from None
+    return raw, resolved
+
+
 def scenario_with(base_raw: dict, resolved: dict, values: dict[str, Any], base: Path, seed: int | None = None):
     """The scenario of one run, as (its TOML dict, the validated Scenario):
     the base file's TOML dict ``base_raw`` (left unchanged) with each dotted
@@ -182,21 +204,25 @@ class CampaignSpec:
             if k not in CAMPAIGN_KEYS:
                 near = difflib.get_close_matches(k, CAMPAIGN_KEYS, n=1)
                 _refuse(f"key campaign.{k}: unknown key{f'; did you mean {near[0]!r}?' if near else ''} "
-                        f"(expected one of name, base, replicates, seeds)")
-        for k in ("test", "sample", "material"):
-            if k in c:
-                _refuse(f"key campaign.{k}: campaigns over material tests need the material laboratory, not there yet; "
-                        "give campaign.base, a scenario file")
+                        f"(expected one of {', '.join(CAMPAIGN_KEYS)})")
         self.name = c.get("name", path.stem)
         if not isinstance(self.name, str):
             _refuse(f"key campaign.name: got {_shown(self.name)}, expected a string")
-        if "base" not in c:
-            _refuse("key campaign.base: missing, expected the path of a scenario file (relative to the campaign file)")
-        if not isinstance(c["base"], str):
-            _refuse(f"key campaign.base: got {_shown(c['base'])}, expected the path of a scenario file")
-        self.base = (path.parent / c["base"]).resolve() if not Path(c["base"]).is_absolute() else Path(c["base"])
-        self.base_text = c["base"]
-        self.base_raw, self.resolved = load_base(self.base, "campaign key campaign.base")
+        if "test" in c:  # a material test: test, sample, material (material_scenario.material_base)
+            self.base, self.base_text = path.resolve(), f"test {c['test']} on {c.get('sample')}"
+            self.base_raw, self.resolved = material_base_of(c, path, "campaign")
+        elif "sample" in c or "material" in c:
+            _refuse(f"key campaign.{'sample' if 'sample' in c else 'material'}: given without campaign.test, expected "
+                    "campaign.test (a material test: ucs, tension, brazilian, biaxial) with it, or campaign.base alone")
+        else:
+            if "base" not in c:
+                _refuse("key campaign.base: missing, expected the path of a scenario file (relative to the campaign file), "
+                        "or campaign.test and campaign.sample (a material test)")
+            if not isinstance(c["base"], str):
+                _refuse(f"key campaign.base: got {_shown(c['base'])}, expected the path of a scenario file")
+            self.base = (path.parent / c["base"]).resolve() if not Path(c["base"]).is_absolute() else Path(c["base"])
+            self.base_text = c["base"]
+            self.base_raw, self.resolved = load_base(self.base, "campaign key campaign.base")
         self.seeds = self._seeds(c)
         self.grid = self._grid(self._table(data, "grid"))
         self.design = self._design(self._table(data, "design"))

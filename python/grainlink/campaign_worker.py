@@ -28,8 +28,8 @@ def _worker_name() -> str | None:
 
 
 def execute_run(task: dict) -> dict:
-    """Runs one scenario on a worker into ``runs/<run_id>/`` (written beside,
-    renamed once whole) and returns its result columns. A folder already
+    """Runs one scenario (or its material test, a [test] scenario) on a
+    worker into ``runs/<run_id>/`` (written beside, renamed once whole) and returns its result columns. A folder already
     whole is read, not run again (a task Dask reruns because the worker that
     had its result died), unless ``task['rerun']``."""
     from grainlink.scenario import Scenario
@@ -48,7 +48,12 @@ def execute_run(task: dict) -> dict:
         sc = Scenario.from_dict(task["raw"], task["base"], task["source"])
         status, error = "ok", None
         try:
-            run_scenario(sc, part, threads=task["threads"])
+            if sc.model.test is not None:  # a material test: what grainlink test writes, and manifest.json
+                from grainlink.material_scenario import run_test_scenario
+
+                run_test_scenario(sc, part, threads=task["threads"])
+            else:
+                run_scenario(sc, part, threads=task["threads"])
         except SimulationError as e:
             status, error = "diverged", str(e)
         wall = time.perf_counter() - t0

@@ -42,8 +42,8 @@ class MeasuredSpec(_Strict):
     curve: str = Field(..., description="CSV file of the measured curve (path relative to the spec file).")
     x: str = Field(..., description="Column of the measured file holding x (e.g. displacement_m).")
     y: str = Field(..., description="Column of the measured file holding y (e.g. force_N).")
-    simulated_x: str = Field(..., description="Column of the simulation's series.csv compared with x.")
-    simulated_y: str = Field(..., description="Column of the simulation's series.csv compared with y.")
+    simulated_x: str = Field(..., description="Column of the simulation's series.csv (curve.csv for a material test) compared with x.")
+    simulated_y: str = Field(..., description="Column of the simulation's series.csv (curve.csv for a material test) compared with y.")
     noise: float = Field(0.02, gt=0, le=10, description="Standard deviation of the measurement, as a fraction of the "
                                                         "largest |y| compared.")
     until: Union[Literal["peak", "all"], float] = Field("peak", description="Compare from x = 0 to the measured peak "
@@ -53,7 +53,11 @@ class MeasuredSpec(_Strict):
 
 
 class FitSection(_Strict):
-    base: Optional[str] = Field(None, description="The base scenario (path relative to the spec file).")
+    base: Optional[str] = Field(None, description="The base scenario (path relative to the spec file); or test and sample.")
+    test: Optional[str] = Field(None, description="A material test as the base (ucs, tension, brazilian, biaxial; "
+                                                  "its curve.csv columns are the simulated ones), with sample.")
+    sample: Optional[str] = Field(None, description="test: a SAMPLE.toml or a folder written by grainlink sample.")
+    material: Optional[str] = Field(None, description="test: a material file (default: the paper's material).")
     budget: int = Field(200, ge=4, le=100_000, description="At most this many simulations (a parameter point "
                                                            "costs one per measured test).")
     method: Literal["bayesian_filter", "gaussian_process"] = Field("bayesian_filter", description="The method.")
@@ -359,10 +363,11 @@ class Fit:
         from grainlink.fit_outputs import fit_folder, mark, write_fit
 
         folder = fit_folder(self.spec, out, overwrite) if out is not None else None
-        if client is not None and self.evaluator is None and self.spec.base_path is not None:
-            from grainlink.fit_runs import ScenarioEvaluator
+        if client is not None and self.evaluator is None and (self.spec.base_path or self.spec.section.test) is not None:
+            from grainlink.fit_runs import ScenarioEvaluator, base_of
 
-            self.evaluator = ScenarioEvaluator(self.spec.base_path, client=client, log=log)
+            path, kw = base_of(self.spec)
+            self.evaluator = ScenarioEvaluator(path, client=client, log=log, **kw)
         evaluator = self.prepare(scheduler, workers, log)
         try:
             if scheduler is not None and hasattr(evaluator, "connect"):

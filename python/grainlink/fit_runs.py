@@ -101,13 +101,16 @@ class ScenarioEvaluator:
     (default: one a core, as ``grainlink campaign``)."""
 
     def __init__(self, base: Path, *, client=None, scheduler: str | None = None, workers: int | None = None,
-                 log: Callable[[str], None] = lambda m: None) -> None:
+                 log: Callable[[str], None] = lambda m: None, base_scenario: tuple[dict, dict] | None = None) -> None:
         from grainlink.runner import _flat
 
         if workers is not None and workers < 1:
             raise InputError(f"invalid --workers: got {workers}, expected a count ≥ 1")
         self.base = Path(base)
-        self.raw, self.resolved = load_base(self.base, "fit spec key fit.base")
+        # base_scenario: (TOML dict, resolved) of a base not read from ``base``
+        # (a material test, fit.test; ``base`` is then the spec file).
+        self.raw, self.resolved = base_scenario or load_base(self.base, "fit spec key fit.base")
+        self.test = self.resolved.get("test")
         self.flat = _flat(self.resolved)
         self.client, self.scheduler, self.workers, self.log = client, scheduler, workers, log
         self.cluster = None
@@ -157,7 +160,12 @@ class ScenarioEvaluator:
     def columns(self, point: dict[str, Any]) -> list[str]:
         from grainlink.runner import series_columns
 
-        return series_columns(len(self.scenario_for(point).platen_list))
+        sc = self.scenario_for(point)
+        if sc.model.test is not None:  # a material test: its curve.csv (each confinement's for biaxial)
+            from grainlink.material_outputs import curve_columns
+
+            return curve_columns(sc.model.test.kind, sc.model.test.confining)
+        return series_columns(len(sc.platen_list))
 
     # -- runs -----------------------------------------------------------------
     def connect(self) -> None:
@@ -221,7 +229,12 @@ class ScenarioEvaluator:
         curves = None
         if status == "ok":
             try:
-                curves = _read_series(folder / "series.csv")
+                if self.test is not None:
+                    from grainlink.material_outputs import read_curves
+
+                    curves = read_curves(folder)
+                else:
+                    curves = _read_series(folder / "series.csv")
             except (OSError, InputError, ValueError) as e:
                 status, error = "failed", f"its series.csv cannot be read: {e}"
         return RunResult(status, curves, error, rid, None if self.scratch is not None else folder,
@@ -299,9 +312,25 @@ def default_evaluator(spec, scheduler: str | None = None, workers: int | None = 
     """The evaluator of ``spec``: its base scenario's runs on the campaign
     runner, on the scheduler at ``scheduler`` or a LocalCluster of
     ``workers`` processes (default: one a core)."""
+    path, kw = base_of(spec)
+    return ScenarioEvaluator(path, scheduler=scheduler, workers=workers, log=log, **kw)
+
+
+def base_of(spec) -> tuple[Path, dict]:
+    """The base of ``spec``'s runs, as ScenarioEvaluator takes it: the base
+    scenario's path, or for a material test (fit.test, fit.sample,
+    fit.material) the spec's path with ``base_scenario``."""
+    from grainlink.campaign_spec import material_base_of
+
+    sec = spec.section
+    if sec.test is not None:
+        path = Path(spec.source) if spec.source else spec.base_dir / "fit.toml"
+        table = {k: getattr(sec, k) for k in ("test", "sample", "material", "base") if getattr(sec, k) is not None}
+        return path, {"base_scenario": material_base_of(table, path, "fit")}
     if spec.base_path is None:
-        raise InputError("invalid fit spec key fit.base: missing, expected the path of the base scenario")
-    return ScenarioEvaluator(spec.base_path, scheduler=scheduler, workers=workers, log=log)
+        raise InputError("invalid fit spec key fit.base: missing, expected the path of the base scenario, or fit.test "
+                         "and fit.sample (a material test)")
+    return spec.base_path, {}
 
 
 def check_spec(spec, evaluator) -> None:

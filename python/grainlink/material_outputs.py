@@ -82,6 +82,33 @@ def fracture_figure(result: TestResult, title: str = ""):
     return fig
 
 
+def confinement_folder(confining: float) -> str:
+    """The subfolder of one confinement of a biaxial test: ``confining_1000000Pa``."""
+    return f"confining_{int(confining)}Pa" if confining == int(confining) else f"confining_{confining!r}Pa"
+
+
+def curve_columns(kind: str, confining=()) -> list[str]:
+    """The columns of a test's curve.csv (lateral_stress_Pa for biaxial
+    only); biaxial: each confinement's, as ``confining_<Pa>Pa/COLUMN``."""
+    if kind != "biaxial":
+        return [k for k in CURVE_COLUMNS if k != "lateral_stress_Pa"]
+    return [f"{confinement_folder(c)}/{k}" for c in confining for k in CURVE_COLUMNS]
+
+
+def read_curves(folder: str | Path) -> dict[str, np.ndarray]:
+    """The curves a test wrote into ``folder`` by :func:`curve_columns`'
+    names: its curve.csv, or each confinement's."""
+    from grainlink.results import _read_table
+
+    folder = Path(folder)
+    if (folder / "curve.csv").is_file():
+        return {k: np.asarray(v, dtype=float) for k, v in _read_table(folder / "curve.csv").items()}
+    out = {}
+    for sub in sorted(folder.glob("confining_*Pa")):
+        out.update({f"{sub.name}/{k}": np.asarray(v, dtype=float) for k, v in _read_table(sub / "curve.csv").items()})
+    return out
+
+
 def write_test(result: TestResult, out: str | Path, title: str = "", movie: bool = False) -> dict[str, Path]:
     """Writes a test into ``out``; biaxial: ``summary.json`` (the fit) and
     one subfolder ``confining_<Pa>`` per confinement."""
@@ -90,7 +117,7 @@ def write_test(result: TestResult, out: str | Path, title: str = "", movie: bool
         files = {"summary": write_json(out / "summary.json", result.summary)}
         for r in result.confinements:
             c = r.summary["confining_stress_Pa"]
-            sub = out / (f"confining_{int(c)}Pa" if c == int(c) else f"confining_{c!r}Pa")
+            sub = out / confinement_folder(c)
             for k, p in write_test(r, sub, f"{title}, σ3 = {r.summary['confining_stress_Pa'] / 1e6:.4g} MPa", movie).items():
                 files[f"{sub.name}/{k}"] = p
         return files

@@ -196,3 +196,68 @@ def run_section(table: dict, sample: Sample, material: BondMaterial | None = Non
     run = {"ucs": ucs, "tension": tension, "brazilian": brazilian, "biaxial": biaxial}[t.kind]
     kw = {"confining": t.confining} if t.kind == "biaxial" else {}
     return run(sample, material, settings, length=length, check_rate=t.check_rate, **kw)
+
+
+# -- a material test as the base of a campaign or a fit ---------------------------------
+#: [sample] keys that hold a path, relative to the file that holds them.
+_PATH_KEYS = ("grains", "bonds", "table")
+
+
+def _rebased(table: dict, source_dir: Path, target_dir: Path) -> dict:
+    """A [sample] table read from a file in ``source_dir`` with its relative
+    paths made relative to ``target_dir`` instead (the same files)."""
+    out = dict(table)
+    for k in _PATH_KEYS:
+        v = out.get(k)
+        if isinstance(v, str) and v not in ("contacts", "none") and not Path(v).is_absolute():
+            out[k] = os.path.relpath(source_dir / v, target_dir)
+    return out
+
+
+def material_base(kind, sample, material, folder: Path, where: str) -> dict:
+    """The scenario (a TOML dict, paths relative to ``folder``) of a material
+    test given as ``test = KIND, sample = S, material = M`` in a campaign or a
+    fit (``where``: "campaign", "fit"): S a SAMPLE.toml (its [sample],
+    [scenario] and [dispersion]) or a folder written by ``grainlink sample``,
+    M a material file (default: the paper's material, as ``grainlink test``).
+    The same test as ``grainlink test KIND --sample S --material M``."""
+    from grainlink.genesis import folder_keys
+    from grainlink.inputs import read_toml
+
+    if not isinstance(kind, str):
+        raise InputError(f"invalid {where} key {where}.test: got {kind!r}, expected the name of a test (ucs, tension, "
+                         "brazilian, biaxial)")
+    if not isinstance(sample, str):
+        raise InputError(f"invalid {where} key {where}.sample: got {sample!r}, expected the path of a SAMPLE.toml or of "
+                         "a folder written by grainlink sample (relative to this file)")
+    raw: dict = {"test": {"kind": kind}}
+    path = folder / sample
+    if path.is_dir():
+        _, keys = folder_keys(path, f"{where} key {where}.sample")
+        raw["sample"] = {"generator": "file", "grains": sample}
+        has_length = "length" in keys
+    elif path.is_file():
+        data = read_toml(path, f"{where} key {where}.sample")
+        if not isinstance(data.get("sample"), dict):
+            raise InputError(f"invalid {where} key {where}.sample: {path} holds no [sample] table, expected one with the "
+                             "keys of a scenario's (docs/scenario.md)")
+        raw["sample"] = _rebased(data["sample"], path.parent, folder)
+        raw.update({k: data[k] for k in ("scenario", "dispersion") if k in data})
+        has_length = "length" in data["sample"]
+    else:
+        raise InputError(f"invalid {where} key {where}.sample: {path} does not exist, expected a SAMPLE.toml or a folder "
+                         "written by grainlink sample")
+    if material is not None:
+        if not isinstance(material, str):
+            raise InputError(f"invalid {where} key {where}.material: got {material!r}, expected the path of a material file")
+        try:
+            m = BondMaterial.load(folder / material)
+        except InputError as e:
+            raise InputError(f"invalid {where} key {where}.material: {e}") from None
+        raw["bond_law"], raw["criterion"] = m.bond_law.to_dict(), m.criterion.to_dict()
+        if m.contact_law is not None:
+            raw["contact_law"] = m.contact_law.to_dict()
+        raw["materials"] = [{"name": "grains", "density": m.density}]
+        if not has_length:
+            raw["sample"]["length"] = m.length
+    return raw

@@ -380,6 +380,47 @@ def test_the_example_campaign_runs_at_a_small_size(two, tmp_path):
         assert sorted(r["seed"] for r in group) == [0, 1, 2, 3, 4] and len({r["run_id"] for r in group}) == 5
 
 
+def test_a_campaign_over_a_material_test_varies_the_material_and_the_test(two, tmp_path):
+    # [campaign] test/sample: ucs on a 10 x 8 lattice (a folder as grainlink
+    # sample writes it), the grid over a bond strength and the platens'
+    # friction. Each run writes what grainlink test writes, and its row holds
+    # the summary's scalars; a run is bitwise the test run alone by the API
+    # with the same material and settings (the independent path).
+    from grainlink import laws, samples
+    from grainlink.io import write_csv
+    from grainlink.material_outputs import write_test
+    from grainlink.materials import BondMaterial
+
+    lattice = samples.hexagonal_lattice(10, 8)
+    folder = tmp_path / "samples" / "lattice"
+    folder.mkdir(parents=True)
+    write_csv(folder / "grains.csv", ["id", "x_m", "y_m", "radius_m"],
+              ((int(i), float(x), float(y), float(r)) for i, (x, y), r in zip(lattice.ids, lattice.positions, lattice.radii)))
+    write_csv(folder / "bonds.csv", ["id", "grain_i", "grain_j"], (tuple(int(v) for v in b) for b in lattice.bonds))
+    s = tmp_path / "c.toml"
+    s.write_text('[campaign]\ntest = "ucs"\nsample = "samples/lattice"\n[grid]\n'
+                 '"criterion.tensile_strength" = [1000.0, 1500.0]\n"test.platen_friction" = [0.0, 0.3]\n')
+    c = gl.Campaign.load(s)
+    out = tmp_path / "out"
+    c.run(out, client=two, plot=False, log=lambda m: None)
+    got = rows(out)
+    assert len(got) == 4 and all(r["status"] == "ok" for r in got.values()), got
+    for r in c.runs:
+        mine = out / "runs" / r.run_id
+        assert {"curve.csv", "summary.json", "events.csv", "curve.png", "fracture.png", "manifest.json"} <= set(os.listdir(mine))
+        summary = json.loads((mine / "summary.json").read_text())
+        row = got[r.run_id]
+        assert row["peak_stress_Pa"] == summary["peak_stress_Pa"] and row["cracks.total"] == summary["cracks"]["total"]
+        assert row["settings.platen_friction"] == r.values["test.platen_friction"]
+        assert row["settings.criterion.tensile_strength"] == r.values["criterion.tensile_strength"]
+    r = c.runs[1]
+    alone = gl.tests.ucs(lattice, BondMaterial(criterion=laws.Paraboloid(tensile_strength=r.values["criterion.tensile_strength"])),
+                         gl.tests.TestSettings(platen_friction=r.values["test.platen_friction"]))
+    write_test(alone, tmp_path / "alone")
+    for name in ("curve.csv", "events.csv"):
+        assert (out / "runs" / r.run_id / name).read_bytes() == (tmp_path / "alone" / name).read_bytes(), name
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -385,3 +385,38 @@ def test_a_fit_whose_every_run_fails_says_so(tmp_path):
 
     with pytest.raises(InputError, match="every run so far failed.*no convergence"):
         Fit.from_dict(_spec(["k", "f"], 48), tmp_path, evaluator=FunctionEvaluator(broken)).run()
+
+
+def test_a_fit_over_a_material_test_recovers_the_bonds_compressive_stiffness(tmp_path):
+    # [fit] test/sample (no base scenario): the ucs curve (axial stress
+    # against axial strain, curve.csv's columns) of grainlink's own ucs at a
+    # compressive stiffness of 2.6e8 N/m (the paper's 2e8, MODEL.md §3,
+    # moved) is fitted by Gaussian-process optimisation in 10 runs on 2
+    # workers: the estimate within 2% of the truth, the truth within the 95%
+    # interval, each run a material test's folder (curve.csv, manifest.json).
+    from grainlink import laws
+    from grainlink.material_tests import load_sample
+    from grainlink.materials import BondMaterial
+
+    truth = 2.6e8
+    (tmp_path / "sample.toml").write_text('[sample]\ngenerator = "triangular_rows"\nrows = [10, 9, 10, 9, 10, 9, 10, 9]\n')
+    smp, _ = load_sample(tmp_path / "sample.toml")
+    c = gl.tests.ucs(smp, BondMaterial(bond_law=laws.LinearElasticBrittle(compressive_stiffness=truth))).curve
+    (tmp_path / "measured.csv").write_text("strain,stress_Pa\n" + "".join(
+        f"{float(a)!r},{float(b)!r}\n" for a, b in zip(c["axial_strain"], c["axial_stress_Pa"])))
+    (tmp_path / "fit.toml").write_text(
+        '[fit]\ntest = "ucs"\nsample = "sample.toml"\nbudget = 10\nmethod = "gaussian_process"\n\n[[fit.measured]]\n'
+        'curve = "measured.csv"\nx = "strain"\ny = "stress_Pa"\nsimulated_x = "axial_strain"\nsimulated_y = "axial_stress_Pa"\n\n'
+        '[parameters]\n"bond_law.compressive_stiffness" = [1.0e8, 4.0e8]\n')
+    out = tmp_path / "out"
+    r = CliRunner().invoke(app, ["fit", str(tmp_path / "fit.toml"), "--out", str(out), "--workers", "2"])
+    assert r.exit_code == 0, r.output
+    p = json.loads((out / "fit.json").read_text())["parameters"]["bond_law.compressive_stiffness"]
+    assert p["mean"] == pytest.approx(truth, rel=0.02), p
+    assert p["interval_95"][0] <= truth <= p["interval_95"][1], p
+    for run in (out / "runs").iterdir():
+        assert (run / "curve.csv").is_file() and json.loads((run / "manifest.json").read_text())["test"] == "ucs"
+    # A spec with a base scenario and a test is refused, naming the key.
+    (tmp_path / "fit.toml").write_text((tmp_path / "fit.toml").read_text().replace('[fit]\n', '[fit]\nbase = "x.toml"\n'))
+    r = CliRunner().invoke(app, ["fit", str(tmp_path / "fit.toml"), "--out", str(tmp_path / "out2")])
+    assert r.exit_code == 2 and "fit.base: given with fit.test" in r.output, r.output
