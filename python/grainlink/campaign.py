@@ -12,7 +12,9 @@ default, any scheduler by address or by a client) and writes into ``out``:
   row per run done, rewritten atomically as runs finish;
 - ``campaign.json``: the resolved spec, the design and every run planned;
 - ``campaign.png``: the metrics against the varied keys
-  (:mod:`grainlink.campaign_report`).
+  (:mod:`grainlink.campaign_report`);
+- ``.campaign.lock`` while it runs: a second campaign on ``out`` is
+  refused (:mod:`grainlink.outlock`).
 
 A run already done (its row ok, or its folder whole) is not run again;
 ``retry_failed`` reruns the failed and diverged ones. A run that raises is
@@ -138,12 +140,28 @@ class Campaign:
         table and raises KeyboardInterrupt. The state returned has ``rows``
         (run_id → the run's result columns: status, error, its summary, …),
         ``todo`` (the runs this call ran) and ``counts()`` (runs by status)."""
+        from grainlink.outlock import FolderLock
+
         state = CampaignState(Path(out), self)
-        state.prepare(retry_failed)
+        state.prepare(retry_failed)  # the folder checked before the lock is made: a refusal writes nothing
         if threads_per_run < 1:
             raise InputError(f"invalid --threads-per-run: got {threads_per_run}, expected a count ≥ 1")
         if workers is not None and workers < 1:
             raise InputError(f"invalid --workers: got {workers}, expected a count ≥ 1")
+        lock = FolderLock(out).acquire()  # another campaign running in `out`: refused (outlock.py)
+        try:
+            if lock.stale is not None:
+                log(f"a stale lock of a campaign that ended without releasing it (process {lock.stale.get('pid')} on "
+                    f"{lock.stale.get('host')}) was taken over")
+            state = CampaignState(Path(out), self)
+            state.prepare(retry_failed)  # again, under the lock: what a campaign just ended wrote
+            return self._run(state, client, scheduler, workers, threads_per_run, progress, plot, log)
+        finally:
+            lock.release()
+
+    def _run(self, state: "CampaignState", client, scheduler, workers, threads_per_run: int, progress: bool, plot: bool,
+             log: Callable[[str], None]) -> "CampaignState":
+        out = state.out
         if client is None and scheduler is None:
             workers = workers or max(1, cores() // threads_per_run)
             if workers * threads_per_run > cores():
