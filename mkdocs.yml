@@ -40,10 +40,7 @@ nav:
   - User guide: guide.md
   - Scenario files: scenario.md
   - Doublet laboratory: lab.md
-  - Material laboratory:
-      - Making a sample: material-tests.md
-      - The tests: material-tests-runs.md
-      - Bond dispersion: dispersion.md
+  - Material laboratory: material-tests.md
   - Campaigns: campaigns.md
   - Calibration: calibration.md
   - Theory: theory.md

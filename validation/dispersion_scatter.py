@@ -5,7 +5,7 @@ speed of 0.01 m/s); the histogram of the peak forces and their statistics.
 
     python validation/dispersion_scatter.py [--seeds 20] [--moduli 3 10] [--out docs/figures/dispersion_peaks.png]
 
-Prints a markdown table (docs/dispersion.md holds its output) and writes the figure."""
+Prints a markdown table (docs/material-tests.md, Bond dispersion, holds its output) and writes the figure."""
 
 from __future__ import annotations
 

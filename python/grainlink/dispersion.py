@@ -23,7 +23,7 @@ once when the sample is built, from ``scenario.seed``:
 Draws are made in increasing bond id order with numpy's Generator seeded by
 (scenario.seed, 1) for strengths, (scenario.seed, 2) for stiffnesses: the same seed and sample give the same factors, and a
 bond's factor does not depend on the order of the CSV's rows. Docs:
-docs/dispersion.md.
+docs/material-tests.md (Bond dispersion).
 """
 
 from __future__ import annotations

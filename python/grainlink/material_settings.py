@@ -18,7 +18,7 @@ TESTS = ("ucs", "tension", "brazilian", "biaxial")
 
 #: The loading rule: straining the sample by one bond's rupture strain takes
 #: this many transits of a compression wave over the sample's height.
-#: Measured on lattices (docs/material-tests-runs.md): the half-rate check
+#: Measured on lattices (docs/material-tests.md): the half-rate check
 #: moves the strengths by less than 2% at 300 (2.5% at 100).
 WAVE_TRANSITS = 300.0
 #: Points of the curve recorded per wave transit over the height.

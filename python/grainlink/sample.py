@@ -51,7 +51,7 @@ class Sample:
     (uniform bonds, the criterion's strengths) or (M,) per-bond factors,
     finite and > 0, in the order of ``bonds``' rows, each × every strength of
     the bond's criterion; stiffness_factors: likewise, × the bond law's loads
-    (linear_elastic_brittle only) (docs/dispersion.md).
+    (linear_elastic_brittle only) (docs/material-tests.md, Bond dispersion).
     """
 
     positions: np.ndarray

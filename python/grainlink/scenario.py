@@ -237,7 +237,7 @@ class ScenarioModel(Strict):
     speed: SpeedSection = Field(default_factory=SpeedSection)
     stop: StopSection = Field(default_factory=StopSection)
     output: OutputSection = Field(default_factory=OutputSection)
-    dispersion: Optional[DispersionSection] = Field(None, description="Per-bond strength factors (docs/dispersion.md).")
+    dispersion: Optional[DispersionSection] = Field(None, description="Per-bond strength factors (docs/material-tests.md#bond-dispersion).")
     test: Optional[TestSection] = Field(None, description="A material test on the sample instead of the platens, "  # type: ignore[valid-type]
                                                           "loading and stops of the sections above (docs/material-tests.md).")
 

@@ -310,7 +310,7 @@ class Simulation:
     @property
     def bond_strength_factors(self) -> np.ndarray:
         """(M,) each bond's strength factor k (dimensionless; 1 for uniform
-        bonds): its criterion's strengths × k (docs/dispersion.md)."""
+        bonds): its criterion's strengths × k (docs/material-tests.md, Bond dispersion)."""
         return self._engine.bond_strength_factors()
 
     @property

@@ -1,6 +1,6 @@
 """Heterogeneous bonds (issue #17): per-bond strength (and stiffness) factors
 drawn from a Weibull or truncated normal distribution of mean 1 (grainlink.dispersion,
-docs/dispersion.md), read from and written to the bonds CSV, seeded by
+docs/material-tests.md, Bond dispersion), read from and written to the bonds CSV, seeded by
 scenario.seed; uniform bonds stay the engine's bits."""
 
 import json

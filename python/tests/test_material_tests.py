@@ -118,7 +118,7 @@ def test_biaxial_holds_the_lateral_stress_and_strength_grows_with_confinement(la
     """The servo-controlled side walls hold the lateral stress within 2% of
     its target from 10% of the peak deviator until the first crack (the
     bursts of cracks at the peak move it by up to about 2% for a chunk,
-    docs/material-tests-runs.md); the peak deviator grows with confinement,
+    docs/material-tests.md); the peak deviator grows with confinement,
     so the Mohr–Coulomb fit has a positive friction angle; the fit goes
     through the two peaks exactly (two points, one line)."""
     r = gl.tests.biaxial(lattice, confining=(1e6, 3e6))
