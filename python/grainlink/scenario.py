@@ -471,10 +471,13 @@ class Scenario:
         if d.get("test") is None:  # likewise
             d.pop("test", None)
         else:  # a material test: only the sections it reads
-            from grainlink.material_scenario import NOT_IN_A_TEST
+            from grainlink.material_scenario import NOT_IN_A_TEST, ONLY_FOR
 
             for section in NOT_IN_A_TEST:
                 d.pop(section, None)
+            for key, kind in ONLY_FOR.items():  # confining for biaxial only, …: not a key of another test
+                if d["test"]["kind"] != kind:
+                    d["test"].pop(key, None)
             d["time"] = {"threads": d["time"]["threads"]}
         return d
 
