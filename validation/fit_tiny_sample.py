@@ -39,6 +39,8 @@ def main(out: Path, figures: bool, methods=("bayesian_filter", "gaussian_process
     for method in methods:
         fit = Fit.load(EXAMPLE / "fit_tiny_sample.toml")
         fit.spec.section.method = method
+        if method == "gaussian_process":
+            fit.spec.section.budget = 144  # one point at a time, its GP refitted: 144 as before
         t0 = time.perf_counter()
         result = fit.run(out / method, overwrite=True)
         info = json.loads((out / method / "fit.json").read_text())

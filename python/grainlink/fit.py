@@ -65,6 +65,9 @@ class FitSection(_Strict):
     linearised_proposal: bool = Field(True, description="bayesian_filter: draw half of each iteration's points "
                                       "from the Gauss–Newton posterior of the curves linearised about the weighted runs "
                                       "(false: GrainLearning's filter as it is).")
+    simulator_scatter: bool = Field(True, description="bayesian_filter: measure the simulator's own scatter at each "
+                                    "measured point (4(d + 1) runs within ±0.1% of the best run) and add it to the "
+                                    "measurement's variance, σ_i² = σ² + 2 s_i² (false: the measurement's σ alone).")
     estimate: Literal["mean", "map"] = Field("mean", description="What material.toml holds: the posterior mean or "
                                                                  "the maximum a posteriori.")
     measured: list[MeasuredSpec] = Field(..., min_length=1, description="The measured tests, fitted jointly.")

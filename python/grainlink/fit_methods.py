@@ -37,6 +37,7 @@ from scipy.stats import qmc
 
 from grainlink._core import InputError
 from grainlink.fit_runs import RunResult
+from grainlink.fit_scatter import SCATTER_MOVE, SCATTER_NEGLIGIBLE
 
 #: The filter stops when the posterior's mean spread changes by less than this in an iteration (at T = 1).
 SPREAD_TOLERANCE = 0.1
@@ -59,9 +60,11 @@ def interpolated(measured, curves: dict) -> np.ndarray:
     return np.interp(measured.x, xs, ys)
 
 
-def chi_square(measured, predicted: np.ndarray) -> float:
-    """Σ ((y_sim − y)/σ)² of one test (the module's misfit)."""
-    r = (predicted - measured.y) / measured.sigma
+def chi_square(measured, predicted: np.ndarray, sigma=None) -> float:
+    """Σ ((y_sim − y)/σ_i)² of one test (the module's misfit); σ_i the
+    measurement's σ unless given (per point, with the simulator's scatter:
+    :mod:`grainlink.fit_scatter`)."""
+    r = (predicted - measured.y) / (measured.sigma if sigma is None else sigma)
     return float(r @ r)
 
 
@@ -93,6 +96,65 @@ class Problem:
         self.points_budget = spec.section.budget // self.tests
         self.n_data = sum(len(m.x) for m in spec.measured)
         self.s = Samples(np.zeros((0, self.d)), np.zeros(0), np.zeros(0, dtype=int))
+        #: per test, the simulator's scatter s_i at each measured point (fit_scatter; zero until measured)
+        self.scatter = [np.zeros(len(m.x)) for m in spec.measured]
+        #: the scatter's measurements: centre (parameters), run ids, points spent
+        self.scatter_log: list[dict] = []
+        self.extra_points = 0
+
+    def sigmas(self) -> list[np.ndarray]:
+        """Per test, σ_i = √(σ_test² + 2 s_i²) at each measured point (fit_scatter)."""
+        return [np.sqrt(m.sigma**2 + 2.0 * s * s) for m, s in zip(self.spec.measured, self.scatter)]
+
+    def _evaluate(self, x: np.ndarray):
+        """Runs the points ``x`` (parameters), one run per measured test each:
+        per point, its results and its predictions at the measured x (None if
+        a run failed or its curves cannot be compared)."""
+        points = []
+        for row in x:
+            values = {p.key: float(v) for p, v in zip(self.priors, row)}
+            points += [self.spec.point(values, t) for t in range(self.tests)]
+        results = self.evaluator.evaluate(points)
+        out = []
+        for k in range(len(x)):
+            rs = results[k * self.tests:(k + 1) * self.tests]
+            self.s.simulations += len(rs)
+            bad = next((r for r in rs if r.status != "ok"), None)
+            preds = curves = None
+            if bad is None:
+                try:
+                    preds = [interpolated(m, r.curves) for m, r in zip(self.spec.measured, rs)]
+                    curves = [(np.asarray(r.curves[m.spec.simulated_x]), np.asarray(r.curves[m.spec.simulated_y]))
+                              for m, r in zip(self.spec.measured, rs)]
+                except (KeyError, ValueError) as e:
+                    bad = RunResult("failed", error=f"the run's curves cannot be compared: {e!r}")
+            out.append((rs, bad, preds, curves))
+        return out
+
+    def measure_scatter(self, centre_u: np.ndarray, seed: int) -> bool:
+        """The simulator's scatter measured about ``centre_u`` (fit_scatter),
+        then every run's χ² again with it. False (nothing changed) when the
+        budget has no room or a scatter run failed."""
+        from grainlink.fit_scatter import SCATTER_JITTER, jitter_design, scatter_from_runs
+
+        z = jitter_design(self.d, seed)
+        if self.left < len(z) + max(4, self.d + 1):
+            return False
+        centre = self.x_of(centre_u[None, :])[0]
+        x = centre * (1.0 + SCATTER_JITTER * z)
+        runs = self._evaluate(x)
+        self.extra_points += len(z)
+        self.scatter_log.append({"centre": {p.key: float(v) for p, v in zip(self.priors, centre)},
+                                 "relative_offsets": SCATTER_JITTER, "run_ids": [[r.run_id for r in rs] for rs, *_ in runs]})
+        if any(preds is None for _, _, preds, _ in runs):
+            self.scatter_log[-1]["error"] = next(b.error for _, b, p, _ in runs if p is None)
+            return False
+        self.scatter = scatter_from_runs(z, [preds for _, _, preds, _ in runs])
+        sig = self.sigmas()
+        for k, preds in enumerate(self.s.predictions):
+            if preds is not None:
+                self.s.chi2[k] = sum(chi_square(m, p, g) for m, p, g in zip(self.spec.measured, preds, sig))
+        return True
 
     def x_of(self, u: np.ndarray) -> np.ndarray:
         return np.column_stack([p.from_unit(u[:, k]) for k, p in enumerate(self.priors)])
@@ -102,32 +164,17 @@ class Problem:
 
     @property
     def left(self) -> int:
-        return self.points_budget - len(self.s.chi2)
+        return self.points_budget - len(self.s.chi2) - self.extra_points
 
     def run(self, u: np.ndarray, iteration: int) -> np.ndarray:
         """Evaluates the points ``u`` (one run per measured test each) and
         records them; returns their χ²."""
-        x = self.x_of(u)
-        points = []
-        for row in x:
-            values = {p.key: float(v) for p, v in zip(self.priors, row)}
-            points += [self.spec.point(values, t) for t in range(self.tests)]
-        results = self.evaluator.evaluate(points)
         s = self.s
         chi2 = np.empty(len(u))
-        for k in range(len(u)):
-            rs = results[k * self.tests:(k + 1) * self.tests]
-            s.simulations += len(rs)
-            bad = next((r for r in rs if r.status != "ok"), None)
-            preds, curves = None, None
-            if bad is None:
-                try:
-                    preds = [interpolated(m, r.curves) for m, r in zip(self.spec.measured, rs)]
-                    curves = [(np.asarray(r.curves[m.spec.simulated_x]), np.asarray(r.curves[m.spec.simulated_y]))
-                              for m, r in zip(self.spec.measured, rs)]
-                except (KeyError, ValueError) as e:
-                    bad = RunResult("failed", error=f"the run's curves cannot be compared: {e!r}")
-            chi2[k] = math.inf if bad is not None else sum(chi_square(m, p) for m, p in zip(self.spec.measured, preds))
+        sig = self.sigmas()
+        for k, (rs, bad, preds, curves) in enumerate(self._evaluate(self.x_of(u))):
+            chi2[k] = math.inf if bad is not None else sum(chi_square(m, p, g) for m, p, g in
+                                                              zip(self.spec.measured, preds, sig))
             if not math.isfinite(chi2[k]) and bad is None:
                 chi2[k] = math.inf
                 bad = RunResult("diverged", error="non-finite misfit")
@@ -204,6 +251,8 @@ class FitResult:
     converged: bool
     notes: list = field(default_factory=list)
     n_data: int = 0  # measured points compared, over all tests
+    scatter: list = field(default_factory=list)  # per test: the simulator's scatter s_i at each point (fit_scatter)
+    scatter_log: list = field(default_factory=list)  # the scatter's measurements (centre, run ids)
 
     @property
     def best(self) -> int:
@@ -285,8 +334,9 @@ def _linearised_posterior(problem: "Problem"):
     if len(ok) < d + 2:
         return None
     ok = sorted(ok, key=lambda i: s.chi2[i])[:LINEARISED_RUNS * (d + 1)]
-    y = np.array([np.concatenate([p / m.sigma for p, m in zip(s.predictions[i], problem.spec.measured)]) for i in ok])
-    obs = np.concatenate([m.y / m.sigma for m in problem.spec.measured])
+    sig = problem.sigmas()
+    y = np.array([np.concatenate([p / g for p, g in zip(s.predictions[i], sig)]) for i in ok])
+    obs = np.concatenate([m.y / g for m, g in zip(problem.spec.measured, sig)])
     ww = np.full(len(ok), 1.0 / len(ok))
     ubar = ww @ s.u[ok]
     X = np.column_stack([np.ones(len(ok)), s.u[ok] - ubar])
@@ -336,10 +386,20 @@ def bayesian_filter(problem: Problem) -> FitResult:
     history: list[dict] = []
     u = _halton(problem.d, n_it, sec.seed)
     it, converged = 0, False
+    scatter_centre, scatter_smooth = None, False
     while True:
         problem.run(u, it)
         counts.append(len(u))
         s = problem.s
+        if sec.simulator_scatter:
+            # The simulator's scatter (fit_scatter), measured about the best run, again when the best has moved.
+            # A scatter below SCATTER_NEGLIGIBLE of the noise everywhere: a smooth simulator, not measured again.
+            best_u = s.u[int(np.argmin(s.chi2))]
+            if scatter_centre is None or (not scatter_smooth and np.max(np.abs(best_u - scatter_centre)) > SCATTER_MOVE):
+                if problem.measure_scatter(best_u, sec.seed + 1000 + it):
+                    scatter_centre = best_u
+                    scatter_smooth = all(np.max(sc) < SCATTER_NEGLIGIBLE * m.sigma
+                                         for sc, m in zip(problem.scatter, problem.spec.measured))
         n = len(s.chi2)
         logq = np.full((len(proposals), n), -np.inf)
         for t, q in enumerate(proposals):
@@ -511,4 +571,5 @@ def run_method(spec, evaluator, progress=None) -> FitResult:
     problem = Problem(spec, evaluator, progress)
     result = METHOD_FUNCTIONS[spec.section.method](problem)
     result.n_data = problem.n_data
+    result.scatter, result.scatter_log = problem.scatter, problem.scatter_log
     return result

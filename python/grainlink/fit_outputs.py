@@ -108,7 +108,10 @@ def fit_json(spec, result) -> dict:
         "simulations": samp.simulations, "points": len(samp.chi2), "failed_points": len(failed),
         "iterations": result.iterations, "converged": result.converged, "effective_sample_size": s["ess"],
         "history": result.history, "notes": result.notes, "failed": failed,
-        "measured": [{"name": m.name, "curve": m.spec.curve, "points": len(m.x), "sigma": m.sigma} for m in spec.measured],
+        "measured": [{"name": m.name, "curve": m.spec.curve, "points": len(m.x), "sigma": m.sigma,
+                      "simulator_scatter": [float(v) for v in (result.scatter[t] if result.scatter else np.zeros(len(m.x)))]}
+                     for t, m in enumerate(spec.measured)],
+        "scatter_runs": result.scatter_log,
         "grainlink_version": grainlink.__version__,
     }
 

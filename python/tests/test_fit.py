@@ -163,21 +163,30 @@ def _numbers(out: Path) -> dict:
 
 def test_a_fit_of_real_runs_recovers_the_bond_parameters(real_fit):
     # Curves of grainlink itself (the truth above, 2% noise) fitted by the
-    # CLI on 2 workers: both parameters within 5% of the truth, in at most
-    # 144 simulations, and the truth within 3 standard deviations of the
-    # posterior mean. (Not its 95% interval, as the synthetic problems above
-    # are held to: with frictionless platens since the friction holds
-    # (examples/fit/tiny_sample.toml) the stiffness's interval ends 0.4%
-    # short of the truth, 1.923e7 ± 3.5e5 N/m for 2e7; the filter's spread
-    # on real runs is tempered and not yet trusted: an open point of issue 19.)
+    # CLI on 2 workers: the filter's stop rule met within the spec's budget
+    # (288), both parameters within 5% of the truth and the truth inside
+    # each 95% interval, as issue 19 asks of every fit. Reference: the exact
+    # posterior of this measurement on a 51 × 49 grid of runs (bench/journal.md,
+    # 2026-12-22) is k 1.927e7 ± 4.9e5 N/m (95%: 1.839e7 – 2.015e7), f 2 166 ±
+    # 23 N (2 124 – 2 208): the truth inside, near the upper end of k's interval
+    # (this noise realisation pulls the curve's slope down by 1.5 σ). Without
+    # the simulator's scatter in the misfit (fit_scatter) the filter's
+    # interval was a third too narrow and left the truth out.
     tmp_path, out = real_fit
     info = json.loads((out / "fit.json").read_text())
+    assert info["converged"], info["notes"]
     for key, truth in REAL_TRUTH.items():
         p = info["parameters"][key]
         assert p["mean"] == pytest.approx(truth, rel=0.05), (key, p)
-        assert abs(p["mean"] - truth) <= 3 * p["std"], (key, p)
+        lo, hi = p["interval_95"]
+        assert lo <= truth <= hi, (key, p)
         assert p["identified"]
-    assert info["simulations"] <= 144
+    assert info["simulations"] <= 288
+    # The scatter measured: the last two measured points are past the bonds' rupture
+    # (the curve falls from 18 to 2.5 kN) and scatter from run to run; before the peak
+    # the response is smooth, s_i below 10% of the noise.
+    scatter = np.array(info["measured"][0]["simulator_scatter"]) / info["measured"][0]["sigma"]
+    assert np.all(scatter[:-3] < 0.1) and np.max(scatter[-2:]) > 0.3, scatter
 
 
 def test_a_fit_of_real_runs_writes_a_campaigns_outputs_and_resumes(real_fit):
