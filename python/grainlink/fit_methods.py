@@ -37,7 +37,7 @@ from scipy.stats import qmc
 
 from grainlink._core import InputError
 from grainlink.fit_runs import RunResult
-from grainlink.fit_scatter import SCATTER_MOVE, SCATTER_NEGLIGIBLE
+from grainlink.fit_scatter import SCATTER_LOCAL, SCATTER_MOVE, SCATTER_NEGLIGIBLE
 
 #: The filter stops when the posterior's mean spread changes by less than this in an iteration (at T = 1).
 SPREAD_TOLERANCE = 0.1
@@ -391,8 +391,10 @@ def bayesian_filter(problem: Problem) -> FitResult:
         problem.run(u, it)
         counts.append(len(u))
         s = problem.s
-        if sec.simulator_scatter:
-            # The simulator's scatter (fit_scatter), measured about the best run, again when the best has moved.
+        if sec.simulator_scatter and history and history[-1]["spread"] < SCATTER_LOCAL:
+            # The simulator's scatter (fit_scatter), measured about the best run once the search has
+            # gathered (the last iteration's tempered spread below SCATTER_LOCAL: the best run is then in
+            # the posterior's region, not one of a first design's), again when the best has moved.
             # A scatter below SCATTER_NEGLIGIBLE of the noise everywhere: a smooth simulator, not measured again.
             best_u = s.u[int(np.argmin(s.chi2))]
             if scatter_centre is None or (not scatter_smooth and np.max(np.abs(best_u - scatter_centre)) > SCATTER_MOVE):

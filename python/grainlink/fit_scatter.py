@@ -34,7 +34,9 @@ from scipy.stats import qmc
 SCATTER_RUNS = 4
 #: ... at relative offsets of each parameter within ±SCATTER_JITTER of the centre.
 SCATTER_JITTER = 1e-3
-#: The scatter is measured again when the best run has moved by more than this in u (normalised coordinates)...
+#: The scatter is measured once the filter's tempered posterior spread (identifiability, in u) is below this...
+SCATTER_LOCAL = 0.25
+#: ... again when the best run has moved by more than this in u (normalised coordinates)...
 SCATTER_MOVE = 0.02
 #: ... unless it was below this fraction of the measurement's σ at every point: a smooth simulator.
 SCATTER_NEGLIGIBLE = 0.1
