@@ -298,7 +298,7 @@ def test_a_campaign_refuses_a_fit_folder(real_fit):
 
 
 @pytest.mark.parametrize("edit, named", [
-    (lambda s: s.replace("budget = 144", "budget = 144\nbudgets = 3"), "fit.budgets"),
+    (lambda s: s.replace("budget = 288", "budget = 288\nbudgets = 3"), "fit.budgets"),
     (lambda s: s.replace("[5e6, 5e7]", "[5e7, 5e6]"), '"bond_law.tensile_stiffness"'),
     (lambda s: s.replace("[5e6, 5e7]", "[-1e6, 5e7]"), '"bond_law.tensile_stiffness"'),
     (lambda s: s.replace("[1000.0, 4000.0]", "[1000.0, nan]"), '"criterion.tensile_strength"'),
