@@ -20,8 +20,10 @@ so this script answers what can be answered honestly:
 
     python validation/fit_fracture_energy.py OUT [--figure]
 
-writes OUT/sweep.csv, OUT/fit/ (the fit's folder), and with --figure
-docs/calibration/fracture_energy.png."""
+writes OUT/sweep.csv, OUT/summary.json, OUT/fit/ and OUT/fit_peak/ (the fits'
+folders: over the whole curve and up to its peak), and with --figure
+docs/calibration/fracture_energy.png. Run again on the same OUT it reads the
+runs back (about 74 runs of 1.5–3 s the first time)."""
 
 from __future__ import annotations
 

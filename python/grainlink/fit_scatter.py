@@ -17,8 +17,9 @@ twice s_i², once for the run compared and once for the measured curve, itself
 one realisation of a response that scatters so (a DEM curve, or a sample whose
 first bond to break is as much a matter of chance).
 
-s_i is measured, not guessed: K = SCATTER_RUNS × (d + 1) runs about a centre
-(the best run so far), each parameter x set to x (1 + SCATTER_JITTER z), z a
+s_i is measured, not guessed: once the filter's search has gathered
+(SCATTER_LOCAL), K = SCATTER_RUNS × (d + 1) runs about a centre (the best run
+so far), each parameter x set to x (1 + SCATTER_JITTER z), z a
 scrambled Halton design on [−1, 1]^d; the linear model y_i ≈ a_i + J_i z
 fitted to their curves by least squares, s_i² = RSS_i / (K − d − 1). Over
 ±0.1% the response's smooth part is linear to far below the noise, so what
