@@ -19,7 +19,7 @@ likelihood.
   the next iteration drawn from it within [0, 1]^d. It stops once T = 1
   (the posterior of the measurement's noise is resolved) and its spread
   changes by less than SPREAD_TOLERANCE in an iteration, or at the budget.
-- ``gaussian_process``: Bayesian optimisation of ln χ² with scikit-learn's
+- ``gaussian_process`` (:mod:`grainlink.fit_gp`): Bayesian optimisation of ln χ² with scikit-learn's
   GaussianProcessRegressor (Matérn 5/2), one point at a time by expected
   improvement over a Halton candidate set and around the best point; its
   uncertainty is that of the surrogate posterior exp(−χ²_GP/2) p, weighted
@@ -37,6 +37,7 @@ from scipy.stats import qmc
 
 from grainlink._core import InputError
 from grainlink.fit_runs import RunResult
+from grainlink.fit_scatter import SCATTER_LOCAL, SCATTER_MOVE, SCATTER_NEGLIGIBLE
 
 #: The filter stops when the posterior's mean spread changes by less than this in an iteration (at T = 1).
 SPREAD_TOLERANCE = 0.1
@@ -59,9 +60,11 @@ def interpolated(measured, curves: dict) -> np.ndarray:
     return np.interp(measured.x, xs, ys)
 
 
-def chi_square(measured, predicted: np.ndarray) -> float:
-    """Σ ((y_sim − y)/σ)² of one test (the module's misfit)."""
-    r = (predicted - measured.y) / measured.sigma
+def chi_square(measured, predicted: np.ndarray, sigma=None) -> float:
+    """Σ ((y_sim − y)/σ_i)² of one test (the module's misfit); σ_i the
+    measurement's σ unless given (per point, with the simulator's scatter:
+    :mod:`grainlink.fit_scatter`)."""
+    r = (predicted - measured.y) / (measured.sigma if sigma is None else sigma)
     return float(r @ r)
 
 
@@ -93,6 +96,65 @@ class Problem:
         self.points_budget = spec.section.budget // self.tests
         self.n_data = sum(len(m.x) for m in spec.measured)
         self.s = Samples(np.zeros((0, self.d)), np.zeros(0), np.zeros(0, dtype=int))
+        #: per test, the simulator's scatter s_i at each measured point (fit_scatter; zero until measured)
+        self.scatter = [np.zeros(len(m.x)) for m in spec.measured]
+        #: the scatter's measurements: centre (parameters), run ids, points spent
+        self.scatter_log: list[dict] = []
+        self.extra_points = 0
+
+    def sigmas(self) -> list[np.ndarray]:
+        """Per test, σ_i = √(σ_test² + 2 s_i²) at each measured point (fit_scatter)."""
+        return [np.sqrt(m.sigma**2 + 2.0 * s * s) for m, s in zip(self.spec.measured, self.scatter)]
+
+    def _evaluate(self, x: np.ndarray):
+        """Runs the points ``x`` (parameters), one run per measured test each:
+        per point, its results and its predictions at the measured x (None if
+        a run failed or its curves cannot be compared)."""
+        points = []
+        for row in x:
+            values = {p.key: float(v) for p, v in zip(self.priors, row)}
+            points += [self.spec.point(values, t) for t in range(self.tests)]
+        results = self.evaluator.evaluate(points)
+        out = []
+        for k in range(len(x)):
+            rs = results[k * self.tests:(k + 1) * self.tests]
+            self.s.simulations += len(rs)
+            bad = next((r for r in rs if r.status != "ok"), None)
+            preds = curves = None
+            if bad is None:
+                try:
+                    preds = [interpolated(m, r.curves) for m, r in zip(self.spec.measured, rs)]
+                    curves = [(np.asarray(r.curves[m.spec.simulated_x]), np.asarray(r.curves[m.spec.simulated_y]))
+                              for m, r in zip(self.spec.measured, rs)]
+                except (KeyError, ValueError) as e:
+                    bad = RunResult("failed", error=f"the run's curves cannot be compared: {e!r}")
+            out.append((rs, bad, preds, curves))
+        return out
+
+    def measure_scatter(self, centre_u: np.ndarray, seed: int) -> bool:
+        """The simulator's scatter measured about ``centre_u`` (fit_scatter),
+        then every run's χ² again with it. False (nothing changed) when the
+        budget has no room or a scatter run failed."""
+        from grainlink.fit_scatter import SCATTER_JITTER, jitter_design, scatter_from_runs
+
+        z = jitter_design(self.d, seed)
+        if self.left < len(z) + max(4, self.d + 1):
+            return False
+        centre = self.x_of(centre_u[None, :])[0]
+        x = centre * (1.0 + SCATTER_JITTER * z)
+        runs = self._evaluate(x)
+        self.extra_points += len(z)
+        self.scatter_log.append({"centre": {p.key: float(v) for p, v in zip(self.priors, centre)},
+                                 "relative_offsets": SCATTER_JITTER, "run_ids": [[r.run_id for r in rs] for rs, *_ in runs]})
+        if any(preds is None for _, _, preds, _ in runs):
+            self.scatter_log[-1]["error"] = next(b.error for _, b, p, _ in runs if p is None)
+            return False
+        self.scatter = scatter_from_runs(z, [preds for _, _, preds, _ in runs])
+        sig = self.sigmas()
+        for k, preds in enumerate(self.s.predictions):
+            if preds is not None:
+                self.s.chi2[k] = sum(chi_square(m, p, g) for m, p, g in zip(self.spec.measured, preds, sig))
+        return True
 
     def x_of(self, u: np.ndarray) -> np.ndarray:
         return np.column_stack([p.from_unit(u[:, k]) for k, p in enumerate(self.priors)])
@@ -102,32 +164,17 @@ class Problem:
 
     @property
     def left(self) -> int:
-        return self.points_budget - len(self.s.chi2)
+        return self.points_budget - len(self.s.chi2) - self.extra_points
 
     def run(self, u: np.ndarray, iteration: int) -> np.ndarray:
         """Evaluates the points ``u`` (one run per measured test each) and
         records them; returns their χ²."""
-        x = self.x_of(u)
-        points = []
-        for row in x:
-            values = {p.key: float(v) for p, v in zip(self.priors, row)}
-            points += [self.spec.point(values, t) for t in range(self.tests)]
-        results = self.evaluator.evaluate(points)
         s = self.s
         chi2 = np.empty(len(u))
-        for k in range(len(u)):
-            rs = results[k * self.tests:(k + 1) * self.tests]
-            s.simulations += len(rs)
-            bad = next((r for r in rs if r.status != "ok"), None)
-            preds, curves = None, None
-            if bad is None:
-                try:
-                    preds = [interpolated(m, r.curves) for m, r in zip(self.spec.measured, rs)]
-                    curves = [(np.asarray(r.curves[m.spec.simulated_x]), np.asarray(r.curves[m.spec.simulated_y]))
-                              for m, r in zip(self.spec.measured, rs)]
-                except (KeyError, ValueError) as e:
-                    bad = RunResult("failed", error=f"the run's curves cannot be compared: {e!r}")
-            chi2[k] = math.inf if bad is not None else sum(chi_square(m, p) for m, p in zip(self.spec.measured, preds))
+        sig = self.sigmas()
+        for k, (rs, bad, preds, curves) in enumerate(self._evaluate(self.x_of(u))):
+            chi2[k] = math.inf if bad is not None else sum(chi_square(m, p, g) for m, p, g in
+                                                              zip(self.spec.measured, preds, sig))
             if not math.isfinite(chi2[k]) and bad is None:
                 chi2[k] = math.inf
                 bad = RunResult("diverged", error="non-finite misfit")
@@ -204,6 +251,8 @@ class FitResult:
     converged: bool
     notes: list = field(default_factory=list)
     n_data: int = 0  # measured points compared, over all tests
+    scatter: list = field(default_factory=list)  # per test: the simulator's scatter s_i at each point (fit_scatter)
+    scatter_log: list = field(default_factory=list)  # the scatter's measurements (centre, run ids)
 
     @property
     def best(self) -> int:
@@ -285,8 +334,9 @@ def _linearised_posterior(problem: "Problem"):
     if len(ok) < d + 2:
         return None
     ok = sorted(ok, key=lambda i: s.chi2[i])[:LINEARISED_RUNS * (d + 1)]
-    y = np.array([np.concatenate([p / m.sigma for p, m in zip(s.predictions[i], problem.spec.measured)]) for i in ok])
-    obs = np.concatenate([m.y / m.sigma for m in problem.spec.measured])
+    sig = problem.sigmas()
+    y = np.array([np.concatenate([p / g for p, g in zip(s.predictions[i], sig)]) for i in ok])
+    obs = np.concatenate([m.y / g for m, g in zip(problem.spec.measured, sig)])
     ww = np.full(len(ok), 1.0 / len(ok))
     ubar = ww @ s.u[ok]
     X = np.column_stack([np.ones(len(ok)), s.u[ok] - ubar])
@@ -336,10 +386,22 @@ def bayesian_filter(problem: Problem) -> FitResult:
     history: list[dict] = []
     u = _halton(problem.d, n_it, sec.seed)
     it, converged = 0, False
+    scatter_centre, scatter_smooth = None, False
     while True:
         problem.run(u, it)
         counts.append(len(u))
         s = problem.s
+        if sec.simulator_scatter and history and history[-1]["spread"] < SCATTER_LOCAL:
+            # The simulator's scatter (fit_scatter), measured about the best run once the search has
+            # gathered (the last iteration's tempered spread below SCATTER_LOCAL: the best run is then in
+            # the posterior's region, not one of a first design's), again when the best has moved.
+            # A scatter below SCATTER_NEGLIGIBLE of the noise everywhere: a smooth simulator, not measured again.
+            best_u = s.u[int(np.argmin(s.chi2))]
+            if scatter_centre is None or (not scatter_smooth and np.max(np.abs(best_u - scatter_centre)) > SCATTER_MOVE):
+                if problem.measure_scatter(best_u, sec.seed + 1000 + it):
+                    scatter_centre = best_u
+                    scatter_smooth = all(np.max(sc) < SCATTER_NEGLIGIBLE * m.sigma
+                                         for sc, m in zip(problem.scatter, problem.spec.measured))
         n = len(s.chi2)
         logq = np.full((len(proposals), n), -np.inf)
         for t, q in enumerate(proposals):
@@ -392,118 +454,20 @@ def bayesian_filter(problem: Problem) -> FitResult:
         notes.append(f"the budget ran out before the posterior of the measurement's noise was resolved (effective sample "
                      f"size below {least} at T = 1): the intervals are those of the likelihood tempered by T = {t_final:.3g}, "
                      "wider than the posterior's")
+    if sec.simulator_scatter and scatter_centre is None:
+        notes.append("the simulator's scatter was not measured (the search had not gathered, tempered spread below "
+                     f"{SCATTER_LOCAL}, with room left in the budget): the misfit is the measurement's noise alone")
     return FitResult("bayesian_filter", problem.spec.keys, problem.s, final["weights"], final, history, it + 1, converged, notes)
 
 
-def _expected_improvement(mu, sd, best):
-    sd = np.maximum(sd, 1e-12)
-    z = (best - mu) / sd
-    return (best - mu) * stats.norm.cdf(z) + sd * stats.norm.pdf(z)
+def _gaussian_process(problem: Problem) -> FitResult:
+    """Gaussian-process Bayesian optimisation (grainlink.fit_gp)."""
+    from grainlink.fit_gp import gaussian_process
+
+    return gaussian_process(problem)
 
 
-def _gp(u, y, seed, kernel=None):
-    """A GP of y(u) (Matérn 5/2 with a length per parameter, plus noise); its
-    hyperparameters fitted by maximum likelihood, or those of ``kernel`` kept."""
-    from sklearn.gaussian_process import GaussianProcessRegressor
-    from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
-
-    d = u.shape[1]
-    fixed = kernel is not None
-    if kernel is None:
-        kernel = ConstantKernel(1.0, (1e-3, 1e3)) * Matern(length_scale=np.full(d, 0.3), length_scale_bounds=(1e-3, 10.0),
-                                                            nu=2.5) + WhiteKernel(1e-4, (1e-8, 1e-1))
-    gp = GaussianProcessRegressor(kernel, normalize_y=True, optimizer=None if fixed else "fmin_l_bfgs_b",
-                                  n_restarts_optimizer=0 if fixed else 1, random_state=seed)
-    import warnings
-
-    from sklearn.exceptions import ConvergenceWarning
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ConvergenceWarning)
-        gp.fit(u, y)
-    return gp
-
-
-#: The GP's hyperparameters are fitted again every this many points (kept in between).
-GP_REFIT_EVERY = 5
-
-
-def gaussian_process(problem: Problem) -> FitResult:
-    """Gaussian-process Bayesian optimisation (see the module)."""
-    sec = problem.spec.section
-    rng = np.random.default_rng(sec.seed)
-    d = problem.d
-    n0 = min(max(2 * d + 2, 8), problem.points_budget)
-    problem.run(_halton(d, n0, sec.seed), 0)
-    history: list[dict] = []
-    it, gp = 0, None
-
-    def targets():
-        s = problem.s
-        ok = np.isfinite(s.chi2)
-        y = np.log(np.maximum(s.chi2, 1e-12))
-        y[~ok] = np.max(y[ok]) + 1.0 if ok.any() else 0.0  # a failed run: worse than any seen
-        return s.u, y
-
-    while True:
-        u, y = targets()
-        best_u = u[int(np.argmin(y))]
-        history.append({"iteration": it, "simulations": problem.s.simulations, "points": len(y),
-                        "best_misfit": float(np.min(problem.s.chi2) / problem.n_data), "spread": None,
-                        "temperature": 1.0, "ess": None})
-        if problem.progress is not None:
-            problem.progress(history[-1])
-        if problem.left < 1:
-            break
-        it += 1
-        gp = _gp(u, y, sec.seed + it, None if it % GP_REFIT_EVERY == 1 or gp is None else gp.kernel_)
-        cand = np.vstack([_halton(d, 2048, sec.seed + it),
-                          np.clip(best_u + 0.1 * rng.standard_normal((256, d)), 0, 1),
-                          np.clip(best_u + 0.01 * rng.standard_normal((256, d)), 0, 1)])
-        mu, sd = gp.predict(cand, return_std=True)
-        problem.run(cand[[int(np.argmax(_expected_improvement(mu, sd, np.min(y))))]], it)
-    u, y = targets()
-    gp = _gp(u, y, sec.seed)
-    surrogate = _surrogate_posterior(problem, gp, rng, sec.seed)
-    # The runs' own weights (the band of fit.png, the scatter): their likelihood × prior.
-    s = problem.s
-    logw = np.where(np.isfinite(s.chi2), problem.log_prior(s.u) - 0.5 * (s.chi2 - np.min(s.chi2)), -np.inf)
-    notes = ["the posterior is that of the Gaussian-process surrogate of ln χ² (the runs are an optimisation's, not "
-             "draws of the posterior); its mean, spread and intervals are those of exp(−χ²_GP/2) × prior"]
-    return FitResult("gaussian_process", problem.spec.keys, s, normalised(logw), surrogate, history, it + 1, False, notes)
-
-
-def _surrogate_posterior(problem: Problem, gp, rng, seed: int) -> dict:
-    """The posterior of the surrogate χ² = exp(GP mean), by importance
-    sampling: Halton points over the prior, then a Gaussian fitted to their
-    weights (twice as wide) around the optimum, both as one mixture."""
-    d = problem.d
-    m = 8192
-    a = _halton(d, m, seed + 7)
-    la = problem.log_prior(a) - 0.5 * np.exp(gp.predict(a))
-    wa = normalised(la)
-    mean = wa @ a
-    cov = 4.0 * ((a - mean).T @ ((a - mean) * wa[:, None])) + 1e-10 * np.eye(d)
-    b = rng.multivariate_normal(mean, cov, size=4 * m)
-    b = b[np.all((b >= 0) & (b <= 1), axis=1)][:m]
-    if len(b) == 0:
-        b = a
-    u = np.vstack([a, b])
-    gauss = stats.multivariate_normal(mean, cov, allow_singular=True)
-    log_q = np.logaddexp(np.log(len(a) / len(u)) + 0.0, np.log(len(b) / len(u)) + gauss.logpdf(u))
-    logw = problem.log_prior(u) - 0.5 * np.exp(gp.predict(u)) - log_q
-    # posterior_summary works on the problem's points: a view with the surrogate's points in their place.
-    view = Problem.__new__(Problem)
-    view.__dict__.update(problem.__dict__)
-    view.s = Samples(u, np.exp(gp.predict(u)), np.zeros(len(u), dtype=int))
-    out = posterior_summary(view, logw)
-    best = int(np.argmin(problem.s.chi2))
-    out["map"] = problem.x_of(problem.s.u[[best]])[0]
-    out["map_index"] = best
-    return out
-
-
-METHOD_FUNCTIONS = {"bayesian_filter": bayesian_filter, "gaussian_process": gaussian_process}
+METHOD_FUNCTIONS = {"bayesian_filter": bayesian_filter, "gaussian_process": _gaussian_process}
 
 
 def run_method(spec, evaluator, progress=None) -> FitResult:
@@ -511,4 +475,5 @@ def run_method(spec, evaluator, progress=None) -> FitResult:
     problem = Problem(spec, evaluator, progress)
     result = METHOD_FUNCTIONS[spec.section.method](problem)
     result.n_data = problem.n_data
+    result.scatter, result.scatter_log = problem.scatter, problem.scatter_log
     return result
