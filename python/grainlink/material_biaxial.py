@@ -20,28 +20,33 @@ from grainlink.materials import BondMaterial
 from grainlink.sample import Platen, Sample
 from grainlink.simulation import Simulation
 
-#: Gain of the side walls' outer integral loop (per chunk, see _biaxial_test).
-SERVO_INTEGRAL = 0.5
+#: The side walls' rate limit: a wall's correction (its speed relative to
+#: the grains it touches) moves it at most this fraction of the mean overlap
+#: at target of the grains on its side in one step, and so fast it comes to
+#: the sample while it touches nothing.
+SERVO_STEP_FRACTION = 0.25
 
 
-def _servo(sample: Sample, material: BondMaterial, settings: TestSettings, dt: float, speed: float) -> tuple[float, float]:
-    """Gain (m/s per N) and largest speed (m/s) of the side walls' servo. A
-    wall moving at v = g (F_target − F) changes its force by at most
-    k_n n v dt in a step, n the grains on its side and k_n the contact's
-    normal stiffness: g = fraction / (k_n n dt) makes the force approach its
-    target without overshoot, by at most that fraction of the gap a step
-    (PFC's servo rule). The default fraction 1 is that bound for a wall on
-    fixed grains; the grains give way (the sample is in series with the
-    contacts), so the loop's true gain is lower. Measured on a 1 003-disc
-    lattice at σ3 = 1 MPa: 1.3% largest lateral error before the first crack
-    at fraction 1, 2.0% at 0.5, no ringing of the axial stress (0.005 MPa).
-    The largest speed: ten times the axial platen's."""
+def side_wall_control(sample: Sample, material: BondMaterial, settings: TestSettings, dt: float, speed: float,
+                      target: float) -> dict:
+    """The control of a side wall holding ``target`` (N): the engine's
+    contact servo (``{"type": "contact_servo"}``, crates/grainlink
+    boundary): each step the wall moves with the grains it touches (their
+    mean speed along its normal) and closes ``settings.servo_gain_fraction``
+    of its force's gap to the target, its gain 1/(K dt) set from K = k_n ×
+    its contacts that step. The wall so follows the sample's widening
+    without lag, through the crack bursts and the post-peak, where a fixed
+    proportional gain lags by v/g; on grains that do not move the gap shrinks
+    by (1 − fraction) a step without overshoot (the engine's test
+    contact_servo.rs). Its rate limit (m/s): SERVO_STEP_FRACTION of the mean
+    overlap at target δ̄ = target / (n k_n) a step, n the grains on a side,
+    at least ten times the axial platen's ``speed`` (a confinement of 0)."""
     contact = settings.contact_law or material.contact_law or laws.CundallStrack()
     kn = _param(contact, "normal_stiffness", "stiffness")
     left, right = edge_grains(sample)
-    n = max(len(left), len(right), 1)
-    return settings.servo_gain_fraction / (kn * n * dt), 10.0 * speed
-
+    overlap = target / (kn * max(len(left), len(right), 1))
+    max_speed = max(SERVO_STEP_FRACTION * overlap / dt, 10.0 * speed)
+    return {"type": "contact_servo", "target": target, "fraction": settings.servo_gain_fraction, "max_speed": max_speed}
 
 
 def _biaxial_test(sample, material, settings, geometry, rate, confining: float):
@@ -51,26 +56,18 @@ def _biaxial_test(sample, material, settings, geometry, rate, confining: float):
     speed = rate * H
     platens = _platens(geometry, speed)
     probe = _simulation(sample, material, settings, geometry, platens)
-    gain, max_speed = _servo(sample, material, settings, probe.dt, speed)
-    control = {"type": "force", "target": confining * H * L, "gain": gain, "max_speed": max_speed}
+    control = side_wall_control(sample, material, settings, probe.dt, speed, confining * H * L)
     platens += [Platen(point=(geometry.xmin, 0.0), normal=(1.0, 0.0), material=1, control=dict(control)),
                 Platen(point=(geometry.xmax, 0.0), normal=(-1.0, 0.0), material=1, control=dict(control))]
     sim = _simulation(sample, material, settings, geometry, platens)
     origin = {"travel": 0.0, "lateral": 0.0}
     measure = _platen_measure("biaxial", sample, geometry, confining, origin)
-    bias = [0.0, 0.0]
 
     def before(s: Simulation) -> None:
-        # The engine's servo is proportional: a wall following the sample's
-        # lateral expansion at v lags its target by v/g. An outer integral
-        # loop, once a chunk, moves each wall's target by half its last
-        # error: the lateral stress settles on the confining one.
-        h = H + float(s.platen_displacements[1, 1])
-        target = confining * h * L
-        forces = s.platen_normal_forces
-        for k in (0, 1):
-            bias[k] += SERVO_INTEGRAL * (target - float(forces[2 + k]))
-            s.set_platen_target(2 + k, target + bias[k])
+        # The walls' target follows the sample's height h: σ3 h L.
+        target = confining * (H + float(s.platen_displacements[1, 1])) * L
+        for k in (2, 3):
+            s.set_platen_target(k, target)
 
     chunk = _chunk(sim, material, geometry, "biaxial")
     consolidation = None

@@ -25,7 +25,7 @@ holds the four tests' functions and re-exports the public names.
 
 from __future__ import annotations
 
-from grainlink.material_biaxial import SERVO_INTEGRAL, biaxial_summary, confinements
+from grainlink.material_biaxial import SERVO_STEP_FRACTION, biaxial_summary, confinements
 from grainlink.material_quantities import (EDGE_FRACTION, Geometry, brazilian_stress, crack_mode, edge_grains,
                                            elastic_constants, inertial_number, lateral_strain_of, mohr_coulomb,
                                            quasi_static_strain_rate, wave_speed)
@@ -37,7 +37,7 @@ from grainlink.material_tension import BAND_RADII
 from grainlink.materials import BondMaterial
 from grainlink.sample import Sample
 
-__all__ = ["BAND_RADII", "CURVE_COLUMNS", "DEFAULT_CONFINING", "EDGE_FRACTION", "POINTS_PER_TRANSIT", "SERVO_INTEGRAL", "TESTS",
+__all__ = ["BAND_RADII", "CURVE_COLUMNS", "DEFAULT_CONFINING", "EDGE_FRACTION", "POINTS_PER_TRANSIT", "SERVO_STEP_FRACTION", "TESTS",
            "WAVE_TRANSITS", "Geometry", "TestResult", "TestSettings", "biaxial", "brazilian", "brazilian_stress",
            "crack_mode", "edge_grains", "elastic_constants", "inertial_number", "lateral_strain_of", "load_sample",
            "mohr_coulomb", "quasi_static_strain_rate", "run_section", "tension", "ucs",

@@ -29,8 +29,12 @@ class Platen:
 
     point: a point of its surface (m); normal: unit normal pointing into the
     sample; velocity: prescribed velocity (m/s); material: material index;
-    control: ``{"type": "velocity"}`` or ``{"type": "force", "target": N,
-    "gain": m/s per N, "max_speed": m/s}`` (a servo on the compressive force).
+    control: ``{"type": "velocity"}``, ``{"type": "force", "target": N,
+    "gain": m/s per N, "max_speed": m/s}`` (a servo on the compressive force)
+    or ``{"type": "contact_servo", "target": N, "fraction": (0, 1],
+    "max_speed": m/s}`` (a servo that moves with the grains it touches and
+    closes that fraction of its force's gap a step, its gain set from their
+    contact stiffness; max_speed bounds its speed relative to them).
     """
 
     point: tuple[float, float]

@@ -149,7 +149,7 @@ class Simulation:
         for k, p in enumerate(self.platens):
             speed = float(np.hypot(*p.velocity))
             name, what = f"platens.{k}.velocity", f"{tuple(p.velocity)} m/s"
-            if p.control.get("type") == "force":
+            if p.control.get("type") in ("force", "contact_servo"):
                 speed, name, what = float(p.control.get("max_speed", 0.0)), f"platens.{k}.max_speed", f"{p.control.get('max_speed')} m/s"
             if speed * dt > r_min:
                 raise InputError(f"invalid {name}: got {what}, which moves the platen {speed * dt:.3e} m in one step "

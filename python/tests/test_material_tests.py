@@ -115,23 +115,25 @@ def test_tension_strength_of_a_lattice_is_the_analytic_one():
 
 
 def test_biaxial_holds_the_lateral_stress_and_strength_grows_with_confinement(lattice):
-    """The servo-controlled side walls hold the lateral stress within 2% of
-    its target from 10% of the peak deviator until the first crack (the
-    bursts of cracks at the peak move it by up to about 2% for a chunk,
-    docs/material-tests-runs.md); the peak deviator grows with confinement,
-    so the Mohr–Coulomb fit has a positive friction angle; the fit goes
-    through the two peaks exactly (two points, one line)."""
+    """The servo-controlled side walls (the engine's contact servo,
+    material_biaxial.side_wall_control) hold the lateral stress within 2% of
+    its target (issue 17) on every row of the curve from the first at 10% of
+    the peak deviator to the end of the test: through the bursts of cracks
+    at the peak and the post-peak, down to the stop at 80% of the peak (the
+    proportional servo it replaces reached 27% there, at 1 MPa, measured);
+    the peak deviator grows with confinement, so the Mohr–Coulomb fit has a
+    positive friction angle; the fit goes through the two peaks exactly (two
+    points, one line)."""
     r = gl.tests.biaxial(lattice, confining=(1e6, 3e6))
     peaks = []
     for c in r.confinements:
         cu, s = c.curve, c.summary
         q = cu["axial_stress_Pa"] - cu["lateral_stress_Pa"]
         ip = int(np.argmax(q))
-        cracks = cu["cracks_traction"] + cu["cracks_shear"] + cu["cracks_moment"]
-        first = int(np.argmax(cracks > 0)) if cracks[-1] > 0 else len(q)
-        held = (np.arange(len(q)) < min(first, ip + 1)) & (q >= 0.1 * q[ip])
-        assert held.sum() > 50
-        assert np.max(np.abs(cu["lateral_stress_Pa"][held] / s["confining_stress_Pa"] - 1)) < 0.02
+        start = int(np.argmax(q >= 0.1 * q[ip]))
+        assert s["stopped_by"] == "post-peak" and q[-1] < 0.8 * q[ip]  # the curve covers the post-peak
+        assert len(q) - ip > 5 and cu["cracks_traction"][-1] + cu["cracks_shear"][-1] + cu["cracks_moment"][-1] > 10
+        assert np.max(np.abs(cu["lateral_stress_Pa"][start:] / s["confining_stress_Pa"] - 1)) < 0.02
         peaks.append(s["peak_deviator_Pa"])
     assert peaks[1] > peaks[0]
     fit = r.summary

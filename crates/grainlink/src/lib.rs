@@ -29,7 +29,7 @@ pub mod simd;
 pub mod state;
 
 pub use bond::{BondLawKind, BondSpec, LinearElasticBrittle, LinearSoftening};
-pub use boundary::{PlatenControl, PlatenSpec};
+pub use boundary::{ContactFeed, PlatenControl, PlatenSpec};
 pub use config::Config;
 pub use contact::{ContactLawKind, ContactMemory, CundallStrack, ViscousCoulomb};
 pub use error::{Error, Result};

@@ -1,5 +1,6 @@
-//! Rigid platens: straight walls, fixed or moving at a prescribed velocity
-//! (MODEL.md §5, §7). Grains touch them with the same contact law as grains.
+//! Rigid platens: straight walls, fixed, moving at a prescribed velocity
+//! (MODEL.md §5, §7) or servo-controlled on their force. Grains touch them
+//! with the same contact law as grains.
 
 use crate::bond::PairLoad;
 use crate::contact::{ContactKinematics, ContactLoads, Contacts};
@@ -25,6 +26,53 @@ pub enum PlatenControl {
         /// Largest speed (m/s).
         max_speed: f64,
     },
+    /// A servo that holds its force through ruptures and flow: each step the
+    /// platen moves with the grains it touches and closes a `fraction` of
+    /// the gap to its target, its gain set from the stiffness of its
+    /// contacts (`contact_servo_speed`). On grains that do not move, the
+    /// force approaches the target geometrically, e ← (1 − fraction) e a
+    /// step, without overshoot; 1 closes it in one step. While it touches
+    /// nothing it comes towards the sample at max_speed (if target > 0).
+    ContactServo {
+        /// Target compressive force (N).
+        target: f64,
+        /// Part of the gap to the target closed in one step, in (0, 1].
+        fraction: f64,
+        /// Largest speed relative to the grains it touches, and the speed
+        /// at which it comes towards the sample while it touches none (m/s).
+        max_speed: f64,
+    },
+}
+
+/// What a contact servo reads of its contacts at each evaluation of the
+/// loads, for its next step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ContactFeed {
+    /// K = Σ k_n over the grains touching the platen (N/m).
+    pub stiffness: f64,
+    /// Σ k_n u over the same grains (N/s), u a grain's velocity along the
+    /// platen's normal (away from it, m/s).
+    pub stiffness_speed: f64,
+}
+
+/// Speed of a contact servo along its normal, into the sample (m/s): the
+/// grains' stiffness-weighted mean speed ū = Σ k_n u / K plus the servo's
+/// correction fraction × (target − force) / (K dt), the correction at most
+/// ±max_speed. The overlap of a contact changes by (s − u) dt in a step, so
+/// its force by k_n (s − u) dt: the correction changes the platen's force by
+/// fraction × (target − force) whatever the grains' motion, to first order
+/// in their acceleration. K = 0 (no contact): max_speed towards the sample
+/// while target > force, 0 at target.
+pub fn contact_servo_speed(target: f64, force: f64, feed: &ContactFeed, fraction: f64, max_speed: f64, dt: f64) -> f64 {
+    let gap = target - force;
+    if feed.stiffness > 0.0 {
+        let correction = (fraction * gap / (feed.stiffness * dt)).clamp(-max_speed, max_speed);
+        feed.stiffness_speed / feed.stiffness + correction
+    } else if gap > 0.0 {
+        max_speed
+    } else {
+        0.0
+    }
 }
 
 impl Default for PlatenControl {
@@ -61,6 +109,10 @@ pub struct Platen {
     /// Force the grains exert on the platen at the last step (N): the
     /// reaction the press must supply is its opposite.
     pub force: Vec2,
+    /// A contact servo's reading of its contacts (None for other controls,
+    /// and then not written in a state).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feed: Option<ContactFeed>,
 }
 
 impl Platen {
@@ -84,6 +136,16 @@ impl Platen {
                 }
             }
         }
+        if let PlatenControl::ContactServo { target, fraction, max_speed } = s.control {
+            let checks = [
+                ("target", target, target.is_finite(), "a finite force (N)"),
+                ("fraction", fraction, fraction > 0.0 && fraction <= 1.0, "a fraction in (0, 1]"),
+                ("max_speed", max_speed, max_speed > 0.0 && max_speed.is_finite(), "a finite speed > 0 (m/s)"),
+            ];
+            if let Some((name, v, _, expected)) = checks.into_iter().find(|c| !c.2) {
+                return Err(Error::invalid(format!("platen {k} contact_servo control {name}"), v, expected));
+            }
+        }
         if s.material >= materials {
             return Err(Error::invalid(
                 format!("material of platen {k}"),
@@ -99,6 +161,7 @@ impl Platen {
             control: s.control,
             displacement: Vec2::ZERO,
             force: Vec2::ZERO,
+            feed: matches!(s.control, PlatenControl::ContactServo { .. }).then(ContactFeed::default),
         })
     }
 
@@ -110,13 +173,18 @@ impl Platen {
 
     /// The servo of a force-controlled platen (PFC's): v = gain × (target −
     /// measured compressive force) along the normal (into the sample), clamped
-    /// to ±max_speed (m/s).
-    pub fn servo_velocity(&self) -> Option<Vec2> {
+    /// to ±max_speed (m/s); a contact servo's from `contact_servo_speed`
+    /// over a step of `dt` (s).
+    pub fn servo_velocity(&self, dt: f64) -> Option<Vec2> {
         match self.control {
             PlatenControl::Velocity => None,
             PlatenControl::Force { target, gain, max_speed } => {
                 let v = (gain * (target - self.normal_force())).clamp(-max_speed, max_speed);
                 Some(self.normal * v)
+            }
+            PlatenControl::ContactServo { target, fraction, max_speed } => {
+                let feed = self.feed.unwrap_or_default();
+                Some(self.normal * contact_servo_speed(target, self.normal_force(), &feed, fraction, max_speed, dt))
             }
         }
     }

@@ -398,6 +398,7 @@ impl Simulation {
         }
         match &mut p.control {
             crate::boundary::PlatenControl::Force { target, .. } => *target = force,
+            crate::boundary::PlatenControl::ContactServo { target, .. } => *target = force,
             crate::boundary::PlatenControl::Velocity => {
                 return Err(Error::invalid(format!("platen {platen} control"), "velocity", "a force-controlled platen"))
             }

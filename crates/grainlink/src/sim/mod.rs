@@ -334,7 +334,7 @@ impl Simulation {
 
     fn move_platens(&mut self, dt: f64) {
         for p in &mut self.platens {
-            if let Some(v) = p.servo_velocity() {
+            if let Some(v) = p.servo_velocity(dt) {
                 p.velocity = v;
             }
             p.point += p.velocity * dt;

@@ -92,6 +92,9 @@ impl Simulation {
     pub(super) fn clear_platen_loads(&mut self) {
         for p in &mut self.platens {
             p.force = Vec2::ZERO;
+            if let Some(f) = &mut p.feed {
+                *f = crate::boundary::ContactFeed::default();
+            }
         }
     }
 
@@ -135,9 +138,12 @@ impl Simulation {
         }
     }
 
-    /// Grain–platen contact loads, by the same contact law.
+    /// Grain–platen contact loads, by the same contact law; a contact
+    /// servo's reading of its contacts (`ContactFeed`: their normal
+    /// stiffness and the grains' speed along its normal).
     pub(super) fn platen_loads<C: ContactLaw>(&mut self, law: &C) {
         let (fr, nm, dt) = (&self.friction, self.n_materials, self.dt);
+        let kn = law.normal_stiffness();
         let pc = &mut self.platen_contacts.list;
         let g = &mut self.grains;
         for c in 0..pc.pairs.len() {
@@ -160,6 +166,10 @@ impl Simulation {
             g.force[k] -= pl.force_i;
             g.torque[k] += pl.torque_j;
             p.force += pl.force_i;
+            if let Some(f) = &mut p.feed {
+                f.stiffness += kn;
+                f.stiffness_speed += kn * g.velocity[k].dot(p.normal);
+            }
             self.ledger.friction += loads.dissipated;
             pc.kinematics[c] = kin;
             pc.loads[c] = loads;
