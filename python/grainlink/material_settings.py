@@ -81,7 +81,7 @@ class TestSettings:
     strain anyway; band: thickness (m) of the tension test's driven end bands
     (default 2 largest radii); servo_gain_fraction: the side walls' servo
     gain of the biaxial test as a fraction of the stable one (see
-    ``material_biaxial._servo``); movie: keep snapshots for a movie; threads: the
+    ``material_biaxial.side_wall_control``); movie: keep snapshots for a movie; threads: the
     engine's threads (the same bits for any number).
     """
 

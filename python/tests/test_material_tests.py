@@ -309,19 +309,20 @@ def test_a_bad_test_table_is_refused_naming_its_key(table, pattern, lattice):
 
 
 def test_the_bench_script_prints_wall_time_and_particle_steps_per_s():
-    """bench/material_tests.py at a small size: a line per test with its wall
-    time and rate, and the JSON whose rate is discs × steps / wall."""
+    """bench/material_tests.py at a small size (about 150 discs, compacted
+    samples made by `grainlink sample`): a line per test with its wall time,
+    user CPU time and rate, and the JSON whose rate is discs × steps / wall."""
     import subprocess
     import sys
     from pathlib import Path
 
     script = Path(__file__).resolve().parents[2] / "bench" / "material_tests.py"
-    r = subprocess.run([sys.executable, str(script), "--rows", "8", "--cols", "6", "--disc-rows", "17", "--disc-cols", "15"],
-                       capture_output=True, text=True)
+    r = subprocess.run([sys.executable, str(script), "--discs", "150"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     report = json.loads(r.stdout.splitlines()[-1])
     assert [x["test"] for x in report["runs"]] == ["ucs", "brazilian"]
     for x in report["runs"]:
         assert x["particle_steps_per_s"] == pytest.approx(x["discs"] * x["steps"] / x["wall_s"], rel=1e-12)
         assert x["stopped_by"] == "post-peak"
-    assert "M particle-steps/s" in r.stdout
+        assert 100 <= x["discs"] <= 200 and 0 < x["user_cpu_s"]
+    assert "M particle-steps/s" in r.stdout and "user CPU" in r.stdout
