@@ -105,9 +105,12 @@ def test_the_wheel_holds_the_package_and_nothing_else(wheel):
     names = [i.filename for i in infos]
     dist_info = f"grainlink-{VERSION}.dist-info/"
     package = sorted(n for n in names if not n.startswith(dist_info))
-    # Exactly the checkout's modules and the compiled engine: no tests, no
-    # data, no figures, no caches, no build leftovers.
-    modules = sorted(f"grainlink/{p.name}" for p in (ROOT / "python" / "grainlink").glob("*.py"))
+    # Exactly the checkout's modules, the engine's type stub and the PEP 561
+    # marker (py.typed), and the compiled engine: no tests, no data, no
+    # figures, no caches, no build leftovers.
+    source = ROOT / "python" / "grainlink"
+    modules = sorted(f"grainlink/{p.name}" for p in [*source.glob("*.py"), *source.glob("*.pyi"), source / "py.typed"])
+    assert {"grainlink/_core.pyi", "grainlink/py.typed"} <= set(modules)
     libraries = [n for n in package if n.endswith(".so")]
     assert libraries == ["grainlink/_core.abi3.so"], libraries
     assert sorted(set(package) - set(libraries)) == modules
