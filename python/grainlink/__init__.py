@@ -10,8 +10,19 @@ matplotlib: 14 MB less peak memory (33 MB against 47 at 100 discs).
 """
 
 import importlib
+from typing import TYPE_CHECKING, Any
 
-from grainlink._core import InputError, SimulationError, __version__
+from grainlink._core import InputError as InputError, SimulationError as SimulationError, __version__ as __version__
+
+if TYPE_CHECKING:  # what the first use imports, for type checkers (test_stub.py: the same as _LAZY)
+    from grainlink import compression as compression, lab as lab, laws as laws, materials as materials
+    from grainlink import samples as samples, schema as schema, tests as tests
+    from grainlink.campaign import Campaign as Campaign
+    from grainlink.fit import Fit as Fit
+    from grainlink.results import Results as Results
+    from grainlink.sample import Material as Material, Platen as Platen, Sample as Sample
+    from grainlink.scenario import Scenario as Scenario
+    from grainlink.simulation import BondBroken as BondBroken, Energy as Energy, Simulation as Simulation
 
 # Where each public name is defined.
 _LAZY = {
@@ -37,7 +48,7 @@ _LAZY = {
 __all__ = sorted(["InputError", "SimulationError", "__version__", *_LAZY])
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> Any:
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'grainlink' has no attribute {name!r}")

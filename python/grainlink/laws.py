@@ -14,7 +14,7 @@ from __future__ import annotations
 import difflib
 import json
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from grainlink import _core
 from grainlink._core import InputError
@@ -82,6 +82,52 @@ def _make_classes() -> dict[str, type[Law]]:
 _CLASSES = _make_classes()
 globals().update(_CLASSES)
 
+if TYPE_CHECKING:
+    # The classes _make_classes makes from the engine's schema, declared for
+    # type checkers: their parameters (python/tests/test_typing.py checks
+    # these against the registry, so a new law or parameter fails it).
+    class LinearElasticBrittle(Law):
+        compressive_stiffness: float
+        rotational_stiffness: float
+        shear_stiffness: float
+        tensile_stiffness: float
+
+    class LinearSoftening(Law):
+        compressive_stiffness: float
+        fracture_energy: float
+        rotational_stiffness: float
+        shear_stiffness: float
+        tensile_stiffness: float
+
+    class Paraboloid(Law):
+        moment_strength: float
+        shear_strength: float
+        tensile_strength: float
+
+    class LinearSum(Law):
+        moment_strength: float
+        shear_strength: float
+        tensile_strength: float
+
+    class SeparateThresholds(Law):
+        moment_strength: float
+        shear_strength: float
+        tensile_strength: float
+
+    class MohrCoulomb(Law):
+        cohesion: float
+        friction: float
+        moment_strength: float
+        tensile_strength: float
+
+    class ViscousCoulomb(Law):
+        normal_stiffness: float
+        regularisation_velocity: float
+
+    class CundallStrack(Law):
+        normal_stiffness: float
+        tangential_stiffness: float
+
 #: heading of each family in the module's list of laws
 _FAMILY_TITLES = {"bond_law": "Bond laws", "criterion": "Rupture criteria", "contact_law": "Contact laws"}
 
@@ -132,7 +178,8 @@ def elastic_stiffness(bond_law: Law) -> dict[str, float]:
     """The bond law's stiffness at the reference state, from the engine's own
     law (``BondLaw::elastic_stiffness``): ``tensile`` and ``compressive``
     (N/m, Ψ_n for d_n > 0 and < 0), ``shear`` (N/m) and ``rotational`` (N·m/rad)."""
-    return json.loads(_core.bond_law_stiffness(json.dumps(bond_law.to_dict())))
+    stiffness: dict[str, float] = json.loads(_core.bond_law_stiffness(json.dumps(bond_law.to_dict())))
+    return stiffness
 
 
 def pure_strengths(criterion: Law) -> tuple[float, float, float]:

@@ -20,12 +20,12 @@ from typing import Any
 from grainlink import _core
 
 #: The JSON schema of the engine's config (``Config`` in config.rs).
-CONFIG = json.loads(_core.config_schema())
+CONFIG: dict[str, Any] = json.loads(_core.config_schema())
 #: The JSON schemas of the engine's reports, by name (``BondBroken``, ``EnergyReport``).
-OUTPUTS = json.loads(_core.output_schema())
+OUTPUTS: dict[str, dict[str, Any]] = json.loads(_core.output_schema())
 
 
-def _resolve(node: dict, root: dict) -> dict:
+def _resolve(node: dict[str, Any], root: dict[str, Any]) -> dict[str, Any]:
     """``node`` with a ``$ref`` (or an ``allOf`` of one ``$ref``) followed, its own keys kept."""
     ref = node.get("$ref") or (node["allOf"][0].get("$ref") if len(node.get("allOf", ())) == 1 else None)
     if ref is None:
@@ -34,10 +34,10 @@ def _resolve(node: dict, root: dict) -> dict:
     return {**target, **{k: v for k, v in node.items() if k not in ("$ref", "allOf")}}
 
 
-def engine_property(path: str) -> dict:
+def engine_property(path: str) -> dict[str, Any]:
     """The schema of an engine parameter by its dotted path (an array's
     items are walked through: ``materials.density``)."""
-    node: dict = CONFIG
+    node: dict[str, Any] = CONFIG
     for part in path.split("."):
         node = _resolve(node, CONFIG)
         if node.get("type") == "array" and "items" in node:
@@ -96,7 +96,7 @@ def engine_field(path: str, **overrides: Any) -> Any:
     return Field(default, **kw)
 
 
-def record_class(name: str, schema_name: str, doc: str) -> type:
+def record_class(name: str, schema_name: str, doc: str) -> type[Any]:
     """A frozen dataclass with the fields of one of the engine's reports
     (its field docs in the class doc), and ``from_json`` reading the
     engine's JSON of it: a point ``{"x", "y"}`` and an array become tuples,
@@ -118,8 +118,8 @@ def record_class(name: str, schema_name: str, doc: str) -> type:
             return tuple(v)
         return v
 
-    def from_json(klass, d: dict) -> Any:
+    def from_json(klass: type[Any], d: dict[str, Any]) -> Any:
         return klass(**{k: value(d[k]) for k in order})
 
-    cls.from_json = classmethod(from_json)  # type: ignore[attr-defined]
+    setattr(cls, "from_json", classmethod(from_json))
     return cls

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
-from typing import Callable, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
@@ -14,15 +15,55 @@ from grainlink.sample import Material, Platen, Sample
 from grainlink.schema import engine_default, record_class
 
 
-#: A rupture event (MODEL.md §4), its fields those of the engine's
-#: ``events::BondBroken`` (crates/grainlink/src/events.rs).
-BondBroken = record_class("BondBroken", "BondBroken", "A rupture event (MODEL.md §4), emitted by the engine's rupture pass.")
-#: Every energy of the system (J) and the balance error, the fields of the
-#: engine's ``energy::EnergyReport`` (crates/grainlink/src/energy.rs).
-Energy = record_class("Energy", "EnergyReport", "Every energy of the system (J) and the balance error.")
+if TYPE_CHECKING:
+    # What record_class makes from the engine's schema, declared for type
+    # checkers (python/tests/test_typing.py checks the fields against it).
+    @dataclasses.dataclass(frozen=True)
+    class BondBroken:
+        time: float
+        step: int
+        bond_id: int
+        grain_i: int
+        grain_j: int
+        position: tuple[float, float]
+        normal_force: float
+        tangential_force: float
+        moment: float
+        terms: tuple[float, ...]
+        zeta: float
+        energy: float
+
+        @classmethod
+        def from_json(cls, d: dict[str, Any]) -> BondBroken: ...
+
+    @dataclasses.dataclass(frozen=True)
+    class Energy:
+        kinetic: float
+        elastic_bonds: float
+        elastic_contacts: float
+        gravity: float
+        friction: float
+        damping: float
+        bond_damage: float
+        held_by_broken_bonds: float
+        rupture: float
+        external_work: float
+        bond_work: float
+        balance_error: float
+
+        @classmethod
+        def from_json(cls, d: dict[str, Any]) -> Energy: ...
+
+else:
+    #: A rupture event (MODEL.md §4), its fields those of the engine's
+    #: ``events::BondBroken`` (crates/grainlink/src/events.rs).
+    BondBroken = record_class("BondBroken", "BondBroken", "A rupture event (MODEL.md §4), emitted by the engine's rupture pass.")
+    #: Every energy of the system (J) and the balance error, the fields of the
+    #: engine's ``energy::EnergyReport`` (crates/grainlink/src/energy.rs).
+    Energy = record_class("Energy", "EnergyReport", "Every energy of the system (J) and the balance error.")
 
 
-def _non_finite(x, key: str = "") -> tuple[str, float] | None:
+def _non_finite(x: Any, key: str = "") -> tuple[str, float] | None:
     """The dotted key and value of the first NaN or infinity in ``x``."""
     if isinstance(x, float) and not math.isfinite(x):
         return key, x
@@ -34,7 +75,7 @@ def _non_finite(x, key: str = "") -> tuple[str, float] | None:
     return None
 
 
-def _config_json(config: dict) -> str:
+def _config_json(config: dict[str, Any]) -> str:
     """The engine's config as JSON, which has no NaN or infinity: one is
     refused here, naming its key (``local_damping``, ``gravity.1``)."""
     found = _non_finite(config)
@@ -65,13 +106,13 @@ class Simulation:
 
     def __init__(
         self,
-        sample: Sample,
+        sample: Sample | None,
         *,
         bond_law: laws.Law | None = None,
         criterion: laws.Law | None = None,
         contact_law: laws.Law | None = None,
-        materials: Sequence[dict] | None = None,
-        friction: float | dict | None = engine_default("friction.default"),
+        materials: Sequence[Material | dict[str, Any]] | None = None,
+        friction: float | dict[Any, float] | None = engine_default("friction.default"),
         platens: Sequence[Platen] = (),
         length: float | None = engine_default("length"),
         dt: float | None = None,
@@ -82,17 +123,20 @@ class Simulation:
         skin_fraction: float | None = engine_default("skin_fraction"),
         sort_interval: int | None = engine_default("sort_interval"),
         threads: int = 1,
-        _engine=None,
+        _engine: _core.Engine | None = None,
     ) -> None:
+        #: The sample built from (None for an engine restored without one).
         self.sample = sample
         self.platens = list(platens)
         self._events: list[BondBroken] = []
         if _engine is not None:
             self._engine = _engine
             return
+        if sample is None:
+            raise InputError("invalid sample: got None, expected a grainlink.Sample")
         if isinstance(threads, bool) or not isinstance(threads, int) or threads < 0:
             raise InputError(f"invalid threads: got {threads!r}, expected an integer ≥ 1 (0: one per core)")
-        config: dict = {"dt": dt}
+        config: dict[str, Any] = {"dt": dt}
         # None: the engine's default (its schema is the one declaration).
         for key, value in (("length", length), ("dt_fraction", dt_fraction), ("local_damping", local_damping),
                            ("gravity", None if gravity is None else list(gravity)), ("max_energy_error", max_energy_error),
@@ -135,16 +179,16 @@ class Simulation:
             self._engine.set_bond_strength_factors(np.ascontiguousarray(sample.strength_factors[order]))
         if sample.stiffness_factors is not None:  # sets the time step again, from the stiffer bonds
             self._engine.set_bond_stiffness_factors(np.ascontiguousarray(sample.stiffness_factors[order]))
-        self._check_prescribed_motion()
+        self._check_prescribed_motion(sample)
 
-    def _check_prescribed_motion(self) -> None:
+    def _check_prescribed_motion(self, s: Sample) -> None:
         """Refuses a prescribed motion that moves a platen more than the
         smallest radius, or a driven grain more than its own radius (its
         surface, for a rotation), in one step: the same bound as the
         divergence check of a free grain (docs/guide.md), known before the
         run from the input alone."""
         dt = self.dt
-        radii = self.sample.radii
+        radii = s.radii
         r_min = float(np.min(radii))
         for k, p in enumerate(self.platens):
             speed = float(np.hypot(*p.velocity))
@@ -154,7 +198,6 @@ class Simulation:
             if speed * dt > r_min:
                 raise InputError(f"invalid {name}: got {what}, which moves the platen {speed * dt:.3e} m in one step "
                                  f"(dt = {dt:.3e} s), more than the smallest radius {r_min:.3e} m; expected a speed ≤ {r_min / dt:.3e} m/s")
-        s = self.sample
         moving = np.flatnonzero(s.fixed_translation | s.fixed_rotation)
         for r in moving:
             v = float(np.hypot(*s.velocities[r])) if s.fixed_translation[r] else 0.0
@@ -201,9 +244,10 @@ class Simulation:
         return self._engine.critical_dt
 
     @property
-    def config(self) -> dict:
+    def config(self) -> dict[str, Any]:
         """The resolved engine config, every default filled in."""
-        return json.loads(self._engine.config_json)
+        config: dict[str, Any] = json.loads(self._engine.config_json)
+        return config
 
     def run(self, steps: int) -> None:
         """Advances ``steps`` steps."""
