@@ -3,12 +3,17 @@ independent static estimate of a bonded sample's stiffness."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import ConvexHull, QhullError
 
 from grainlink.sample import Sample
+
+if TYPE_CHECKING:
+    from grainlink.laws import Law
 
 
 def fragments(n_grains: int, bond_rows: np.ndarray, intact: np.ndarray) -> np.ndarray:
@@ -29,7 +34,7 @@ def fragments(n_grains: int, bond_rows: np.ndarray, intact: np.ndarray) -> np.nd
 
 
 def _cross(pts: np.ndarray, o: int, a: int, b: int) -> float:
-    return (pts[a, 0] - pts[o, 0]) * (pts[b, 1] - pts[o, 1]) - (pts[a, 1] - pts[o, 1]) * (pts[b, 0] - pts[o, 0])
+    return float((pts[a, 0] - pts[o, 0]) * (pts[b, 1] - pts[o, 1]) - (pts[a, 1] - pts[o, 1]) * (pts[b, 0] - pts[o, 0]))
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
@@ -48,7 +53,7 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     if np.all(np.abs(line) <= tol):  # all points on one line (or one point): no area
         return ends
     try:
-        hull = list(ConvexHull(pts).vertices)  # counter-clockwise in 2D
+        hull = [int(v) for v in ConvexHull(pts).vertices]  # counter-clockwise in 2D
     except QhullError:
         return ends
     # Qhull keeps corners whose turn is above its round-off; leave out those
@@ -83,10 +88,10 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
 
 def polygon_area(points: np.ndarray) -> float:
     x, y = np.asarray(points, dtype=float).T
-    return 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    return float(0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
 
 
-def core_shape(centres: np.ndarray) -> dict:
+def core_shape(centres: np.ndarray) -> dict[str, Any]:
     """The convex hull of a fragment's centres and whether it is triangular.
 
     The test: the hull of the centres, collinear points left out, has exactly
@@ -114,16 +119,17 @@ def core_shape(centres: np.ndarray) -> dict:
     }
 
 
-def static_stiffness(sample: Sample, bond_law=None, platen_stiffness: float = 200e6,
+def static_stiffness(sample: Sample, bond_law: Law | None = None, platen_stiffness: float = 200e6,
                      platen_tangential_stiffness: float = 0.0, contact_tolerance: float = 1e-9) -> float:
     """Initial stiffness (N/m) of a bonded sample squeezed between two rigid
     horizontal platens, by a static linear solve: :func:`static_response`'s
     ``stiffness_N_per_m``."""
-    return static_response(sample, bond_law, platen_stiffness, platen_tangential_stiffness, contact_tolerance)["stiffness_N_per_m"]
+    stiffness: float = static_response(sample, bond_law, platen_stiffness, platen_tangential_stiffness, contact_tolerance)["stiffness_N_per_m"]
+    return stiffness
 
 
-def static_response(sample: Sample, bond_law=None, platen_stiffness: float = 200e6,
-                    platen_tangential_stiffness: float = 0.0, contact_tolerance: float = 1e-9) -> dict:
+def static_response(sample: Sample, bond_law: Law | None = None, platen_stiffness: float = 200e6,
+                    platen_tangential_stiffness: float = 0.0, contact_tolerance: float = 1e-9) -> dict[str, Any]:
     """Initial stiffness (N/m) of a bonded sample squeezed between two rigid
     horizontal platens, by a static linear solve (an independent method: no
     time integration, no engine).
@@ -153,7 +159,7 @@ def static_response(sample: Sample, bond_law=None, platen_stiffness: float = 200
     top = np.flatnonzero(pos[:, 1] + rad >= ytop - contact_tolerance)
     ndof = 3 * n
 
-    def assemble(tension: np.ndarray):
+    def assemble(tension: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         K = np.zeros((ndof, ndof))
         for b, (i, j) in enumerate(pairs):
             c = pos[j] - pos[i]

@@ -17,6 +17,7 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, Callable
 
 import numpy as np
 from scipy import stats
@@ -56,10 +57,12 @@ class TestFit:
     trials: list[Trial]
     skipped: list[tuple[Path, str]] = field(default_factory=list)
 
-    def stats(self) -> dict:
+    def stats(self) -> dict[str, Any]:
         k = np.array([t.slope for t in self.trials])
         th = [t.threshold for t in self.trials if t.threshold is not None]
-        std = lambda a: float(np.std(a, ddof=1)) if len(a) > 1 else 0.0  # noqa: E731
+
+        def std(a: np.ndarray) -> float:
+            return float(np.std(a, ddof=1)) if len(a) > 1 else 0.0
         return {
             "stiffness": float(np.mean(k)),
             "stiffness_std": std(k),
@@ -130,7 +133,7 @@ def fit_trial(path: Path, x: np.ndarray, y: np.ndarray) -> Trial:
     return Trial(path, x, y, float(res.slope), peak if broke else None, (float(x[sel][0]), float(x[sel][-1])), float(res.intercept))
 
 
-def fit_test(folder: Path, test: str, warn=print) -> TestFit:
+def fit_test(folder: Path, test: str, warn: Callable[[str], None] = print) -> TestFit:
     if not folder.is_dir():
         raise InputError(f"invalid measurements: folder {folder} is missing (expected one CSV per {test} trial)")
     files = sorted(folder.glob("*.csv"))
@@ -148,7 +151,7 @@ def fit_test(folder: Path, test: str, warn=print) -> TestFit:
     return fit
 
 
-def calibrate(folder: str | Path, warn=print) -> tuple[BondMaterial, dict, dict[str, TestFit]]:
+def calibrate(folder: str | Path, warn: Callable[[str], None] = print) -> tuple[BondMaterial, dict[str, Any], dict[str, TestFit]]:
     """Fits the four test types; returns the material (linear elastic-brittle
     law with the four slopes, paraboloid with the three thresholds), the
     calibration table and the fits."""
@@ -184,7 +187,7 @@ def calibrate(folder: str | Path, warn=print) -> tuple[BondMaterial, dict, dict[
 
 
 def synthetic_trials(folder: str | Path, material: BondMaterial | None = None, trials: int = 10, scatter: float = 0.05,
-                     noise: float = 0.003, toe: float = 0.05, tail: bool = True, seed: int = 0) -> dict:
+                     noise: float = 0.003, toe: float = 0.05, tail: bool = True, seed: int = 0) -> dict[str, Any]:
     """Writes synthetic measured curves of known parameters (for tests and
     the docs): each trial's slope and threshold scattered by ``scatter``
     (relative, normal), additive noise of ``noise`` × threshold, a toe (a
@@ -203,7 +206,7 @@ def synthetic_trials(folder: str | Path, material: BondMaterial | None = None, t
     }
     rng = np.random.default_rng(seed)
     folder = Path(folder)
-    drawn: dict[str, list] = {}
+    drawn: dict[str, list[Any]] = {}
     for test, (k, f_r) in truth.items():
         drawn[test] = []
         for n in range(trials):

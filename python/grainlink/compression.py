@@ -5,6 +5,7 @@ one is fixed, the platens are not glued to the sample."""
 from __future__ import annotations
 
 import time
+from typing import Any, Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -72,11 +73,11 @@ class CompressionResult:
     broken_bonds: np.ndarray
     kinetic_to_elastic: np.ndarray
     events: list[BondBroken]
-    summary: dict = field(default_factory=dict)
+    summary: dict[str, Any] = field(default_factory=dict)
     simulation: Simulation | None = None
     #: snapshots of the grains: dicts of time (s), displacement (m), force (N),
     #: positions (N, 2), angles (N,), bond_intact (M,)
-    snapshots: list[dict] = field(default_factory=list)
+    snapshots: list[dict[str, Any]] = field(default_factory=list)
 
 
 def initial_stiffness(displacement: np.ndarray, force: np.ndarray, low: float = 0.1, high: float = 0.5) -> float:
@@ -91,7 +92,8 @@ def initial_stiffness(displacement: np.ndarray, force: np.ndarray, low: float = 
     return float(np.polyfit(displacement[sel], force[sel], 1)[0])
 
 
-def compress(sample: Sample | None = None, settings: CompressionSettings | None = None, progress=None) -> CompressionResult:
+def compress(sample: Sample | None = None, settings: CompressionSettings | None = None,
+             progress: Callable[[float, float, int], None] | None = None) -> CompressionResult:
     """Compresses ``sample`` (default: the paper's intact 33-disc sample)
     until ruin. ``progress``: an optional callable(displacement, force,
     broken) called at every recorded point. A run that goes non-physical
@@ -112,7 +114,7 @@ def compress(sample: Sample | None = None, settings: CompressionSettings | None 
     )
     every = max(1, int(round(s.record_travel / (s.speed * sim.dt))))
     disp, force, broken, ke = [0.0], [0.0], [0], [0.0]
-    snapshots: list[dict] = []
+    snapshots: list[dict[str, Any]] = []
     snap_every = None if s.snapshot_travel is None else max(1, int(round(s.snapshot_travel / s.record_travel)))
 
     def snapshot(d: float, f: float) -> None:
@@ -181,7 +183,7 @@ def compress(sample: Sample | None = None, settings: CompressionSettings | None 
         "external_work_J": energy.external_work,
     }
     if diverged is not None:
-        diverged.result = result
+        setattr(diverged, "result", result)  # the curve so far rides on the engine's exception
         raise diverged
     return result
 

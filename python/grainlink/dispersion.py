@@ -30,12 +30,15 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Literal, Optional
+from typing import TYPE_CHECKING, Any, Callable, Literal, Optional
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from grainlink._core import InputError
+
+if TYPE_CHECKING:
+    from grainlink.sample import Sample
 
 #: The CSV column of the bonds file that holds each bond's strength factor.
 STRENGTH_COLUMN = "strength_factor"
@@ -56,7 +59,7 @@ class Distribution(BaseModel):
     cv: Optional[float] = Field(None, gt=0, le=1, description="normal: coefficient of variation, in (0, 1].")
 
     @model_validator(mode="after")
-    def _parameters(self):
+    def _parameters(self) -> Distribution:
         need, other = ("modulus", "cv") if self.distribution == "weibull" else ("cv", "modulus")
         if getattr(self, need) is None:
             raise ValueError(f"distribution {self.distribution!r} needs {need}")
@@ -75,7 +78,7 @@ class DispersionSection(BaseModel):
                                                                 "bond_law linear_elastic_brittle only).")
 
     @model_validator(mode="after")
-    def _something(self):
+    def _something(self) -> DispersionSection:
         if self.strength is None and self.stiffness is None:
             raise ValueError("give strength, stiffness or both (an empty [dispersion] table draws nothing)")
         return self
@@ -93,7 +96,10 @@ def draw_factors(d: Distribution, count: int, seed: int, stream: int = STRENGTH_
 
     def one(n: int) -> np.ndarray:
         if d.distribution == "weibull":
-            return rng.weibull(d.modulus, n) / weibull_mean(d.modulus)
+            assert d.modulus is not None  # the validator requires it
+            weibull: np.ndarray = rng.weibull(d.modulus, n) / weibull_mean(d.modulus)
+            return weibull
+        assert d.cv is not None  # the validator requires it
         return 1.0 + d.cv * rng.standard_normal(n)
 
     k = one(count)
@@ -104,7 +110,7 @@ def draw_factors(d: Distribution, count: int, seed: int, stream: int = STRENGTH_
     return k
 
 
-def apply(section: DispersionSection | None, sample, seed: int, bond_law: str) -> None:
+def apply(section: DispersionSection | None, sample: Sample, seed: int, bond_law: str) -> None:
     """Draws the sample's factors from ``section`` (nothing without one), one
     per bond in increasing id order; refused when the bonds file gave them
     already, and stiffness factors unless ``bond_law`` (its type) is
@@ -127,11 +133,11 @@ def apply(section: DispersionSection | None, sample, seed: int, bond_law: str) -
         setattr(sample, attr, k)
 
 
-def csv_factors(path: Path, rows: list[dict], number) -> dict:
+def csv_factors(path: Path, rows: list[dict[str, Any]], number: Callable[..., float]) -> dict[str, np.ndarray | None]:
     """The ``strength_factor`` and ``stiffness_factor`` columns of a bonds
     CSV's rows (``number`` reads one value naming the file, line and column)
     as Sample keywords, None for a column not there; each value finite and > 0."""
-    out = {}
+    out: dict[str, np.ndarray | None] = {}
     for column, attr in ((STRENGTH_COLUMN, "strength_factors"), (STIFFNESS_COLUMN, "stiffness_factors")):
         if not rows or column not in rows[0]:
             out[attr] = None
@@ -145,14 +151,14 @@ def csv_factors(path: Path, rows: list[dict], number) -> dict:
     return out
 
 
-def write_bonds_csv(path, sample) -> Path:
+def write_bonds_csv(path: str | Path, sample: Sample) -> Path:
     """The sample's bonds as the CSV the ``file`` generator reads: columns
     id,grain_i,grain_j, and strength_factor, stiffness_factor when the bonds
     have them."""
     from grainlink.io import write_csv
 
     header = ["id", "grain_i", "grain_j"]
-    rows = [[int(b), int(i), int(j)] for b, i, j in sample.bonds.tolist()]
+    rows: list[list[float]] = [[int(b), int(i), int(j)] for b, i, j in sample.bonds.tolist()]
     for column, k in ((STRENGTH_COLUMN, sample.strength_factors), (STIFFNESS_COLUMN, sample.stiffness_factors)):
         if k is not None:
             header.append(column)

@@ -20,13 +20,19 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Literal, Optional, Union
+from typing import TYPE_CHECKING, Annotated, Any, Callable, Literal, Optional, Union
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from grainlink._core import InputError
 from grainlink.sample import Sample
+
+if TYPE_CHECKING:
+    from grainlink.scenario import SampleSection, Strict
+
+#: draw(rng, n): n radii (m) drawn from a size distribution.
+Draw = Callable[[np.random.Generator, int], np.ndarray]
 
 #: Packing fraction of a dense random packing of frictionless discs in 2D,
 #: about 0.84 (O'Hern et al., Phys. Rev. E 68, 011306, 2003); the count of
@@ -77,7 +83,7 @@ class CompactedSample(Sample):
     """A :class:`Sample` with the report of its genesis (``report``, the
     content of sample.json; see :func:`grainlink.sample_report.report`)."""
 
-    report: dict = field(default=None)  # type: ignore[assignment]
+    report: dict[str, Any] | None = None
 
 
 def _bad(key: str, msg: str) -> InputError:
@@ -85,10 +91,11 @@ def _bad(key: str, msg: str) -> InputError:
 
 
 # -- the region ----------------------------------------------------------------
-def _segments_cross(p, q) -> np.ndarray:
+def _segments_cross(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """(K, K) whether edge a (p[a] → q[a]) and edge b properly intersect or touch."""
-    def orient(a, b, c):
-        return np.sign((b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0]))
+    def orient(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+        sign: np.ndarray = np.sign((b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0]))
+        return sign
     P, Q = p[:, None, :], q[:, None, :]
     R, S = p[None, :, :], q[None, :, :]
     d1, d2, d3, d4 = orient(R, S, P), orient(R, S, Q), orient(P, Q, R), orient(P, Q, S)
@@ -97,13 +104,14 @@ def _segments_cross(p, q) -> np.ndarray:
     for c in (0, 1):
         boxes &= (np.minimum(P[..., c], Q[..., c]) <= np.maximum(R[..., c], S[..., c])) & \
                  (np.minimum(R[..., c], S[..., c]) <= np.maximum(P[..., c], Q[..., c]))
-    return (d1 * d2 <= 0) & (d3 * d4 <= 0) & (~collinear | boxes)
+    crossing: np.ndarray = (d1 * d2 <= 0) & (d3 * d4 <= 0) & (~collinear | boxes)
+    return crossing
 
 
-def region_of(s) -> dict:
+def region_of(s: SampleSection) -> dict[str, Any]:
     """The region of a ``[sample]`` section: {"shape", "vertices" (K, 2) or
     None, "disc" (x, y, R) or None, "area_m2", "perimeter_m"}, every key checked."""
-    def need(key):
+    def need(key: str) -> Any:
         v = getattr(s, key)
         if v is None:
             raise _bad(key, f"shape '{s.shape}' needs sample.{key} (m)")
@@ -171,7 +179,7 @@ def _inscribed_radius(v: np.ndarray) -> float:
 
 
 # -- the sizes -----------------------------------------------------------------
-def _table(s, base: Path) -> tuple[np.ndarray, np.ndarray]:
+def _table(s: SampleSection, base: Path) -> tuple[np.ndarray, np.ndarray]:
     """Radii (m) and mass fractions of sample.table, checked."""
     if s.table is None:
         raise _bad("table", "distribution 'table' needs sample.table: [[radius_m, mass_fraction], ...] or a CSV path")
@@ -196,7 +204,7 @@ def _table(s, base: Path) -> tuple[np.ndarray, np.ndarray]:
     return r, f
 
 
-def size_law(s, base: Path = Path(".")):
+def size_law(s: SampleSection, base: Path = Path(".")) -> tuple[Draw, float]:
     """(draw(rng, n) → n radii (m), the mean disc area E[πr²] (m²)) of the
     section's distribution, its keys checked."""
     from scipy import stats
@@ -214,9 +222,10 @@ def size_law(s, base: Path = Path(".")):
             raise _bad("radius_median", f"got {median} m with sigma = {sig}: the log-normal puts no mass in [radius_min, radius] "
                                         f"= [{lo}, {hi}] m; expected a median within reach of that range")
 
-        def draw(rng, n):
+        def draw(rng: np.random.Generator, n: int) -> np.ndarray:
             # Inverse transform of the truncated law: exact, no rejection.
-            return np.clip(np.exp(mu + sig * stats.norm.ppf(a + (b - a) * rng.random(n))), lo, hi)
+            radii: np.ndarray = np.clip(np.exp(mu + sig * stats.norm.ppf(a + (b - a) * rng.random(n))), lo, hi)
+            return radii
 
         probe = draw(np.random.default_rng(0), 20_000)
         return draw, float(np.pi * np.mean(probe * probe))
@@ -226,7 +235,7 @@ def size_law(s, base: Path = Path(".")):
     return (lambda rng, n: r[rng.choice(len(r), size=n, p=number)]), float(np.pi * np.dot(number, r * r))
 
 
-def _packing_estimate(region: dict, mean_radius: float) -> float:
+def _packing_estimate(region: dict[str, Any], mean_radius: float) -> float:
     """Packing fraction expected in the region: PACKING_FRACTION in the bulk,
     a layer of half a radius along the walls about half as dense (measured:
     2 000 to 10 000 discs in squares, scale factors within 1%)."""
@@ -234,7 +243,7 @@ def _packing_estimate(region: dict, mean_radius: float) -> float:
 
 
 # -- building ------------------------------------------------------------------
-def build(s, seed: int, base: Path = Path(".")) -> CompactedSample:
+def build(s: SampleSection, seed: int, base: Path = Path(".")) -> CompactedSample:
     """The compacted sample of a ``[sample]`` section (``generator =
     "compacted"``) and its report; InputError naming the key if a key is bad."""
     from grainlink import _core
@@ -263,7 +272,7 @@ def build(s, seed: int, base: Path = Path(".")) -> CompactedSample:
     vertices = region["vertices"] if region["vertices"] is not None else np.zeros((0, 2))
     disc = region["disc"] if region["disc"] is not None else (0.0, 0.0, 0.0)
     try:
-        pos, rad, source, info = _core.compact(radii, np.ascontiguousarray(vertices, dtype=float), tuple(map(float, disc)),
+        pos, rad, source, info = _core.compact(radii, np.ascontiguousarray(vertices, dtype=float), (float(disc[0]), float(disc[1]), float(disc[2])),
                                                float(s.confining_stress), int(seed), STRESS_TOLERANCE, OVERLAP_RATIO, KINETIC_RATIO)
     except InputError as e:
         raise InputError(f"invalid scenario key sample.confining_stress: {e}") from None
@@ -280,7 +289,7 @@ def build(s, seed: int, base: Path = Path(".")) -> CompactedSample:
 
 
 # -- reading a sample back -----------------------------------------------------
-def sample_file_model():
+def sample_file_model() -> type[Strict]:
     """The pydantic model of a SAMPLE.toml: ``[sample]`` (any generator) and
     optionally ``[scenario]`` (seed, name)."""
     from grainlink.scenario import SampleSection, ScenarioInfo, Strict
@@ -292,7 +301,7 @@ def sample_file_model():
     return SampleFile
 
 
-def read_sample_file(path: str | Path):
+def read_sample_file(path: str | Path) -> Any:
     """The validated content of a SAMPLE.toml (InputError naming the key)."""
 
     from pydantic import ValidationError
@@ -310,7 +319,7 @@ def read_sample_file(path: str | Path):
         raise InputError(f"{_explain(e)} (in {path})") from None
 
 
-def sample_from_file(path: str | Path) -> Sample:
+def sample_from_file(path: str | Path) -> CompactedSample:
     """The sample a SAMPLE.toml describes (any generator), with its report
     as ``.report`` (a compacted one's, or the plain one of any sample)."""
     from grainlink.sample_report import report
@@ -321,14 +330,15 @@ def sample_from_file(path: str | Path) -> Sample:
     sc = Scenario.__new__(Scenario)  # only the sample is built: no laws, platens or engine
     sc.model, sc.base, sc.source = ScenarioModel(scenario=model.scenario, sample=model.sample), path.parent, str(path)
     sample = sc._build_sample()
-    if getattr(sample, "report", None) is None:
-        plain = CompactedSample(**{k: getattr(sample, k) for k in ("positions", "radii", "ids", "bonds", "materials")})
-        plain.report = report(plain, model.sample, seed=model.scenario.seed)
-        sample = plain
-    return sample
+    if isinstance(sample, CompactedSample) and sample.report is not None:
+        return sample
+    # Any other generator: the plain report of the sample.
+    plain = CompactedSample(**{k: getattr(sample, k) for k in ("positions", "radii", "ids", "bonds", "materials")})
+    plain.report = report(plain, model.sample, seed=model.scenario.seed)
+    return plain
 
 
-def load_sample(path: str | Path) -> Sample:
+def load_sample(path: str | Path) -> CompactedSample:
     """A sample from a SAMPLE.toml (built) or a folder written by ``grainlink
     sample`` (its grains.csv and bonds.csv read by the ``file`` generator,
     with the folder's gap tolerance and length from sample.json, which is
@@ -344,13 +354,13 @@ def load_sample(path: str | Path) -> Sample:
         if not grains.is_file():
             raise InputError(f"invalid --sample: folder {path} holds no grains.csv, expected a folder written by "
                              "`grainlink sample` (grains.csv, bonds.csv, sample.json) or a SAMPLE.toml")
-        info = {}
+        info: dict[str, Any] = {}
         if meta.is_file():
             try:
                 info = json.loads(meta.read_text(encoding="utf-8"))
             except (ValueError, UnicodeDecodeError) as e:
                 raise InputError(f"invalid --sample: {meta} is not JSON ({e})") from None
-        sample = {"generator": "file", "grains": "grains.csv", "bonds": "bonds.csv" if bonds.is_file() else "none"}
+        sample: dict[str, Any] = {"generator": "file", "grains": "grains.csv", "bonds": "bonds.csv" if bonds.is_file() else "none"}
         if isinstance(info.get("gap_tolerance_m"), (int, float)):
             sample["gap_tolerance"] = float(info["gap_tolerance_m"])
         if isinstance(info.get("length_m"), (int, float)):

@@ -4,6 +4,7 @@ message naming the file, never a traceback."""
 
 from __future__ import annotations
 
+from typing import Any
 import tomllib
 from pathlib import Path
 
@@ -27,7 +28,7 @@ def read_text(path: Path, what: str) -> str:
         raise InputError(f"invalid {what}: {path} is not UTF-8 text (byte {e.start}: {data[e.start:e.start + 1]!r})") from None
 
 
-def read_toml(path: Path, what: str) -> dict:
+def read_toml(path: Path, what: str) -> dict[str, Any]:
     """A TOML file's tables (``read_text``'s checks, then the parse), a
     syntax error refused naming the file, its line and column."""
     text = read_text(path, what)

@@ -14,7 +14,10 @@ import signal
 import tempfile
 import threading
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Iterator, Sequence
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 def _umask() -> int:
@@ -24,7 +27,7 @@ def _umask() -> int:
 
 
 @contextlib.contextmanager
-def _interrupts_deferred():
+def _interrupts_deferred() -> Iterator[None]:
     """Holds Ctrl-C (SIGINT) back until the block ends, then raises
     KeyboardInterrupt: a write is never cut between its temporary file and
     its rename. Only in the main thread (where Python handles signals), and
@@ -45,7 +48,7 @@ def _interrupts_deferred():
 
 
 @contextlib.contextmanager
-def atomic_target(path: str | os.PathLike):
+def atomic_target(path: str | os.PathLike[str]) -> Iterator[Path]:
     """Yields a temporary path beside ``path``; on success it is renamed to
     ``path`` (with the usual permissions), on failure removed. Ctrl-C waits
     for the write to end."""
@@ -64,7 +67,7 @@ def atomic_target(path: str | os.PathLike):
             raise
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     """Writes ``data`` to ``path`` through a temporary file and a rename."""
     with atomic_target(path) as tmp:
         with open(tmp, "wb") as f:
@@ -74,7 +77,7 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     return Path(path)
 
 
-def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
@@ -100,12 +103,12 @@ def json_text(obj: Any, indent: int = 2) -> str:
     return json.dumps(finite_json(obj), indent=indent, sort_keys=False, allow_nan=False)
 
 
-def write_json(path: str | os.PathLike, obj: Any) -> Path:
+def write_json(path: str | os.PathLike[str], obj: Any) -> Path:
     """Writes ``obj`` as strict JSON: non-finite floats become null."""
     return atomic_write_text(path, json_text(obj) + "\n")
 
 
-def write_csv(path: str | os.PathLike, header: Sequence[str], rows: Iterable[Sequence[Any]], prefix: Sequence[str] = ()) -> Path:
+def write_csv(path: str | os.PathLike[str], header: Sequence[str], rows: Iterable[Sequence[Any]], prefix: Sequence[str] = ()) -> Path:
     """A CSV with a header line; floats written with full precision (repr).
     ``prefix``: lines (without their newline) written as they are after the
     header, before ``rows`` (a restart's history, kept to the byte)."""
@@ -123,11 +126,11 @@ def write_csv(path: str | os.PathLike, header: Sequence[str], rows: Iterable[Seq
 TEMPORARY = re.compile(r"^\..+\.[A-Za-z0-9_]{8}\.tmp(\.[^.]+)?$")
 
 
-def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
+def remove_stale_temporaries(folder: str | os.PathLike[str]) -> list[Path]:
     """Removes the temporaries of atomic_target that a killed process left in
     ``folder`` and its subfolders (a SIGKILL between a temporary's creation
     and its rename). Only for a folder no other grainlink process writes into."""
-    removed = []
+    removed: list[Path] = []
     folder = Path(folder)
     if not folder.is_dir():
         return removed
@@ -141,7 +144,7 @@ def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
     return removed
 
 
-def save_figure(fig, path: str | os.PathLike, dpi: int = 130) -> Path:
+def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 130) -> Path:
     """Saves a matplotlib figure atomically as PNG."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")

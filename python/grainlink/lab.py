@@ -13,10 +13,12 @@ it (shear with rotations held, torque about the bond point)."""
 
 from __future__ import annotations
 
+from typing import Any
 import json
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from grainlink import _core, laws
 from grainlink._core import InputError
@@ -42,7 +44,7 @@ class DoubletResult:
     broken: bool
     dissipated: float  #: energy dissipated in the bond (J): damage plus what it held at rupture
     columns: tuple[str, str] = ("displacement_m", "force_N")
-    events: list = field(default_factory=list)
+    events: list[Any] = field(default_factory=list)
 
 
 def doublet_simulation(material: BondMaterial) -> Simulation:
@@ -76,11 +78,11 @@ def _reading(sim: Simulation, mode: str, direction: np.ndarray) -> float:
     the loading direction (for torque, the moment on the pair)."""
     f, t = sim.forces, sim.torques
     if mode == "torque":
-        return 0.5 * (t[1] - t[0])
+        return float(0.5 * (t[1] - t[0]))
     return float(-f[1] @ direction)
 
 
-def _scales(material: BondMaterial) -> dict:
+def _scales(material: BondMaterial) -> dict[str, Any]:
     """Displacement at each pure threshold (m, m, m, rad) for the step size:
     the criterion's pure strength over the bond law's stiffness, both from
     the engine's laws (compression: the tensile strength over the
@@ -127,7 +129,7 @@ def doublet(mode: str, material: BondMaterial | None = None, max_displacement: f
         limit = max_displacement if max_displacement is not None else 200 * scale
     targets = {"traction": (1.0, 0.0, 0.0), "compression": (-1.0, 0.0, 0.0), "shear": (0.0, 1.0, 0.0), "torque": (0.0, 0.0, 1.0)}
     xs, ys = [0.0], [0.0]
-    at = {"k": 0, "after_rupture": 0, "direction": None}
+    at: dict[str, Any] = {"k": 0, "after_rupture": 0, "direction": None}
 
     def place(sim: Simulation) -> None:
         at["k"] += 1
@@ -144,7 +146,7 @@ def doublet(mode: str, material: BondMaterial | None = None, max_displacement: f
         if at["k"] * du >= limit:
             return True
         at["after_rupture"] += sim.broken_bonds > 0
-        return at["after_rupture"] >= 2
+        return bool(at["after_rupture"] >= 2)
 
     run_loop(sim, StopConditions(until=done), record, before_chunk=place)
     x, y = np.array(xs), np.array(ys)
@@ -168,8 +170,8 @@ def evaluate_criterion(criterion: laws.Law, loads: np.ndarray) -> np.ndarray:
     return _core.evaluate_criterion(json.dumps(criterion.to_dict()), np.ascontiguousarray(loads, dtype=np.float64).reshape(-1, 3))
 
 
-def proportional_path(direction, material: BondMaterial | None = None, steps_to_threshold: int = 1000,
-                      max_factor: float = 20.0):
+def proportional_path(direction: ArrayLike, material: BondMaterial | None = None, steps_to_threshold: int = 1000,
+                      max_factor: float = 20.0) -> np.ndarray | None:
     """Loads the doublet along d = u · direction (direction in units of the
     pure threshold displacements, (d_n, d_t, γ) / (δ_n, δ_t, γ_r)), until
     rupture. Returns the loads (f_n, f_t, M) at rupture, or None when the
@@ -191,12 +193,14 @@ def proportional_path(direction, material: BondMaterial | None = None, steps_to_
     return None
 
 
-def envelope(material: BondMaterial | None = None, per_section: int = 36, spatial: int = 64, steps_to_threshold: int = 1000):
+def envelope(material: BondMaterial | None = None, per_section: int = 36, spatial: int = 64,
+             steps_to_threshold: int = 1000) -> tuple[np.ndarray, list[str]]:
     """Rupture loads along proportional paths: ``per_section`` directions in
     each of the three sections (γ = 0, d_t = 0, d_n = 0) and ``spatial``
     directions spread over the sphere. Returns (points (K, 3), section labels)."""
     material = material or BondMaterial()
-    dirs, labels = [], []
+    dirs: list[tuple[float, float, float]] = []
+    labels: list[str] = []
     for a in np.linspace(0, 2 * np.pi, per_section, endpoint=False):
         c, s = np.cos(a), np.sin(a)
         for label, v in (("ft_fn", (c, s, 0.0)), ("m_fn", (c, 0.0, s)), ("ft_m", (0.0, c, s))):
@@ -208,7 +212,8 @@ def envelope(material: BondMaterial | None = None, per_section: int = 36, spatia
         r = np.sqrt(1 - z * z)
         dirs.append((z, r * np.cos(golden * k), r * np.sin(golden * k)))
         labels.append("spatial")
-    points, kept = [], []
+    points: list[np.ndarray] = []
+    kept: list[str] = []
     for v, label in zip(dirs, labels):
         p = proportional_path(v, material, steps_to_threshold)
         if p is not None:

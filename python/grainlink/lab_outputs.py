@@ -3,6 +3,7 @@ file is written atomically."""
 
 from __future__ import annotations
 
+from typing import Any
 import json
 from pathlib import Path
 
@@ -40,7 +41,7 @@ def write_doublet(result: DoubletResult, material: BondMaterial, out: str | Path
     return files
 
 
-def write_envelope(points: np.ndarray, labels: list[str], material: BondMaterial, out: str | Path) -> dict:
+def write_envelope(points: np.ndarray, labels: list[str], material: BondMaterial, out: str | Path) -> dict[str, Any]:
     """``points.csv`` (fn_N,ft_N,m_Nm), ``summary.json`` (largest relative
     distance of a point from the analytic surface: |s − 1|, s the load factor
     that brings it onto the surface along its ray from the origin) and
@@ -68,7 +69,7 @@ def write_envelope(points: np.ndarray, labels: list[str], material: BondMaterial
     return {"files": files, "summary": summary}
 
 
-def write_calibration(material: BondMaterial, table: dict, fits: dict, out: str | Path, source: str) -> dict[str, Path]:
+def write_calibration(material: BondMaterial, table: dict[str, Any], fits: dict[str, Any], out: str | Path, source: str) -> dict[str, Path]:
     """``material.toml``, ``calibration.json``, and ``report.md`` with one
     figure per test type (each trial's curve and fit)."""
     from grainlink.calibration import COLUMNS

@@ -24,6 +24,7 @@ parameter takes its default."""
 
 from __future__ import annotations
 
+from typing import Any
 import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -63,7 +64,7 @@ class BondMaterial:
             raise InputError(f"{path}: {e}") from None
 
     @classmethod
-    def from_dict(cls, data: dict) -> "BondMaterial":
+    def from_dict(cls, data: dict[str, Any]) -> "BondMaterial":
         for key in data:
             if key not in _SECTIONS:
                 near = difflib.get_close_matches(key, _SECTIONS, n=1)
@@ -86,7 +87,7 @@ class BondMaterial:
             **{k: float(v) for k, v in values.items()},
         )
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         d = {
             "grain": {"density": self.density, "radius": self.radius, "length": self.length},
             "bond_law": self.bond_law.to_dict(),

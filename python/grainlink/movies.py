@@ -4,24 +4,30 @@ recorded snapshots, never a live simulation."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, Iterator, Sequence
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from grainlink import plots
 from grainlink.analysis import fragments
 from grainlink.io import atomic_target
 
+if TYPE_CHECKING:
+    from grainlink.simulation import BondBroken
+
 plt = plots.plt
 
 
-def _frames(snapshots, radii, bond_rows, bond_ids, events, curve, title, max_frames, magnify, platens=True):
+def _frames(snapshots: Sequence[dict[str, Any]], radii: np.ndarray, bond_rows: np.ndarray, bond_ids: np.ndarray, events: Sequence[BondBroken],
+            curve: tuple[Any, Any], title: str, max_frames: int, magnify: float, platens: bool = True) -> Iterator[np.ndarray]:
     """Yields RGB frames (H, W, 3) uint8. Grain displacements (not sizes) are
     drawn ``magnify`` times larger: sub-millimetre motions become visible."""
     disp, force = np.asarray(curve[0]), np.asarray(curve[1])
     idx = np.unique(np.linspace(0, len(snapshots) - 1, min(max_frames, len(snapshots))).round().astype(int))
     fig = plt.figure(figsize=(11, 4.8), dpi=100)
-    ax_s = fig.add_axes([0.01, 0.05, 0.46, 0.85])
-    ax_c = fig.add_axes([0.56, 0.13, 0.41, 0.75])
+    ax_s = fig.add_axes((0.01, 0.05, 0.46, 0.85))
+    ax_c = fig.add_axes((0.56, 0.13, 0.41, 0.75))
     ax_c.plot(disp * 1e3, force * 1e-3, color="0.75", lw=1)
     (trace,) = ax_c.plot([], [], color="tab:blue", lw=1.8)
     (dot,) = ax_c.plot([], [], "o", color="tab:red")
@@ -39,11 +45,12 @@ def _frames(snapshots, radii, bond_rows, bond_ids, events, curve, title, max_fra
         intact = snap["bond_intact"]
         labels = fragments(len(radii), bond_rows, intact)
         shown = ref + magnify * (snap["positions"] - ref)
-        broken = []
+        broken: list[plots.BrokenMark] = []
         for e in events:
             if e.time <= snap["time"]:
                 i, j = bond_rows[index_of[e.bond_id]]
-                broken.append((*(0.5 * (shown[i] + shown[j])), plots.dominant_term(e.terms)))
+                x, y = 0.5 * (shown[i] + shown[j])
+                broken.append((float(x), float(y), plots.dominant_term(e.terms)))
         top = ref[:, 1].max() + radii.max() - magnify * snap["displacement"]
         plots.draw_sample(ax_s, shown, radii, bond_rows, intact, labels, broken, (low, top) if platens else None)
         ax_s.set_title(f"{title}   t = {snap['time'] * 1e3:7.3f} ms   broken bonds: {int((~intact).sum())}\n"
@@ -52,12 +59,15 @@ def _frames(snapshots, radii, bond_rows, bond_ids, events, curve, title, max_fra
         trace.set_data(disp[sel] * 1e3, force[sel] * 1e-3)
         dot.set_data([snap["displacement"] * 1e3], [snap["force"] * 1e-3])
         fig.canvas.draw()
-        yield np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+        canvas = fig.canvas
+        assert isinstance(canvas, FigureCanvasAgg)  # plots.py selects the Agg backend
+        # matplotlib annotates FigureCanvasBase, not its Agg backend's methods.
+        yield np.asarray(canvas.buffer_rgba())[..., :3].copy()  # type: ignore[no-untyped-call]
     plt.close(fig)
 
 
-def write_movie(path_stem: str | Path, snapshots, radii, bond_rows, bond_ids, events, curve, title="", max_frames=150,
-                fps=15, magnify: float = 10.0, platens: bool = True) -> Path:
+def write_movie(path_stem: str | Path, snapshots: Sequence[dict[str, Any]], radii: np.ndarray, bond_rows: np.ndarray, bond_ids: np.ndarray,
+                events: Sequence[BondBroken], curve: tuple[Any, Any], title: str = "", max_frames: int = 150, fps: int = 15, magnify: float = 10.0, platens: bool = True) -> Path:
     """Writes ``<stem>.mp4`` (H.264 through imageio-ffmpeg's own ffmpeg), or
     ``<stem>.gif`` through Pillow where MP4 cannot be written. ``bond_rows``
     (M, 2) grain rows and ``bond_ids`` (M,) of the bonds; ``curve``: (travel

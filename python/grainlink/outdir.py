@@ -25,7 +25,7 @@ import os
 import re
 import shutil
 from pathlib import Path
-from typing import Iterable
+from typing import Iterable, Iterator
 
 from grainlink._core import InputError, SimulationError
 from grainlink.io import TEMPORARY, _interrupts_deferred, remove_stale_temporaries
@@ -67,14 +67,14 @@ def _exchange(a: Path, b: Path) -> bool:
         return False
     at_fdcwd, rename_exchange = -100, 2
     r = renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange)
-    return r == 0
+    return bool(r == 0)
 
 
 class OutputFolder:
     """``--out`` of a command; see the module's docstring."""
 
-    def __init__(self, path: str | os.PathLike, overwrite: bool = False, own: bool = False,
-                 inputs: Iterable[str | os.PathLike | None] = ()) -> None:
+    def __init__(self, path: str | os.PathLike[str], overwrite: bool = False, own: bool = False,
+                 inputs: Iterable[str | os.PathLike[str] | None] = ()) -> None:
         self.path = Path(os.path.abspath(path))
         self.shown = Path(path)
         self.overwrite = overwrite
@@ -182,7 +182,7 @@ class OutputFolder:
                 shutil.rmtree(p, ignore_errors=True)
 
     @contextlib.contextmanager
-    def writing(self):
+    def writing(self) -> Iterator[Path]:
         """``with folder.writing() as d:`` write into ``d``; swapped in when
         the block ends or raises SimulationError (the outputs up to a
         divergence), dropped if it raises anything else."""
@@ -198,6 +198,7 @@ class OutputFolder:
         self.commit()
 
 
-def output_folder(path, overwrite: bool = False, **kw) -> OutputFolder:
+def output_folder(path: str | os.PathLike[str], overwrite: bool = False, own: bool = False,
+                  inputs: Iterable[str | os.PathLike[str] | None] = ()) -> OutputFolder:
     """An :class:`OutputFolder`, checked (InputError if refused)."""
-    return OutputFolder(path, overwrite=overwrite, **kw).check()
+    return OutputFolder(path, overwrite=overwrite, own=own, inputs=inputs).check()

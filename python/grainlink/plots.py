@@ -2,14 +2,29 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any, Callable, Sequence
+
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.collections import LineCollection, PatchCollection  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from numpy.typing import ArrayLike  # noqa: E402
+
+if TYPE_CHECKING:
+    from grainlink.calibration import TestFit
+    from grainlink.lab import DoubletResult
+
+__all__ = ["plt", "TERM_COLOURS", "TERM_NAMES", "force_displacement_figure", "dominant_term", "draw_sample", "fracture_figure",
+           "curves_figure", "doublet_figure", "envelope_figure", "calibration_figure"]
 
 
-def force_displacement_figure(displacement, force, broken_bonds=None, summary=None, title: str = ""):
+def force_displacement_figure(displacement: ArrayLike, force: ArrayLike, broken_bonds: ArrayLike | None = None,
+                              summary: dict[str, Any] | None = None, title: str = "") -> Figure:
     """Platen force (kN) against its travel (mm), the peak and the initial
     slope marked, broken bonds on a second axis."""
     d = np.asarray(displacement) * 1e3
@@ -48,18 +63,24 @@ TERM_COLOURS = {"traction": "tab:red", "shear": "tab:blue", "moment": "tab:green
 TERM_NAMES = ("traction", "shear", "moment")
 
 
-def dominant_term(terms) -> str:
+def dominant_term(terms: ArrayLike) -> str:
     """Which term of the criterion was the largest at rupture: the normal
     (traction), the tangential (shear) or the moment term."""
     return TERM_NAMES[int(np.argmax(np.asarray(terms)))]
 
 
-def draw_sample(ax, positions, radii, bond_rows, intact, labels=None, broken=None, platens_y=None, core_hull=None, numbers=None):
+#: A broken bond as drawn: (x m, y m, dominant term).
+BrokenMark = tuple[float, float, str]
+
+
+def draw_sample(ax: Axes, positions: ArrayLike, radii: np.ndarray, bond_rows: np.ndarray, intact: np.ndarray, labels: np.ndarray | None = None,
+                broken: Sequence[BrokenMark] | None = None, platens_y: Sequence[float] | None = None,
+                core_hull: np.ndarray | None = None, numbers: Sequence[int] | None = None,
+                ) -> tuple[PatchCollection, LineCollection, list[Line2D]]:
     """Draws grains as discs (coloured by fragment label), intact bonds as
     lines between centres, broken bonds as crosses at their rupture point
     coloured by dominant term (``broken``: list of (x, y, term)), platens as
     thick lines. Returns the artists, for animation."""
-    from matplotlib.collections import LineCollection, PatchCollection
     from matplotlib.patches import Circle
 
     positions = np.asarray(positions)
@@ -96,7 +117,9 @@ def draw_sample(ax, positions, radii, bond_rows, intact, labels=None, broken=Non
     return discs, lines, marks
 
 
-def fracture_figure(positions, radii, bond_rows, intact, labels, broken, platens_y, core_hull, numbers, title=""):
+def fracture_figure(positions: ArrayLike, radii: np.ndarray, bond_rows: np.ndarray, intact: np.ndarray, labels: np.ndarray | None,
+                    broken: Sequence[BrokenMark] | None, platens_y: Sequence[float] | None, core_hull: np.ndarray | None,
+                    numbers: Sequence[int] | None, title: str = "") -> Figure:
     """The sample at the end of a test: fragments by colour, intact bonds,
     broken bonds by dominant term, the core's hull."""
     fig, ax = plt.subplots(figsize=(6, 5.5))
@@ -107,7 +130,7 @@ def fracture_figure(positions, radii, bond_rows, intact, labels, broken, platens
     return fig
 
 
-def curves_figure(curves: dict, title: str = ""):
+def curves_figure(curves: dict[str, Any], title: str = "") -> Figure:
     """Overlay of force–displacement curves: {name: (displacement m, force N)}."""
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
     for name, (d, f) in curves.items():
@@ -123,7 +146,7 @@ def curves_figure(curves: dict, title: str = ""):
     return fig
 
 
-def doublet_figure(result, title: str = ""):
+def doublet_figure(result: DoubletResult, title: str = "") -> Figure:
     """A doublet test's curve with its fitted slope and threshold."""
     x, y = np.asarray(result.displacement), np.asarray(result.force)
     torque = result.mode == "torque"
@@ -150,18 +173,18 @@ def doublet_figure(result, title: str = ""):
     return fig
 
 
-def envelope_figure(points, labels, zeta_on_grid, criterion_name: str):
+def envelope_figure(points: np.ndarray, labels: Sequence[str], zeta_on_grid: Callable[[np.ndarray], np.ndarray], criterion_name: str) -> Figure:
     """The three sections of the rupture surface: the rupture points of the
     section paths over the criterion's ζ = 0 line. ``zeta_on_grid(loads)``
     returns ζ for (K, 3) loads."""
     points = np.asarray(points)
-    labels = np.asarray(labels)
+    label_of = np.asarray(labels)
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.4))
     spec = [("ft_fn", 0, 1, "f_n (N)", "f_t (N)", "f_t – f_n at M = 0"),
             ("m_fn", 0, 2, "f_n (N)", "M (N·m)", "M – f_n at f_t = 0"),
             ("ft_m", 2, 1, "M (N·m)", "f_t (N)", "f_t – M at f_n = 0")]
     for ax, (lab, a, b, xl, yl, title) in zip(axes, spec):
-        sel = labels == lab
+        sel = label_of == lab
         pa, pb = points[sel, a], points[sel, b]
         span_a = max(np.abs(pa).max() if sel.any() else 1.0, 1e-12)
         span_b = max(np.abs(pb).max() if sel.any() else 1.0, 1e-12)
@@ -187,7 +210,7 @@ def envelope_figure(points, labels, zeta_on_grid, criterion_name: str):
     return fig
 
 
-def calibration_figure(fit, units: tuple[str, str]):
+def calibration_figure(fit: TestFit, units: tuple[str, str]) -> Figure:
     """Each trial's curve and its fitted loading line, for one test type."""
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
     cmap = plt.get_cmap("tab10")

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+from typing import Any
 import base64
 import datetime
 import html
@@ -12,7 +13,7 @@ from grainlink.io import atomic_write_text
 from grainlink.paper import PAPER
 
 
-def _rows(summary: dict) -> list[list[str]]:
+def _rows(summary: dict[str, Any]) -> list[list[str]]:
     out = []
     for name, c in summary["cases"].items():
         out.append([
@@ -33,7 +34,7 @@ HEADER = ["case", "stiffness (N/µm)", "static solves, frictionless – no-slip 
           "broken bonds", "fragments", "core grains", "core triangular"]
 
 
-def _ours(summary: dict) -> dict:
+def _ours(summary: dict[str, Any]) -> dict[str, Any]:
     cases = summary["cases"]
     intact = cases.get("intact")
     text = {}
@@ -63,7 +64,7 @@ def _ours(summary: dict) -> dict:
     return text
 
 
-def write_report(out: Path, summary: dict, case_files: dict) -> tuple[Path, Path]:
+def write_report(out: Path, summary: dict[str, Any], case_files: dict[str, Any]) -> tuple[Path, Path]:
     out = Path(out)
     ours = _ours(summary)
     date = datetime.date.today().isoformat()

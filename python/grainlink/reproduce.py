@@ -7,7 +7,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -43,8 +43,8 @@ class Case:
     name: str
     defect: int | None
     result: CompressionResult
-    summary: dict
-    files: dict
+    summary: dict[str, Any]
+    files: dict[str, Any]
 
 
 def _bond_rows(sim) -> np.ndarray:
@@ -52,7 +52,7 @@ def _bond_rows(sim) -> np.ndarray:
     return np.array([(row[int(a)], row[int(b)]) for a, b in sim.bond_grains], dtype=int).reshape(-1, 2)
 
 
-def analyse(sample, result: CompressionResult) -> dict:
+def analyse(sample, result: CompressionResult) -> dict[str, Any]:
     """Fragments, the core and its shape, the quasi-static ratio, the static stiffness."""
     sim = result.simulation
     rows = _bond_rows(sim)
@@ -91,7 +91,7 @@ def analyse(sample, result: CompressionResult) -> dict:
     }
 
 
-def write_case(out: Path, name: str, sample, result: CompressionResult, a: dict, movie: bool = True) -> dict:
+def write_case(out: Path, name: str, sample, result: CompressionResult, a: dict[str, Any], movie: bool = True) -> dict[str, Any]:
     """Writes a case's curve, events, plots and movie into ``out``."""
     sim = result.simulation
     files = {}
@@ -131,14 +131,14 @@ def write_case(out: Path, name: str, sample, result: CompressionResult, a: dict,
 
 def run(out: str | Path, settings: CompressionSettings | None = None, cases=None, movies: bool = True,
         checks: bool = True, progress: Callable[[str, float, float, int], None] | None = None,
-        log: Callable[[str], None] = print) -> dict:
+        log: Callable[[str], None] = print) -> dict[str, Any]:
     """Runs the cases, the quasi-static checks, and writes every output under ``out``."""
     out = Path(out)
     base = settings or CompressionSettings()
     base = dataclasses.replace(base, snapshot_travel=base.snapshot_travel or 2e-6)
     names = list(CASES) if cases is None else list(cases)
     started = time.perf_counter()
-    summary: dict = {"grainlink_version": grainlink.__version__, "cases": {}, "checks": {}}
+    summary: dict[str, Any] = {"grainlink_version": grainlink.__version__, "cases": {}, "checks": {}}
     curves = {}
     case_files = {}
     for name in names:
@@ -177,7 +177,7 @@ def run(out: str | Path, settings: CompressionSettings | None = None, cases=None
     return summary
 
 
-def quasi_static_checks(intact: dict, base: CompressionSettings, log: Callable[[str], None]) -> dict:
+def quasi_static_checks(intact: dict[str, Any], base: CompressionSettings, log: Callable[[str], None]) -> dict[str, Any]:
     """Halving the loading velocity, halving dt, the kinetic-to-elastic bound."""
     checks = {}
     ref_peak, ref_k = intact["peak_force_N"], intact["stiffness_N_per_m"]

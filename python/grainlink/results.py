@@ -3,6 +3,7 @@ reads the files only."""
 
 from __future__ import annotations
 
+from typing import Any
 import json
 from pathlib import Path
 
@@ -18,7 +19,7 @@ def _read_table(path: Path) -> dict[str, np.ndarray]:
             names = f.readline().strip().split(",")
         return {n: np.array([]) for n in names}
     data = np.atleast_1d(data)
-    return {n: np.asarray(data[n]) for n in data.dtype.names}
+    return {n: np.asarray(data[n]) for n in data.dtype.names or ()}
 
 
 def read_snapshots(folder: Path) -> list[tuple[float, str, str]]:
@@ -28,8 +29,8 @@ def read_snapshots(folder: Path) -> list[tuple[float, str, str]]:
     grains, bonds = Path(folder) / "grains.pvd", Path(folder) / "bonds.pvd"
     if not grains.is_file():
         return []
-    g = [(float(d.get("timestep")), d.get("file")) for d in ET.parse(grains).iter("DataSet")]
-    b = [d.get("file") for d in ET.parse(bonds).iter("DataSet")]
+    g = [(float(d.get("timestep", "nan")), d.get("file", "")) for d in ET.parse(grains).iter("DataSet")]
+    b = [d.get("file", "") for d in ET.parse(bonds).iter("DataSet")]
     return [(t, f, fb) for (t, f), fb in zip(g, b)]
 
 
@@ -48,8 +49,9 @@ class Results:
             raise FileNotFoundError(f"{self.folder} holds no grainlink run (no manifest.json)")
 
     @property
-    def manifest(self) -> dict:
-        return json.loads((self.folder / "manifest.json").read_text())
+    def manifest(self) -> dict[str, Any]:
+        manifest: dict[str, Any] = json.loads((self.folder / "manifest.json").read_text())
+        return manifest
 
     @property
     def series(self) -> dict[str, np.ndarray]:
@@ -59,12 +61,12 @@ class Results:
     def events(self) -> dict[str, np.ndarray]:
         return _read_table(self.folder / "events.csv")
 
-    def series_frame(self):
+    def series_frame(self) -> Any:
         import pandas as pd
 
         return pd.read_csv(self.folder / "series.csv")
 
-    def events_frame(self):
+    def events_frame(self) -> Any:
         import pandas as pd
 
         return pd.read_csv(self.folder / "events.csv")
@@ -73,7 +75,7 @@ class Results:
     def snapshots(self) -> list[tuple[float, str, str]]:
         return read_snapshots(self.folder)
 
-    def snapshot(self, k: int = -1):
+    def snapshot(self, k: int = -1) -> tuple[Any, Any]:
         """(grains mesh, bonds mesh) of the k-th snapshot, read with meshio."""
         import meshio
 

@@ -14,6 +14,7 @@ RESTART_FREE) and a digest of its own content; a restart checks the three."""
 
 from __future__ import annotations
 
+from typing import Any
 import copy
 import hashlib
 import json
@@ -52,7 +53,7 @@ STATE_FLUSHES = 5
 STATE_COST_FACTOR = 10.0
 
 
-def physical_scenario(scenario) -> dict:
+def physical_scenario(scenario) -> dict[str, Any]:
     """The resolved scenario without the keys a restart may change."""
     d = copy.deepcopy(scenario.resolved())
     for path in RESTART_FREE:
@@ -91,7 +92,7 @@ def _flat(d, prefix=""):
     return {prefix[:-1]: d}
 
 
-def _differences(saved: dict, now: dict, limit: int = 5) -> str:
+def _differences(saved: dict[str, Any], now: dict[str, Any], limit: int = 5) -> str:
     a, b = _flat(saved), _flat(now)
     keys = sorted((k for k in set(a) | set(b) if a.get(k, "unset") != b.get(k, "unset")), key=lambda k: (not k.startswith("sample."), k))
     parts = [f"{k}: the state's {json.dumps(a.get(k, 'unset'))}, the scenario's {json.dumps(b.get(k, 'unset'))}" for k in keys[:limit]]
@@ -103,7 +104,7 @@ def _no_constant(name):
     raise ValueError(f"{name} is not JSON")
 
 
-def read_state(path: Path, scenario) -> dict:
+def read_state(path: Path, scenario) -> dict[str, Any]:
     """The run state in ``path``, checked against ``scenario`` (InputError
     saying what is wrong or what differs)."""
     def refuse(why):
@@ -147,7 +148,7 @@ def read_state(path: Path, scenario) -> dict:
     return state
 
 
-def _restore(state: dict, path: Path, scenario, threads: int) -> Simulation:
+def _restore(state: dict[str, Any], path: Path, scenario, threads: int) -> Simulation:
     try:
         sim = Simulation.from_state(json.dumps(state["engine"]), threads, sample=scenario.sample)
     except InputError as e:
@@ -227,7 +228,7 @@ class Run:
     """The state of a run around the engine: its series, its stop
     conditions, its files."""
 
-    def __init__(self, scenario, out: Path, sim: Simulation, runner_state: dict | None, threads: int, restart: Path | None):
+    def __init__(self, scenario, out: Path, sim: Simulation, runner_state: dict[str, Any] | None, threads: int, restart: Path | None):
         self.scenario = scenario
         self.model = scenario.model
         self.out = out
@@ -246,8 +247,8 @@ class Run:
                                     every=self.model.output.every, peak_force=r.get("peak_force", 0.0))
         self.header = series_columns(len(sim.platens))
         self.prefix: list[str] = []  # series.csv lines kept from before a restart, as written
-        self.last_row: list | None = None
-        self.rows: list[list] = []
+        self.last_row: list[Any] | None = None
+        self.rows: list[list[Any]] = []
         self.snapshots: list[tuple[float, str, str]] = []
         self.started = time.perf_counter()
         self.last_flush = self.started
@@ -361,7 +362,7 @@ class Run:
     def write_state(self) -> Path:
         return atomic_write_text(self.out / "state.json", self.state_text() + "\n")
 
-    def summary(self) -> dict:
+    def summary(self) -> dict[str, Any]:
         """summary.json: the run in a few numbers, from every row of
         series.csv (a restart's kept rows included). Per platen: the peak of
         its compressive force (N), the travel at that peak (m, along its

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from grainlink import _core
 from grainlink._core import InputError
@@ -19,7 +21,7 @@ class Material:
     name: str = engine_default("materials.name")
     density: float = engine_default("materials.density")
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {"name": self.name, "density": float(self.density)}
 
 
@@ -37,7 +39,7 @@ class Platen:
     normal: tuple[float, float]
     velocity: tuple[float, float] = (0.0, 0.0)
     material: int = 0
-    control: dict = field(default_factory=lambda: {"type": "velocity"})
+    control: dict[str, Any] = field(default_factory=lambda: {"type": "velocity"})
 
 
 @dataclass
@@ -58,11 +60,13 @@ class Sample:
     radii: np.ndarray
     ids: np.ndarray
     bonds: np.ndarray
-    materials: np.ndarray = field(default=None)  # type: ignore[assignment]
-    fixed_translation: np.ndarray = field(default=None)  # type: ignore[assignment]
-    fixed_rotation: np.ndarray = field(default=None)  # type: ignore[assignment]
-    velocities: np.ndarray = field(default=None)  # type: ignore[assignment]
-    angular_velocities: np.ndarray = field(default=None)  # type: ignore[assignment]
+    # None: __post_init__ puts the default array of the right shape (zeros)
+    # in its place, so that every instance holds arrays.
+    materials: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    fixed_translation: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    fixed_rotation: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    velocities: np.ndarray = field(default=None)  # type: ignore[arg-type]
+    angular_velocities: np.ndarray = field(default=None)  # type: ignore[arg-type]
     strength_factors: np.ndarray | None = None
     stiffness_factors: np.ndarray | None = None
 
@@ -100,12 +104,12 @@ class Sample:
     @classmethod
     def from_arrays(
         cls,
-        positions,
-        radii,
-        ids=None,
-        bonds="contacts",
+        positions: ArrayLike,
+        radii: ArrayLike,
+        ids: ArrayLike | None = None,
+        bonds: str | ArrayLike | None = "contacts",
         gap_tolerance: float = 1e-9,
-        **kwargs,
+        **kwargs: Any,
     ) -> "Sample":
         """A sample from centres (m) and radii (m).
 
@@ -159,4 +163,5 @@ def bonds_at_contacts(positions: np.ndarray, radii: np.ndarray, gap_tolerance: f
         return pairs.reshape(0, 2)
     d = np.linalg.norm(positions[pairs[:, 1]] - positions[pairs[:, 0]], axis=1)
     gap = d - radii[pairs[:, 0]] - radii[pairs[:, 1]]
-    return pairs[np.abs(gap) <= gap_tolerance]
+    near: np.ndarray = pairs[np.abs(gap) <= gap_tolerance]
+    return near

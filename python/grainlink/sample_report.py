@@ -17,12 +17,20 @@ sample.png): what docs/material-tests.md defines, computed from the sample.
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from grainlink.io import save_figure, write_csv, write_json
 
+if TYPE_CHECKING:
+    from grainlink.genesis import CompactedSample
+    from grainlink.sample import Sample
+    from grainlink.scenario import SampleSection
 
-def rattlers(n: int, slot_i: np.ndarray, slot_j: np.ndarray, least: int = 3, walls=None) -> np.ndarray:
+
+def rattlers(n: int, slot_i: np.ndarray, slot_j: np.ndarray, least: int = 3, walls: np.ndarray | None = None) -> np.ndarray:
     """(N,) True for the discs with fewer than ``least`` contacts (bonds,
     and ``walls`` (N,) contacts with the region's walls) once the others
     with fewer are removed, repeatedly."""
@@ -38,19 +46,21 @@ def rattlers(n: int, slot_i: np.ndarray, slot_j: np.ndarray, least: int = 3, wal
         keep &= ~out[slot_i] & ~out[slot_j]
 
 
-def wall_contacts(pos: np.ndarray, rad: np.ndarray, region: dict, gap: float) -> np.ndarray:
+def wall_contacts(pos: np.ndarray, rad: np.ndarray, region: dict[str, Any], gap: float) -> np.ndarray:
     """(N,) number of walls of the region each disc touches (gap below ``gap``, m)."""
     if region.get("disc") is not None:
         x, y, r = region["disc"]
-        return (r - np.hypot(pos[:, 0] - x, pos[:, 1] - y) < rad + gap).astype(np.int64)
+        touching: np.ndarray = (r - np.hypot(pos[:, 0] - x, pos[:, 1] - y) < rad + gap).astype(np.int64)
+        return touching
     v = np.asarray(region["vertices"])
     e = np.roll(v, -1, axis=0) - v
     t = np.clip(((pos[:, None, :] - v[None]) * e[None]).sum(-1) / (e * e).sum(-1)[None], 0, 1)
     d = np.linalg.norm(pos[:, None, :] - (v[None] + t[..., None] * e[None]), axis=-1)
-    return (d < rad[:, None] + gap).sum(axis=1).astype(np.int64)
+    count: np.ndarray = (d < rad[:, None] + gap).sum(axis=1).astype(np.int64)
+    return count
 
 
-def fabric(normals: np.ndarray) -> dict:
+def fabric(normals: np.ndarray) -> dict[str, Any]:
     """Fabric tensor φ = <n ⊗ n> of unit normals (M, 2), its anisotropy
     a = 2 (φ1 − φ2)/(φ1 + φ2) and major direction θ_a (degrees, in (−90, 90])."""
     if len(normals) == 0:
@@ -64,7 +74,7 @@ def fabric(normals: np.ndarray) -> dict:
             "fabric_anisotropy": float(2 * (w[1] - w[0]) / (w[1] + w[0])), "fabric_direction_deg": angle}
 
 
-def size_distribution(radii: np.ndarray, bins: int = 20) -> dict:
+def size_distribution(radii: np.ndarray, bins: int = 20) -> dict[str, Any]:
     """d10/d50/d90 by mass (diameters, m), and a histogram of radii (m)."""
     order = np.sort(radii)
     mass = np.cumsum(order**2) / np.sum(order**2)
@@ -76,8 +86,8 @@ def size_distribution(radii: np.ndarray, bins: int = 20) -> dict:
             "histogram": {"radius_edges_m": edges.tolist(), "count": count.tolist(), "mass_fraction": (m / m.sum()).tolist()}}
 
 
-def report(sample, section, region: dict | None = None, compaction: dict | None = None, drawn=None, seed: int = 0,
-           wall_time_s: float | None = None) -> dict:
+def report(sample: Sample, section: SampleSection, region: dict[str, Any] | None = None, compaction: dict[str, Any] | None = None, drawn: np.ndarray | None = None, seed: int = 0,
+           wall_time_s: float | None = None) -> dict[str, Any]:
     """sample.json's content (module docstring; docs/material-tests.md)."""
     pos, rad = sample.positions, sample.radii
     n = len(rad)
@@ -135,12 +145,10 @@ def report(sample, section, region: dict | None = None, compaction: dict | None 
     return out
 
 
-def write_sample(sample, folder, title: str = "") -> dict:
+def write_sample(sample: CompactedSample, folder: str | Path, title: str = "") -> dict[str, Path]:
     """grains.csv (id,x_m,y_m,radius_m,material), bonds.csv
     (id,grain_i,grain_j), sample.json and sample.png into ``folder``: the
     formats the ``file`` generator reads. Returns {name: path}."""
-    from pathlib import Path
-
     folder = Path(folder)
     files = {
         "grains": write_csv(folder / "grains.csv", ["id", "x_m", "y_m", "radius_m", "material"],
@@ -153,13 +161,14 @@ def write_sample(sample, folder, title: str = "") -> dict:
     return files
 
 
-def plot_sample(sample, path, title: str = ""):
+def plot_sample(sample: Sample, path: str | Path, title: str = "") -> Path:
     """Discs (grey) and bonds (lines between centres), the region's outline."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.collections import EllipseCollection, LineCollection
+    from matplotlib.patches import Circle
 
     pos, rad = sample.positions, sample.radii
     fig, ax = plt.subplots(figsize=(7, 7))
@@ -169,7 +178,7 @@ def plot_sample(sample, path, title: str = ""):
     slot = {int(g): k for k, g in enumerate(sample.ids)}
     si = [slot[int(g)] for g in sample.bonds[:, 1]]
     sj = [slot[int(g)] for g in sample.bonds[:, 2]]
-    ax.add_collection(LineCollection(np.stack([pos[si], pos[sj]], axis=1), colors="tab:red",
+    ax.add_collection(LineCollection(list(np.stack([pos[si], pos[sj]], axis=1)), colors="tab:red",
                                      linewidths=0.6 if len(rad) < 5000 else 0.2))
     rep = getattr(sample, "report", None) or {}
     reg = rep.get("region")
@@ -178,7 +187,7 @@ def plot_sample(sample, path, title: str = ""):
         ax.plot(v[:, 0], v[:, 1], color="k", lw=0.8)
     elif reg and reg.get("disc"):
         x, y, r = reg["disc"]
-        ax.add_patch(plt.Circle((x, y), r, fill=False, color="k", lw=0.8))
+        ax.add_patch(Circle((x, y), r, fill=False, color="k", lw=0.8))
     lo, hi = (pos - rad[:, None]).min(axis=0), (pos + rad[:, None]).max(axis=0)
     pad = 0.02 * float(np.max(hi - lo))
     ax.set_xlim(lo[0] - pad, hi[0] + pad)

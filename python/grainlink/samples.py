@@ -64,7 +64,7 @@ def delenne2002(
     ``defect`` removed (the paper: 12, 13, 18 or 19). Grain ids are the disc
     numbers; every tangent pair of the remaining discs is bonded."""
     centres, numbers = triangular_rows(rows, radius, shifted)
-    removed = [] if defect is None else ([defect] if np.isscalar(defect) else list(defect))
+    removed = [] if defect is None else [defect] if np.isscalar(defect) or not isinstance(defect, Iterable) else list(defect)
     n = len(numbers)
     for d in removed:
         if not (isinstance(d, (int, np.integer)) and 1 <= d <= n):
@@ -108,7 +108,8 @@ def random_packing(n: int, r_min: float = 0.002, r_max: float = 0.004, width: fl
     return Sample.from_arrays(centres, radii, bonds="contacts" if bonded else None, gap_tolerance=tol)
 
 
-def hexagonal_lattice(rows: int, cols: int, radius: float = 0.004, shape=None, gap_tolerance: float = 1e-9) -> Sample:
+def hexagonal_lattice(rows: int, cols: int, radius: float = 0.004, shape: str | Sequence[tuple[float, float]] | None = None,
+                      gap_tolerance: float = 1e-9) -> Sample:
     """A bonded hexagonal lattice of tangent discs: ``rows`` × ``cols`` sites
     (odd rows shifted by one radius, rows √3 r apart), every tangent pair
     bonded. ``shape`` keeps the discs whose centres lie inside it: None (the
@@ -139,8 +140,8 @@ def hexagonal_lattice(rows: int, cols: int, radius: float = 0.004, shape=None, g
 
 
 def compacted(shape: str = "rectangle", *, width: float | None = None, height: float | None = None,
-              diameter: float | None = None, vertices=None, radius_min: float = 0.002, radius: float = 0.004,
-              distribution: str = "uniform", radius_median: float | None = None, sigma: float = 0.25, table=None,
+              diameter: float | None = None, vertices: Sequence[tuple[float, float]] | None = None, radius_min: float = 0.002, radius: float = 0.004,
+              distribution: str = "uniform", radius_median: float | None = None, sigma: float = 0.25, table: Sequence[tuple[float, float]] | None = None,
               confining_stress: float = 1e5, gap_tolerance: float = 1e-9, length: float = 0.06, seed: int = 0) -> Sample:
     """A dense isotropic bonded sample (the scenario generator ``compacted``,
     docs/material-tests.md): discs of the size distribution (``uniform`` in

@@ -212,16 +212,16 @@ class ScenarioModel(Strict):
     dispersion: Optional[DispersionSection] = Field(None, description="Per-bond strength factors (docs/dispersion.md).")
 
 
-def dotted(loc: tuple) -> str:
+def dotted(loc: tuple[Any, ...]) -> str:
     """A key path in the scenario's dotted form: ``platens.1.velocity``."""
     return ".".join(str(p) for p in loc)
 
 
-def _walk(loc: tuple) -> tuple[tuple, type[BaseModel] | None]:
+def _walk(loc: tuple[Any, ...]) -> tuple[tuple, type[BaseModel] | None]:
     """The part of a pydantic error location that names scenario keys (union
     members' tags left out), and the model that holds its last key."""
     model: Any = ScenarioModel
-    keys: list = []
+    keys: list[Any] = []
     for part in loc:
         if isinstance(part, int):
             keys.append(part)
@@ -259,7 +259,7 @@ def _explain(e: ValidationError) -> str:
     return f"invalid scenario key {path}: got {shown}, expected {_expected(err)}"
 
 
-def _expected(err: dict) -> str:
+def _expected(err: dict[str, Any]) -> str:
     """What a pydantic error expected, in words."""
     ctx = err.get("ctx") or {}
     words = {
@@ -287,7 +287,7 @@ def _expected(err: dict) -> str:
     return msg[0].lower() + msg[1:]
 
 
-def _read_csv(path: Path, key: str, columns: list[str]) -> list[dict]:
+def _read_csv(path: Path, key: str, columns: list[str]) -> list[dict[str, Any]]:
     """The rows of a CSV file as dicts, every row with every column."""
     text = read_text(path, f"scenario key {key}")
     reader = csv.DictReader(io.StringIO(text, newline=""))
@@ -312,7 +312,7 @@ def _read_csv(path: Path, key: str, columns: list[str]) -> list[dict]:
     return rows
 
 
-def _csv_number(path: Path, key: str, row: dict, column: str, kind: type, low: float | None = None):
+def _csv_number(path: Path, key: str, row: dict[str, Any], column: str, kind: type, low: float | None = None):
     """One value of a CSV row, converted, with a message naming the file, line and column."""
     text = (row.get(column) or "").strip()
     try:
@@ -354,7 +354,7 @@ class Scenario:
         return cls.from_dict(data, path.parent, str(path))
 
     @classmethod
-    def from_dict(cls, data: dict, base: str | Path = ".", source: str = "") -> "Scenario":
+    def from_dict(cls, data: dict[str, Any], base: str | Path = ".", source: str = "") -> "Scenario":
         try:
             model = ScenarioModel.model_validate(data)
         except ValidationError as e:
@@ -399,7 +399,7 @@ class Scenario:
             return None
         return self.model.stop.platen if self.model.stop.platen is not None else n - 1
 
-    def resolved(self) -> dict:
+    def resolved(self) -> dict[str, Any]:
         """The scenario with every default filled in (laws included)."""
         d = self.model.model_dump(mode="json")
         d["bond_law"] = self.bond_law.to_dict()
@@ -559,7 +559,7 @@ class Scenario:
             return prepared
         return Simulation(self.sample, platens=self.platen_list, threads=threads or self.model.time.threads, **self.engine_config())
 
-    def engine_config(self) -> dict:
+    def engine_config(self) -> dict[str, Any]:
         """The engine's parameters of this scenario, by the engine's names
         (``ENGINE_KEYS``), as :class:`~grainlink.simulation.Simulation` takes them."""
         m = self.model
@@ -569,7 +569,7 @@ class Scenario:
             for part in where:
                 node = getattr(node, part)
             config[key] = node
-        pairs: dict = {(p.materials[0], p.materials[1]): p.coefficient for p in m.friction.pairs}
+        pairs: dict[str, Any] = {(p.materials[0], p.materials[1]): p.coefficient for p in m.friction.pairs}
         pairs["default"] = m.friction.default
         config.update(bond_law=self.bond_law, criterion=self.criterion, contact_law=self.contact_law,
                       materials=[Material(x.name, x.density) for x in m.materials], friction=pairs,

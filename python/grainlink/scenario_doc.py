@@ -72,7 +72,7 @@ def _kind(ann: Any) -> str:
     return {float: "number", int: "integer", str: "string", bool: "true or false"}.get(ann, str(ann))
 
 
-def _bounds_of(metadata: list) -> list[str]:
+def _bounds_of(metadata: list[Any]) -> list[str]:
     out = []
     for m in metadata:
         for cls, word in _BOUND_WORDS.items():

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from numpy.typing import ArrayLike
+
 import meshio
 import numpy as np
 
@@ -16,7 +18,8 @@ def _points(positions: np.ndarray) -> np.ndarray:
     return np.column_stack([positions, np.zeros(len(positions))])
 
 
-def write_grains(path: Path, positions, radii, velocities, angles, ids, fragment) -> Path:
+def write_grains(path: Path, positions: np.ndarray, radii: ArrayLike, velocities: ArrayLike, angles: ArrayLike, ids: ArrayLike,
+                 fragment: ArrayLike) -> Path:
     n = len(positions)
     mesh = meshio.Mesh(
         _points(positions),
@@ -34,7 +37,8 @@ def write_grains(path: Path, positions, radii, velocities, angles, ids, fragment
     return path
 
 
-def write_bonds(path: Path, positions, bond_rows, intact, zeta, bond_ids, damage) -> Path:
+def write_bonds(path: Path, positions: np.ndarray, bond_rows: ArrayLike, intact: ArrayLike, zeta: ArrayLike, bond_ids: ArrayLike,
+                damage: ArrayLike) -> Path:
     """Bonds as lines between the grains' centres. A sample without bonds is
     written as its points (vertex cells) and no line: a file of no cell at
     all is not read back by meshio (nor by some versions of ParaView)."""
