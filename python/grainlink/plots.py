@@ -75,7 +75,7 @@ BrokenMark = tuple[float, float, str]
 
 def draw_sample(ax: Axes, positions: ArrayLike, radii: np.ndarray, bond_rows: np.ndarray, intact: np.ndarray, labels: np.ndarray | None = None,
                 broken: Sequence[BrokenMark] | None = None, platens_y: Sequence[float] | None = None,
-                core_hull: np.ndarray | None = None, numbers: Sequence[int] | None = None,
+                core_hull: np.ndarray | None = None, numbers: Sequence[int] | np.ndarray | None = None,
                 ) -> tuple[PatchCollection, LineCollection, list[Line2D]]:
     """Draws grains as discs (coloured by fragment label), intact bonds as
     lines between centres, broken bonds as crosses at their rupture point
@@ -119,7 +119,7 @@ def draw_sample(ax: Axes, positions: ArrayLike, radii: np.ndarray, bond_rows: np
 
 def fracture_figure(positions: ArrayLike, radii: np.ndarray, bond_rows: np.ndarray, intact: np.ndarray, labels: np.ndarray | None,
                     broken: Sequence[BrokenMark] | None, platens_y: Sequence[float] | None, core_hull: np.ndarray | None,
-                    numbers: Sequence[int] | None, title: str = "") -> Figure:
+                    numbers: Sequence[int] | np.ndarray | None, title: str = "") -> Figure:
     """The sample at the end of a test: fragments by colour, intact bonds,
     broken bonds by dominant term, the core's hull."""
     fig, ax = plt.subplots(figsize=(6, 5.5))

@@ -7,7 +7,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, Iterable
 
 import numpy as np
 
@@ -19,6 +19,10 @@ from grainlink.io import save_figure, write_csv, write_json
 from grainlink.paper import PAPER  # noqa: F401  (re-exported: grainlink.reproduce.PAPER)
 from grainlink.report import write_report
 from grainlink.samples import delenne2002
+
+if TYPE_CHECKING:
+    from grainlink.sample import Sample
+    from grainlink.simulation import Simulation
 
 CASES = {"intact": None, "defect12": 12, "defect13": 13, "defect18": 18, "defect19": 19}
 
@@ -47,14 +51,15 @@ class Case:
     files: dict[str, Any]
 
 
-def _bond_rows(sim) -> np.ndarray:
+def _bond_rows(sim: Simulation) -> np.ndarray:
     row = {int(g): k for k, g in enumerate(sim.ids)}
     return np.array([(row[int(a)], row[int(b)]) for a, b in sim.bond_grains], dtype=int).reshape(-1, 2)
 
 
-def analyse(sample, result: CompressionResult) -> dict[str, Any]:
+def analyse(sample: Sample, result: CompressionResult) -> dict[str, Any]:
     """Fragments, the core and its shape, the quasi-static ratio, the static stiffness."""
     sim = result.simulation
+    assert sim is not None  # compress() keeps its simulation in the result
     rows = _bond_rows(sim)
     intact = sim.bond_intact
     labels = fragments(len(sample), rows, intact)
@@ -91,10 +96,11 @@ def analyse(sample, result: CompressionResult) -> dict[str, Any]:
     }
 
 
-def write_case(out: Path, name: str, sample, result: CompressionResult, a: dict[str, Any], movie: bool = True) -> dict[str, Any]:
+def write_case(out: Path, name: str, sample: Sample, result: CompressionResult, a: dict[str, Any], movie: bool = True) -> dict[str, Path]:
     """Writes a case's curve, events, plots and movie into ``out``."""
     sim = result.simulation
-    files = {}
+    assert sim is not None  # compress() keeps its simulation in the result
+    files: dict[str, Path] = {}
     files["curve"] = write_csv(out / "curve.csv", ["displacement_m", "force_N", "broken_bonds", "kinetic_to_elastic"],
                                zip(result.displacement.tolist(), result.force.tolist(), result.broken_bonds.tolist(),
                                    result.kinetic_to_elastic.tolist()))
@@ -129,7 +135,7 @@ def write_case(out: Path, name: str, sample, result: CompressionResult, a: dict[
     return files
 
 
-def run(out: str | Path, settings: CompressionSettings | None = None, cases=None, movies: bool = True,
+def run(out: str | Path, settings: CompressionSettings | None = None, cases: Iterable[str] | None = None, movies: bool = True,
         checks: bool = True, progress: Callable[[str, float, float, int], None] | None = None,
         log: Callable[[str], None] = print) -> dict[str, Any]:
     """Runs the cases, the quasi-static checks, and writes every output under ``out``."""

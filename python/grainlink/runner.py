@@ -14,7 +14,6 @@ RESTART_FREE) and a digest of its own content; a restart checks the three."""
 
 from __future__ import annotations
 
-from typing import Any
 import copy
 import hashlib
 import json
@@ -24,6 +23,8 @@ import sys
 import threading
 import time
 from pathlib import Path
+from types import FrameType
+from typing import TYPE_CHECKING, Any, Callable, NoReturn
 
 import numpy as np
 
@@ -35,6 +36,10 @@ from grainlink.loop import StopConditions, run_loop
 from grainlink.io import _interrupts_deferred, atomic_write_text, finite_json, write_csv, write_json
 from grainlink.outdir import OutputFolder
 from grainlink.simulation import Simulation
+
+if TYPE_CHECKING:
+    from grainlink.results import Results
+    from grainlink.scenario import Scenario
 
 STATE_FORMAT = "grainlink-run-state-2"
 EVENT_COLUMNS = ["time_s", "step", "bond_id", "grain_i", "grain_j", "x_m", "y_m", "normal_force_N",
@@ -53,9 +58,9 @@ STATE_FLUSHES = 5
 STATE_COST_FACTOR = 10.0
 
 
-def physical_scenario(scenario) -> dict[str, Any]:
+def physical_scenario(scenario: Scenario) -> dict[str, Any]:
     """The resolved scenario without the keys a restart may change."""
-    d = copy.deepcopy(scenario.resolved())
+    d: dict[str, Any] = copy.deepcopy(scenario.resolved())
     for path in RESTART_FREE:
         node = d
         for k in path[:-1]:
@@ -64,23 +69,23 @@ def physical_scenario(scenario) -> dict[str, Any]:
     return d
 
 
-def _canonical(obj) -> str:
+def _canonical(obj: Any) -> str:
     """Canonical JSON: sorted keys, no spaces, floats as repr, ASCII; no NaN."""
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
-def _sha256(obj) -> str:
+def _sha256(obj: Any) -> str:
     return hashlib.sha256(_canonical(obj).encode("utf-8")).hexdigest()
 
 
-def scenario_digest(scenario) -> str:
+def scenario_digest(scenario: Scenario) -> str:
     """sha256 of the canonical JSON of :func:`physical_scenario`."""
     return _sha256(finite_json(physical_scenario(scenario)))
 
 
-def _flat(d, prefix=""):
+def _flat(d: Any, prefix: str = "") -> dict[str, Any]:
     if isinstance(d, dict):
-        out = {}
+        out: dict[str, Any] = {}
         for k, v in d.items():
             out.update(_flat(v, f"{prefix}{k}."))
         return out
@@ -100,14 +105,14 @@ def _differences(saved: dict[str, Any], now: dict[str, Any], limit: int = 5) -> 
     return "; ".join(parts) + more
 
 
-def _no_constant(name):
+def _no_constant(name: str) -> NoReturn:
     raise ValueError(f"{name} is not JSON")
 
 
-def read_state(path: Path, scenario) -> dict[str, Any]:
+def read_state(path: Path, scenario: Scenario) -> dict[str, Any]:
     """The run state in ``path``, checked against ``scenario`` (InputError
     saying what is wrong or what differs)."""
-    def refuse(why):
+    def refuse(why: str) -> NoReturn:
         raise InputError(f"invalid --restart: {path} {why}")
 
     text = read_text(path, "--restart")
@@ -145,10 +150,11 @@ def read_state(path: Path, scenario) -> dict[str, Any]:
     peak = state["runner"].get("peak_force")
     if not isinstance(peak, (int, float)) or isinstance(peak, bool):
         refuse("lacks runner.peak_force (a number)")
-    return state
+    checked: dict[str, Any] = state
+    return checked
 
 
-def _restore(state: dict[str, Any], path: Path, scenario, threads: int) -> Simulation:
+def _restore(state: dict[str, Any], path: Path, scenario: Scenario, threads: int) -> Simulation:
     try:
         sim = Simulation.from_state(json.dumps(state["engine"]), threads, sample=scenario.sample)
     except InputError as e:
@@ -201,17 +207,17 @@ class _Interrupts:
 
     def __init__(self) -> None:
         self.caught = False
-        self.previous = None
+        self.previous: Callable[[int, FrameType | None], Any] | int | None = None
 
-    def __enter__(self):
+    def __enter__(self) -> _Interrupts:
         if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
             self.previous = signal.signal(signal.SIGINT, self._catch)
         return self
 
-    def _catch(self, signum, frame) -> None:
+    def _catch(self, signum: int, frame: FrameType | None) -> None:
         self.caught = True
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         if self.previous is not None:
             signal.signal(signal.SIGINT, self.previous)
         return None
@@ -228,7 +234,7 @@ class Run:
     """The state of a run around the engine: its series, its stop
     conditions, its files."""
 
-    def __init__(self, scenario, out: Path, sim: Simulation, runner_state: dict[str, Any] | None, threads: int, restart: Path | None):
+    def __init__(self, scenario: Scenario, out: Path, sim: Simulation, runner_state: dict[str, Any] | None, threads: int, restart: Path | None):
         self.scenario = scenario
         self.model = scenario.model
         self.out = out
@@ -255,8 +261,8 @@ class Run:
         self.last_state = self.started
         self.state_cost = 0.0
         self.status = "running"
-        self.stopped_by = None
-        self.error = None
+        self.stopped_by: str | None = None
+        self.error: str | None = None
         row = {int(g): k for k, g in enumerate(sim.ids)}
         self.bond_rows = np.array([(row[int(a)], row[int(b)]) for a, b in sim.bond_grains], dtype=np.int64).reshape(-1, 2)
 
@@ -277,15 +283,15 @@ class Run:
             snaps = read_snapshots(folder)
         except (OSError, ET.ParseError, TypeError, ValueError):  # an unreadable .pvd: the list starts afresh
             snaps = []
-        def tag(f) -> int | None:
+        def tag(f: str) -> int | None:
             try:
                 return int(Path(f).stem.rsplit("_", 1)[-1])
             except (TypeError, ValueError):
                 return None
 
-        self.snapshots = [s for s in snaps if tag(s[1]) is not None and tag(s[1]) <= step]
+        self.snapshots = [s for s in snaps if (t := tag(s[1])) is not None and t <= step]
         for f in (folder / "vtk").glob("*_*.vtu") if (folder / "vtk").is_dir() else ():
-            if tag(f.name) is not None and tag(f.name) > step:
+            if (t := tag(f.name)) is not None and t > step:
                 f.unlink()
         if len(self.snapshots) != len(snaps):
             from grainlink import vtk
@@ -412,7 +418,7 @@ class Run:
 
     def estimated_total(self) -> int:
         st, sim = self.model.stop, self.sim
-        total = st.max_steps
+        total: int = st.max_steps
         if st.duration is not None:
             total = min(total, int(st.duration / sim.dt) + 1)
         if st.platen_travel is not None and self.watched is not None:
@@ -422,8 +428,8 @@ class Run:
         return total
 
 
-def run_scenario(scenario, out: Path, restart: Path | None = None, progress: bool = False, threads: int | None = None,
-                 overwrite: bool = False):
+def run_scenario(scenario: Scenario, out: Path, restart: Path | None = None, progress: bool = False, threads: int | None = None,
+                 overwrite: bool = False) -> Results:
     """Runs ``scenario`` into the folder ``out`` (see docs/scenario.md, the
     output folder and restart rules). Bad input raises InputError before
     anything is written; a divergence (SimulationError) is raised after the
@@ -444,9 +450,9 @@ def run_scenario(scenario, out: Path, restart: Path | None = None, progress: boo
         if restart is None and (out / "state.json").is_file() and "already holds files" in str(e):
             raise InputError(f"{e}; or go on with the run it holds: --restart {out / 'state.json'}") from None
         raise
-    sim = _restore(state, restart, scenario, threads) if state is not None else scenario.simulation(threads)
+    sim = _restore(state, restart, scenario, threads) if state is not None and restart is not None else scenario.simulation(threads)
     run = Run(scenario, out, sim, None if state is None else state["runner"], threads, restart)
-    if state is not None:
+    if state is not None and restart is not None:
         run.keep_history(_history(restart.parent, sim.step, run.header, run.digest))
     run.out = folder.open()
     try:
@@ -459,7 +465,7 @@ def run_scenario(scenario, out: Path, restart: Path | None = None, progress: boo
         raise
 
 
-def _loop(run: Run, folder: OutputFolder, restart: Path | None, progress: bool, Results):
+def _loop(run: Run, folder: OutputFolder, restart: Path | None, progress: bool, Results: type[Results]) -> Results:
     sim = run.sim
     bar = None
     if progress and sys.stderr.isatty():

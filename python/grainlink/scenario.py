@@ -15,7 +15,7 @@ import csv
 import difflib
 import io
 from pathlib import Path
-from typing import Annotated, Any, Literal, Optional, Union
+from typing import TYPE_CHECKING, Annotated, Any, Callable, Literal, Optional, Union
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -23,10 +23,16 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from grainlink import _core, dispersion, laws
 from grainlink.dispersion import DispersionSection
 from grainlink._core import InputError
-from grainlink.genesis import CompactedKeys
+from grainlink.genesis import CompactedKeys, CompactedSample
 from grainlink.inputs import read_text, read_toml
 from grainlink.sample import Material, Platen, Sample
 from grainlink.schema import engine_bounds, engine_default, engine_doc, engine_field
+
+if TYPE_CHECKING:
+    from pydantic_core import ErrorDetails
+
+    from grainlink.results import Results
+    from grainlink.simulation import Simulation
 
 #: A 2D vector (two finite numbers).
 Vec = Annotated[list[float], Field(min_length=2, max_length=2)]
@@ -95,7 +101,7 @@ class SampleSection(Strict, CompactedKeys):  # CompactedKeys: the keys of genera
     material: int = Field(0, ge=0, le=2**31, description="Material index of the grains (a file's column overrides it).")
 
     @model_validator(mode="after")
-    def _needs_file(self):
+    def _needs_file(self) -> SampleSection:
         if self.generator == "file" and not self.grains:
             raise ValueError("generator 'file' needs sample.grains, the path of a grains CSV")
         return self
@@ -130,12 +136,12 @@ class PlatenEntry(Strict):
     max_speed: float = Field(0.05, gt=0, description="control 'force': largest platen speed (m/s).")
 
     @model_validator(mode="after")
-    def _placed(self):
+    def _placed(self) -> PlatenEntry:
         if self.side is not None and (self.point is not None or self.normal is not None):
             raise ValueError("a platen is placed by side, or by point and normal, not both")
         if self.side is None and (self.point is None or self.normal is None):
             raise ValueError("a platen needs a side, or a point and a normal")
-        if self.normal is not None and not np.hypot(*self.normal) > 0:
+        if self.normal is not None and not np.hypot(self.normal[0], self.normal[1]) > 0:
             raise ValueError("the normal must have a length > 0")
         if self.control == "force" and self.force is None:
             raise ValueError("control 'force' needs force, the target compressive force (N)")
@@ -217,7 +223,7 @@ def dotted(loc: tuple[Any, ...]) -> str:
     return ".".join(str(p) for p in loc)
 
 
-def _walk(loc: tuple[Any, ...]) -> tuple[tuple, type[BaseModel] | None]:
+def _walk(loc: tuple[Any, ...]) -> tuple[tuple[Any, ...], type[BaseModel] | None]:
     """The part of a pydantic error location that names scenario keys (union
     members' tags left out), and the model that holds its last key."""
     model: Any = ScenarioModel
@@ -259,10 +265,10 @@ def _explain(e: ValidationError) -> str:
     return f"invalid scenario key {path}: got {shown}, expected {_expected(err)}"
 
 
-def _expected(err: dict[str, Any]) -> str:
+def _expected(err: ErrorDetails) -> str:
     """What a pydantic error expected, in words."""
     ctx = err.get("ctx") or {}
-    words = {
+    words: dict[str, Callable[[], str]] = {
         "less_than_equal": lambda: f"a value ≤ {ctx.get('le')}",
         "less_than": lambda: f"a value < {ctx.get('lt')}",
         "greater_than": lambda: f"a value > {ctx.get('gt')}",
@@ -283,7 +289,7 @@ def _expected(err: dict[str, Any]) -> str:
     }
     if err["type"] in words:
         return words[err["type"]]()
-    msg = err["msg"].removeprefix("Input should be ")
+    msg: str = err["msg"].removeprefix("Input should be ")
     return msg[0].lower() + msg[1:]
 
 
@@ -312,7 +318,7 @@ def _read_csv(path: Path, key: str, columns: list[str]) -> list[dict[str, Any]]:
     return rows
 
 
-def _csv_number(path: Path, key: str, row: dict[str, Any], column: str, kind: type, low: float | None = None):
+def _csv_number(path: Path, key: str, row: dict[str, Any], column: str, kind: Callable[[str], float], low: float | None = None) -> float:
     """One value of a CSV row, converted, with a message naming the file, line and column."""
     text = (row.get(column) or "").strip()
     try:
@@ -371,11 +377,11 @@ class Scenario:
                 raise InputError(f"invalid scenario key platens.{k}.material: got {p.material}, expected an index below {n_mat} "
                                  f"(the number of [[materials]])")
         seen: dict[tuple[int, int], int] = {}
-        for k, p in enumerate(m.friction.pairs):
-            for x in p.materials:
+        for k, pair in enumerate(m.friction.pairs):
+            for x in pair.materials:
                 if x >= n_mat:
                     raise InputError(f"invalid scenario key friction.pairs.{k}.materials: got {x}, expected an index below {n_mat}")
-            key = (min(p.materials), max(p.materials))
+            key = (min(pair.materials), max(pair.materials))
             if key in seen:
                 raise InputError(f"invalid scenario key friction.pairs.{k}.materials: the pair {list(key)} is already given by "
                                  f"friction.pairs.{seen[key]}, expected each pair of materials once")
@@ -415,7 +421,7 @@ class Scenario:
 
         s = self.model.sample
         if s.generator == "delenne2002":
-            kw = {"rows": s.rows} if s.rows else {}
+            kw: dict[str, Any] = {"rows": s.rows} if s.rows else {}
             try:
                 sample = samples.delenne2002(s.defect, radius=s.radius, gap_tolerance=s.gap_tolerance, **kw)
             except InputError as e:
@@ -462,6 +468,7 @@ class Scenario:
         value checked: ids integers ≥ 0 and unique, coordinates finite, radii
         > 0, explicit bonds between grains of the file within the gap tolerance."""
         s = self.model.sample
+        assert s.grains is not None  # SampleSection._needs_file requires it
         path = self.base / s.grains
         rows = _read_csv(path, "sample.grains", ["id", "x_m", "y_m", "radius_m"])
         num = _csv_number
@@ -518,10 +525,14 @@ class Scenario:
                "right": ((float(np.max(pos[:, 0] + rad)), 0.0), (-1.0, 0.0))}
         out = []
         for p in self.model.platens:
-            point, normal = box[p.side] if p.side else (p.point, p.normal)
-            control = {"type": "velocity"} if p.control == "velocity" else {
+            if p.side:
+                point, normal = box[p.side]
+            else:
+                assert p.point is not None and p.normal is not None  # PlatenEntry._placed requires them without a side
+                point, normal = (p.point[0], p.point[1]), (p.normal[0], p.normal[1])
+            control: dict[str, Any] = {"type": "velocity"} if p.control == "velocity" else {
                 "type": "force", "target": p.force, "gain": p.gain, "max_speed": p.max_speed}
-            out.append(Platen(point=tuple(point), normal=tuple(normal), velocity=tuple(p.velocity), material=p.material, control=control))
+            out.append(Platen(point=point, normal=normal, velocity=(p.velocity[0], p.velocity[1]), material=p.material, control=control))
         return out
 
     def _check_geometry(self) -> None:
@@ -531,6 +542,7 @@ class Scenario:
         s = self.sample
         tol = self.model.sample.overlap_tolerance
         if self.model.sample.generator == "compacted":  # its overlaps are the compaction's, all bonded (genesis.py)
+            assert isinstance(s, CompactedSample) and s.report is not None  # genesis.build made it
             tol = max(tol, s.report["largest_overlap_m"])
         pairs = _core.find_pairs(s.positions, s.radii, 0.0).astype(np.int64)
         if len(pairs):
@@ -550,11 +562,11 @@ class Scenario:
                 raise InputError(f"invalid sample: grain {s.ids[worst]} is {-gap[worst]:.3e} m beyond platen {k} "
                                  f"(point {p.point}, normal {p.normal}), expected every grain on the sample's side")
 
-    def simulation(self, threads: int | None = None):
+    def simulation(self, threads: int | None = None) -> Simulation:
         """A new engine for this scenario (the one built by the checks, the first time)."""
         from grainlink.simulation import Simulation
 
-        prepared = self.__dict__.pop("_prepared", None)
+        prepared: Simulation | None = self.__dict__.pop("_prepared", None)
         if prepared is not None and (threads or self.model.time.threads) == self.model.time.threads:
             return prepared
         return Simulation(self.sample, platens=self.platen_list, threads=threads or self.model.time.threads, **self.engine_config())
@@ -569,7 +581,7 @@ class Scenario:
             for part in where:
                 node = getattr(node, part)
             config[key] = node
-        pairs: dict[str, Any] = {(p.materials[0], p.materials[1]): p.coefficient for p in m.friction.pairs}
+        pairs: dict[Any, float] = {(p.materials[0], p.materials[1]): p.coefficient for p in m.friction.pairs}
         pairs["default"] = m.friction.default
         config.update(bond_law=self.bond_law, criterion=self.criterion, contact_law=self.contact_law,
                       materials=[Material(x.name, x.density) for x in m.materials], friction=pairs,
@@ -577,7 +589,7 @@ class Scenario:
         return config
 
     def run(self, out: str | Path, restart: str | Path | None = None, progress: bool = False, threads: int | None = None,
-            overwrite: bool = False):
+            overwrite: bool = False) -> Results:
         """Runs the scenario into ``out`` (see docs/scenario.md for the files
         and the rules of the output folder: a folder that holds files is
         refused unless ``overwrite``, or a restart into its own folder) and
