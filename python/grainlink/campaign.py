@@ -28,7 +28,7 @@ import shutil
 import time
 import uuid
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import grainlink
 from grainlink._core import InputError
@@ -123,7 +123,7 @@ class Campaign:
     def keys(self) -> list[str]:
         return self.spec.keys
 
-    def table(self) -> list[dict]:
+    def table(self) -> list[dict[str, Any]]:
         """The runs planned: run_id, the varied keys' values, seed."""
         return [{"run_id": r.run_id, **r.values, "seed": r.seed} for r in self.runs]
 
@@ -170,8 +170,8 @@ class CampaignState:
         self.out = out
         self.campaign = campaign
         self.runs_dir = out / "runs"
-        self.rows: dict[str, dict] = {}
-        self.earlier: list[dict] = []
+        self.rows: dict[str, dict[str, Any]] = {}
+        self.earlier: list[dict[str, Any]] = []
         self.todo: list[PlannedRun] = []
         self.last_write = 0.0
 
@@ -245,7 +245,7 @@ class CampaignState:
             "earlier_runs": self.earlier})
 
     # -- the table -----------------------------------------------------------------
-    def table_rows(self) -> tuple[list[str], list[dict]]:
+    def table_rows(self) -> tuple[list[str], list[dict[str, Any]]]:
         """The columns and rows of runs.parquet: the runs planned, then the
         earlier ones, those done only."""
         listed = [{"run_id": r.run_id, **r.values, "seed": r.seed} for r in self.campaign.runs]
@@ -319,7 +319,7 @@ class CampaignState:
         self._clean_parts()
 
     @staticmethod
-    def _result(f) -> dict:
+    def _result(f) -> dict[str, Any]:
         try:
             return f.result()
         except Exception as e:  # the worker died too often (KilledWorker), or the task could not be run

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -51,7 +52,7 @@ def plan_text(campaign) -> str:
     return head + "\n" + _aligned(columns, [[_text(r[c]) for c in columns] for r in campaign.table()])
 
 
-def read_campaign(folder: str | Path) -> tuple[dict, list[dict]]:
+def read_campaign(folder: str | Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """campaign.json and the rows of runs.parquet (InputError if missing)."""
     import pyarrow.parquet as pq
 
@@ -68,14 +69,14 @@ def read_campaign(folder: str | Path) -> tuple[dict, list[dict]]:
     return meta, rows
 
 
-def keys_of(meta: dict) -> list[str]:
+def keys_of(meta: dict[str, Any]) -> list[str]:
     keys = list(meta["spec"]["keys"])
     for r in meta.get("earlier_runs", []):
         keys += [k for k in r.get("values", {}) if k not in keys]
     return keys
 
 
-def metrics_of(rows: list[dict]) -> list[tuple[str, str]]:
+def metrics_of(rows: list[dict[str, Any]]) -> list[tuple[str, str]]:
     """The metrics present, the watched platen's (summary.json's watched_platen)."""
     w = next((r["watched_platen"] for r in rows if r.get("watched_platen") is not None), None)
     out = []
@@ -92,16 +93,16 @@ def _number(v) -> float:
     return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) else math.nan
 
 
-def groups(rows: list[dict], keys: list[str]) -> dict[tuple, list[dict]]:
+def groups(rows: list[dict[str, Any]], keys: list[str]) -> dict[tuple, list[dict[str, Any]]]:
     """The ok runs by the values of the varied keys (the seed aside)."""
-    out: dict[tuple, list[dict]] = {}
+    out: dict[tuple, list[dict[str, Any]]] = {}
     for r in rows:
         if r.get("status") == "ok":
             out.setdefault(tuple(_exact(r.get(k)) for k in keys), []).append(r)
     return out
 
 
-def describe(values: list[float]) -> dict:
+def describe(values: list[float]) -> dict[str, Any]:
     """n, mean, std (sample, ddof 1; null for one value), min and max of the finite values."""
     x = np.array([v for v in values if math.isfinite(v)], dtype=float)
     if len(x) == 0:
@@ -110,7 +111,7 @@ def describe(values: list[float]) -> dict:
             "min": float(x.min()), "max": float(x.max())}
 
 
-def weibull_fit(strengths: list[float]) -> dict | None:
+def weibull_fit(strengths: list[float]) -> dict[str, Any] | None:
     """Two-parameter Weibull fit (maximum likelihood, location 0,
     scipy.stats.weibull_min): P(failure at ≤ σ) = 1 − exp(−(σ/σ0)^m).
     Gives the modulus m and the scale σ0 (the strength's unit); None below
@@ -124,7 +125,7 @@ def weibull_fit(strengths: list[float]) -> dict | None:
     return {"n": int(len(x)), "modulus": float(m), "scale": float(scale)}
 
 
-def summary(folder: str | Path) -> dict:
+def summary(folder: str | Path) -> dict[str, Any]:
     """The summary table and the Weibull fits, as data."""
     meta, rows = read_campaign(folder)
     keys = [k for k in keys_of(meta) if k != "scenario.seed"]
@@ -166,7 +167,7 @@ def report(folder: str | Path) -> str:
     return "\n".join(out)
 
 
-def _positions(values: list) -> tuple[np.ndarray, list[str] | None]:
+def _positions(values: list[Any]) -> tuple[np.ndarray, list[str] | None]:
     """x positions of a key's values: the numbers themselves, or the index
     of each distinct value (with its label) for anything else."""
     if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):

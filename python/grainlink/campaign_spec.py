@@ -47,7 +47,7 @@ class PlannedRun:
     run_id: str
     values: dict[str, Any]
     seed: int
-    raw: dict = field(repr=False)
+    raw: dict[str, Any] = field(repr=False)
 
 
 def _refuse(why: str):
@@ -58,7 +58,7 @@ def _shown(v: Any) -> str:
     return json.dumps(v) if not isinstance(v, float) else repr(v)
 
 
-def _flatten(table: dict, prefix: str = "") -> dict[str, Any]:
+def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     """[grid] and [design] keys, quoted (``"sample.defect" = …``) or bare
     (``sample.defect = …``, a nested table in TOML), as dotted strings."""
     out: dict[str, Any] = {}
@@ -71,7 +71,7 @@ def _flatten(table: dict, prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def resolve_key(resolved: dict, key: str, where: str) -> Any:
+def resolve_key(resolved: dict[str, Any], key: str, where: str) -> Any:
     """The value of the dotted ``key`` in the resolved scenario; InputError
     naming it (and what its parent holds) if there is no such key."""
     node: Any = resolved
@@ -96,14 +96,14 @@ def resolve_key(resolved: dict, key: str, where: str) -> Any:
     return node
 
 
-def set_key(raw: dict, resolved: dict, key: str, value: Any) -> None:
+def set_key(raw: dict[str, Any], resolved: dict[str, Any], key: str, value: Any) -> None:
     """Sets the dotted ``key`` to ``value`` in the scenario's TOML dict
     ``raw``; a table or array the file leaves to its default is first copied
     from the resolved scenario (the same values, so the same scenario)."""
     parts = key.split(".")
     node, res = raw, resolved
     for part in parts[:-1]:
-        k: Any = int(part) if isinstance(node, list) else part
+        k: Any = int(part) if isinstance(node, list[Any]) else part
         res = res[k]
         child = node[k] if (isinstance(node, list) or k in node) else None
         if child is None:
@@ -114,7 +114,7 @@ def set_key(raw: dict, resolved: dict, key: str, value: Any) -> None:
     node[int(last) if isinstance(node, list) else last] = value
 
 
-def load_base(path: Path, what: str) -> tuple[dict, dict]:
+def load_base(path: Path, what: str) -> tuple[dict[str, Any], dict[str, Any]]:
     """The base scenario file of a campaign or a fit: its TOML dict and its
     resolved scenario; InputError "invalid {what}: …" if it is not a valid
     scenario."""
@@ -131,7 +131,7 @@ def load_base(path: Path, what: str) -> tuple[dict, dict]:
     return raw, resolved
 
 
-def scenario_with(base_raw: dict, resolved: dict, values: dict[str, Any], base: Path, seed: int | None = None):
+def scenario_with(base_raw: dict[str, Any], resolved: dict[str, Any], values: dict[str, Any], base: Path, seed: int | None = None):
     """The scenario of one run, as (its TOML dict, the validated Scenario):
     the base file's TOML dict ``base_raw`` (left unchanged) with each dotted
     key of ``values`` set (:func:`set_key`; ``resolved`` is the base's
@@ -148,7 +148,7 @@ def scenario_with(base_raw: dict, resolved: dict, values: dict[str, Any], base: 
     return raw, Scenario.from_dict(copy.deepcopy(raw), Path(base).parent, str(base))
 
 
-def run_id(resolved: dict) -> str:
+def run_id(resolved: dict[str, Any]) -> str:
     """16 hex digits of the sha256 of the resolved scenario's canonical JSON,
     without the keys in ID_FREE."""
     from grainlink.io import finite_json
@@ -171,7 +171,7 @@ def _number(v: Any) -> bool:
 class CampaignSpec:
     """A campaign file read and checked: ``CampaignSpec.load(path)``."""
 
-    def __init__(self, data: dict, path: Path) -> None:
+    def __init__(self, data: dict[str, Any], path: Path) -> None:
         self.path = path
         self.warnings: list[str] = []
         unknown = [k for k in data if k not in ("campaign", "grid", "design")]
@@ -213,13 +213,13 @@ class CampaignSpec:
         return cls(data, path)
 
     @staticmethod
-    def _table(data: dict, name: str) -> dict:
+    def _table(data: dict[str, Any], name: str) -> dict[str, Any]:
         t = data.get(name, {})
         if not isinstance(t, dict):
             _refuse(f"key {name}: got {_shown(t)}, expected a table [{name}]")
         return t
 
-    def _seeds(self, c: dict) -> list[int] | None:
+    def _seeds(self, c: dict[str, Any]) -> list[int] | None:
         if "replicates" in c and "seeds" in c:
             _refuse("key campaign.seeds: given with campaign.replicates, expected one of the two")
         if "replicates" in c:
@@ -236,7 +236,7 @@ class CampaignSpec:
             return list(s)
         return None
 
-    def _grid(self, table: dict) -> dict[str, list]:
+    def _grid(self, table: dict[str, Any]) -> dict[str, list[Any]]:
         grid = _flatten(table)
         for key, values in grid.items():
             resolve_key(self.resolved, key, "grid")
@@ -250,7 +250,7 @@ class CampaignSpec:
                 seen.add(text)
         return grid
 
-    def _design(self, table: dict) -> dict:
+    def _design(self, table: dict[str, Any]) -> dict[str, Any]:
         if not table:
             return {}
         method = table.get("method", "sobol")
@@ -274,7 +274,7 @@ class CampaignSpec:
         return {"method": method, "count": count, "seed": seed, "ranges": ranges,
                 "points": self._points(method, count, seed, ranges)}
 
-    def _points(self, method: str, count: int, seed: int, ranges: dict[str, list]) -> list[dict]:
+    def _points(self, method: str, count: int, seed: int, ranges: dict[str, list[Any]]) -> list[dict[str, Any]]:
         """The design's points: unit-cube samples of scipy.stats.qmc scaled to
         the ranges; a range of two integers gives integers (each equally
         likely)."""
@@ -330,7 +330,7 @@ class CampaignSpec:
             runs.append(PlannedRun(rid, values, int(resolved["scenario"]["seed"]), raw))
         return runs
 
-    def resolved_spec(self) -> dict:
+    def resolved_spec(self) -> dict[str, Any]:
         """What campaign.json records of the file: the spec with its defaults
         and the design's points."""
         return {"name": self.name, "file": str(self.path), "base": self.base_text, "base_file": str(self.base),

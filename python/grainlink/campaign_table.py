@@ -25,7 +25,7 @@ LAST = ("wall_s", "worker", "grainlink_version")
 SUMMARY_LEFT_OUT = ("status",)
 
 
-def flat_summary(summary: dict, prefix: str = "") -> dict[str, Any]:
+def flat_summary(summary: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     """Every scalar of summary.json, by its dotted key (``platens.1.peak_force_N``)."""
     out: dict[str, Any] = {}
     items = summary.items() if isinstance(summary, dict) else enumerate(summary)
@@ -40,7 +40,7 @@ def flat_summary(summary: dict, prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def row_from_folder(folder: Path, status: str, error: str | None, wall_s: float | None, worker: str | None) -> dict:
+def row_from_folder(folder: Path, status: str, error: str | None, wall_s: float | None, worker: str | None) -> dict[str, Any]:
     """A run's result columns from its folder's summary.json."""
     summary = json.loads((folder / "summary.json").read_text())
     return {"status": status, "error": error, **flat_summary(summary), "wall_s": wall_s, "worker": worker,
@@ -59,7 +59,7 @@ def finished_folder(folder: Path) -> str | None:
     return {"finished": "ok", "diverged": "diverged"}.get(m.get("status"))
 
 
-def _scalar_kind(values: list) -> str | None:
+def _scalar_kind(values: list[Any]) -> str | None:
     kinds = set()
     for v in values:
         if v is None:
@@ -79,7 +79,7 @@ def _scalar_kind(values: list) -> str | None:
     return kinds.pop() if len(kinds) == 1 else None
 
 
-def column_values(values: list) -> tuple[list, bool]:
+def column_values(values: list[Any]) -> tuple[list[Any], bool]:
     """The column as written: scalars of one kind as they are (ints with
     floats as floats; NaN as null), anything else (arrays, tables, mixed
     kinds) as JSON text. Second: True if JSON text."""
@@ -91,7 +91,7 @@ def column_values(values: list) -> tuple[list, bool]:
     return list(values), False
 
 
-def table_columns(keys: list[str], rows: list[dict]) -> list[str]:
+def table_columns(keys: list[str], rows: list[dict[str, Any]]) -> list[str]:
     """The columns of runs.parquet, for campaigns and fits alike: run_id, the
     varied keys, seed, status, error, the summary's scalars (in the order
     the rows hold them), wall_s, worker, grainlink_version."""
@@ -102,7 +102,7 @@ def table_columns(keys: list[str], rows: list[dict]) -> list[str]:
     return ["run_id", *keys, "seed", *FIRST, *results, *LAST]
 
 
-def write_table(folder: Path, columns: list[str], rows: list[dict]) -> None:
+def write_table(folder: Path, columns: list[str], rows: list[dict[str, Any]]) -> None:
     """runs.parquet then runs.csv, each atomically."""
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -118,7 +118,7 @@ def write_table(folder: Path, columns: list[str], rows: list[dict]) -> None:
                                              for i in range(len(rows))))
 
 
-def read_results(folder: Path) -> dict[str, dict]:
+def read_results(folder: Path) -> dict[str, dict[str, Any]]:
     """The result columns (status, error, summary, wall_s, worker, version)
     of each run in ``folder``/runs.parquet, by run_id; {} if there is none."""
     import pyarrow as pa

@@ -10,6 +10,7 @@ import shutil
 import time
 import uuid
 from pathlib import Path
+from typing import Any
 
 import grainlink
 from grainlink._core import SimulationError
@@ -27,7 +28,7 @@ def _worker_name() -> str | None:
         return None
 
 
-def execute_run(task: dict) -> dict:
+def execute_run(task: dict[str, Any]) -> dict[str, Any]:
     """Runs one scenario on a worker into ``runs/<run_id>/`` (written beside,
     renamed once whole) and returns its result columns. A folder already
     whole is read, not run again (a task Dask reruns because the worker that

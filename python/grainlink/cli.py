@@ -7,7 +7,7 @@ import os
 import sys
 from enum import Enum
 from pathlib import Path
-from typing import Optional
+from typing import Any, Optional
 
 import typer
 
@@ -108,7 +108,7 @@ def _out_folder(out: Path, overwrite: bool, inputs=()):
         _fail(e)
 
 
-def _shown(files: dict, written: Path, folder) -> dict:
+def _shown(files: dict[str, Any], written: Path, folder) -> dict[str, Any]:
     """Paths written into ``written`` as they are once swapped into --out."""
     return {k: folder.shown / Path(p).relative_to(written) for k, p in files.items()}
 
@@ -314,7 +314,7 @@ def fit(
     (docs/campaigns.md): on Dask, in runs/<run_id>/, listed in runs.parquet."""
     from grainlink.fit import Fit
 
-    def progress(h: dict) -> None:
+    def progress(h: dict[str, Any]) -> None:
         spread = "" if h.get("spread") is None else f", spread {h['spread']:.3g}, T {h['temperature']:.3g}"
         typer.echo(f"  iteration {h['iteration']}: {h['simulations']} simulations, best misfit χ²/n {h['best_misfit']:.4g}{spread}",
                    err=True)

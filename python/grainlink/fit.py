@@ -134,7 +134,7 @@ class Prior:
         m = float(w @ u)
         return float(np.sqrt(w @ (u - m) ** 2))
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         d = {"prior": self.kind, "bounds": [self.low, self.high]}
         if self.kind == "lognormal":
             d.update(median=self.median, sigma=self.sigma)
@@ -248,7 +248,7 @@ class FitSpec:
     measured: list[Measured]
     base_dir: Path
     source: str = ""
-    raw: dict = field(default_factory=dict)
+    raw: dict[str, Any] = field(default_factory=dict)
 
     @property
     def keys(self) -> list[str]:
@@ -265,7 +265,7 @@ class FitSpec:
         return cls.from_dict(data, path.parent, str(path))
 
     @classmethod
-    def from_dict(cls, data: dict, base_dir: str | Path = ".", source: str = "") -> "FitSpec":
+    def from_dict(cls, data: dict[str, Any], base_dir: str | Path = ".", source: str = "") -> "FitSpec":
         for k in data:
             if k not in ("fit", "parameters"):
                 near = difflib.get_close_matches(k, ["fit", "parameters"], n=1)
@@ -302,7 +302,7 @@ class FitSpec:
         """The overrides of one run: the test's ``set`` and the parameters' values."""
         return {**self.section.measured[test].set, **values}
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {"fit": self.section.model_dump(mode="json"), "parameters": {p.key: p.to_dict() for p in self.priors}}
 
 
@@ -332,7 +332,7 @@ class Fit:
         return cls(FitSpec.load(path), evaluator)
 
     @classmethod
-    def from_dict(cls, data: dict, base_dir: str | Path = ".", evaluator=None) -> "Fit":
+    def from_dict(cls, data: dict[str, Any], base_dir: str | Path = ".", evaluator=None) -> "Fit":
         return cls(FitSpec.from_dict(data, base_dir), evaluator)
 
     def prepare(self, scheduler: str | None = None, workers: int | None = None, log=lambda m: None):

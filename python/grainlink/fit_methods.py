@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy import special, stats
@@ -51,7 +52,7 @@ LINEARISED_RUNS = 2
 MAX_COMPONENTS = 8
 
 
-def interpolated(measured, curves: dict) -> np.ndarray:
+def interpolated(measured, curves: dict[str, Any]) -> np.ndarray:
     """The simulated y at the measured x: the simulated x as its running
     maximum (a curve that stops early holds its last value)."""
     xs = np.maximum.accumulate(np.asarray(curves[measured.spec.simulated_x], dtype=float))
@@ -72,11 +73,11 @@ class Samples:
     u: np.ndarray
     chi2: np.ndarray  # inf for a failed or diverged point
     iteration: np.ndarray
-    predictions: list = field(default_factory=list)  # per point: per test, y_sim at the measured x (None if failed)
-    curves: list = field(default_factory=list)  # per point: per test, (x_sim, y_sim) (None if failed)
-    run_ids: list = field(default_factory=list)
-    status: list = field(default_factory=list)
-    errors: list = field(default_factory=list)
+    predictions: list[Any] = field(default_factory=list)  # per point: per test, y_sim at the measured x (None if failed)
+    curves: list[Any] = field(default_factory=list)  # per point: per test, (x_sim, y_sim) (None if failed)
+    run_ids: list[Any] = field(default_factory=list)
+    status: list[Any] = field(default_factory=list)
+    errors: list[Any] = field(default_factory=list)
     simulations: int = 0
 
 
@@ -166,7 +167,7 @@ def weighted_quantile(x: np.ndarray, w: np.ndarray, q) -> np.ndarray:
     return np.interp(q, cw, x[order])
 
 
-def posterior_summary(problem: Problem, logw: np.ndarray) -> dict:
+def posterior_summary(problem: Problem, logw: np.ndarray) -> dict[str, Any]:
     """Mean, std, 95% interval, identifiability (posterior std over prior
     std, in u), correlation and MAP of weighted points."""
     s, w = problem.s, normalised(logw)
@@ -195,14 +196,14 @@ class FitResult:
     """What a fit found (see docs/calibration.md and fit.json)."""
 
     method: str
-    keys: list
+    keys: list[Any]
     samples: Samples
     weights: np.ndarray  # posterior weight of each point run (the band, the scatter)
-    summary: dict  # posterior_summary of the final posterior
-    history: list  # per iteration: simulations, best_misfit, spread, temperature, ess
+    summary: dict[str, Any]  # posterior_summary of the final posterior
+    history: list[Any]  # per iteration: simulations, best_misfit, spread, temperature, ess
     iterations: int
     converged: bool
-    notes: list = field(default_factory=list)
+    notes: list[Any] = field(default_factory=list)
     n_data: int = 0  # measured points compared, over all tests
 
     @property
@@ -331,9 +332,9 @@ def bayesian_filter(problem: Problem) -> FitResult:
 
     n_it = first_iteration(sec, problem.d)
     rng = np.random.default_rng(sec.seed)
-    proposals: list = [None]  # None: the uniform first iteration
+    proposals: list[Any] = [None]  # None: the uniform first iteration
     counts: list[int] = []
-    history: list[dict] = []
+    history: list[dict[str, Any]] = []
     u = _halton(problem.d, n_it, sec.seed)
     it, converged = 0, False
     while True:
@@ -435,7 +436,7 @@ def gaussian_process(problem: Problem) -> FitResult:
     d = problem.d
     n0 = min(max(2 * d + 2, 8), problem.points_budget)
     problem.run(_halton(d, n0, sec.seed), 0)
-    history: list[dict] = []
+    history: list[dict[str, Any]] = []
     it, gp = 0, None
 
     def targets():
@@ -473,7 +474,7 @@ def gaussian_process(problem: Problem) -> FitResult:
     return FitResult("gaussian_process", problem.spec.keys, s, normalised(logw), surrogate, history, it + 1, False, notes)
 
 
-def _surrogate_posterior(problem: Problem, gp, rng, seed: int) -> dict:
+def _surrogate_posterior(problem: Problem, gp, rng, seed: int) -> dict[str, Any]:
     """The posterior of the surrogate χ² = exp(GP mean), by importance
     sampling: Halton points over the prior, then a Gaussian fitted to their
     weights (twice as wide) around the optimum, both as one mixture."""

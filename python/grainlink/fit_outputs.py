@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -69,7 +70,7 @@ def _estimate(result, kind: str) -> dict[str, float]:
     return {k: float(x) for k, x in zip(result.keys, v)}
 
 
-def material_dict(spec, values: dict[str, float], evaluator) -> tuple[dict, list[str]]:
+def material_dict(spec, values: dict[str, float], evaluator) -> tuple[dict[str, Any], list[str]]:
     """The material (grain and laws, materials.py's sections) of the base
     scenario with ``values`` set; and the keys that are not part of a material."""
     from grainlink.materials import BondMaterial
@@ -91,7 +92,7 @@ def material_dict(spec, values: dict[str, float], evaluator) -> tuple[dict, list
     return mat, outside
 
 
-def fit_json(spec, result) -> dict:
+def fit_json(spec, result) -> dict[str, Any]:
     s, n = result.summary, result.n_data
     params = {}
     for k, p in enumerate(spec.priors):
@@ -113,7 +114,7 @@ def fit_json(spec, result) -> dict:
     }
 
 
-def write_fit(spec, result, root: Path, evaluator) -> dict:
+def write_fit(spec, result, root: Path, evaluator) -> dict[str, Any]:
     """Writes every output of a fit into ``root``; returns fit.json's content."""
     from grainlink.materials import BondMaterial
 

@@ -87,7 +87,7 @@ class FitCampaign:
         self._runs[run.run_id] = run
         self.keys += [k for k in run.values if k not in self.keys]
 
-    def resolved_spec(self) -> dict:
+    def resolved_spec(self) -> dict[str, Any]:
         """What campaign.json records: ``kind`` fit (``grainlink campaign``
         refuses the folder), the base, the keys; no grid, no design."""
         return {"kind": "fit", "name": self.name, "base": str(self.base), "base_file": str(self.base), "seeds": None,
@@ -246,12 +246,12 @@ class FunctionEvaluator:
     Its runs go into the same runs.parquet / runs.csv as a campaign's (no
     summary, no folder)."""
 
-    def __init__(self, model: Callable[[dict], dict], keys: list[str] | None = None) -> None:
+    def __init__(self, model: Callable[[dict[str, Any]], dict[str, Any]], keys: list[str] | None = None) -> None:
         self.model = model
         self.keys = None if keys is None else set(keys)
         self.calls = 0
         self.root: Path | None = None
-        self.rows: dict[str, dict] = {}
+        self.rows: dict[str, dict[str, Any]] = {}
         self.columns_of_keys: list[str] = []
 
     def check_key(self, key: str, numeric: bool) -> str | None:
@@ -259,10 +259,10 @@ class FunctionEvaluator:
             return f"not a key of the model (expected one of {', '.join(sorted(self.keys))})"
         return None
 
-    def check(self, point: dict) -> None:
+    def check(self, point: dict[str, Any]) -> None:
         return None
 
-    def columns(self, point: dict) -> list[str] | None:
+    def columns(self, point: dict[str, Any]) -> list[str] | None:
         return None
 
     def open(self, root: Path | None) -> None:
@@ -272,7 +272,7 @@ class FunctionEvaluator:
     def close(self) -> None:
         return None
 
-    def evaluate(self, points: list[dict]) -> list[RunResult]:
+    def evaluate(self, points: list[dict[str, Any]]) -> list[RunResult]:
         out = []
         for p in points:
             rid = hashlib.sha256(_canonical(p).encode()).hexdigest()[:16]

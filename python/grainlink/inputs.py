@@ -4,9 +4,9 @@ message naming the file, never a traceback."""
 
 from __future__ import annotations
 
-from typing import Any
 import tomllib
 from pathlib import Path
+from typing import Any
 
 from grainlink._core import InputError
 

@@ -13,9 +13,9 @@ it (shear with rotations held, torque about the bond point)."""
 
 from __future__ import annotations
 
-from typing import Any
 import json
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike

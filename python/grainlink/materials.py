@@ -24,10 +24,10 @@ parameter takes its default."""
 
 from __future__ import annotations
 
-from typing import Any
 import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import tomli_w
 

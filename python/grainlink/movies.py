@@ -61,8 +61,7 @@ def _frames(snapshots: Sequence[dict[str, Any]], radii: np.ndarray, bond_rows: n
         fig.canvas.draw()
         canvas = fig.canvas
         assert isinstance(canvas, FigureCanvasAgg)  # plots.py selects the Agg backend
-        # matplotlib annotates FigureCanvasBase, not its Agg backend's methods.
-        yield np.asarray(canvas.buffer_rgba())[..., :3].copy()  # type: ignore[no-untyped-call]
+        yield np.asarray(canvas.buffer_rgba())[..., :3].copy()
     plt.close(fig)
 
 

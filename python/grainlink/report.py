@@ -3,11 +3,11 @@
 
 from __future__ import annotations
 
-from typing import Any
 import base64
 import datetime
 import html
 from pathlib import Path
+from typing import Any
 
 from grainlink.io import atomic_write_text
 from grainlink.paper import PAPER

@@ -3,9 +3,9 @@ reads the files only."""
 
 from __future__ import annotations
 
-from typing import Any
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
