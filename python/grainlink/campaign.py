@@ -28,13 +28,16 @@ import shutil
 import time
 import uuid
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import grainlink
 from grainlink._core import InputError
 from grainlink.campaign_spec import CampaignSpec, PlannedRun
 from grainlink.campaign_table import PART, finished_folder, read_results, row_from_folder, table_columns, write_table
 from grainlink.io import write_json
+
+if TYPE_CHECKING:
+    from distributed import Client, Future
 
 CAMPAIGN_FORMAT = "grainlink-campaign-1"
 #: runs.parquet and runs.csv are rewritten at most this often (s) while runs
@@ -65,7 +68,8 @@ class Cluster:
     scheduler's address, or a LocalCluster of ``workers`` processes of one
     thread each (closed with the campaign)."""
 
-    def __init__(self, client=None, scheduler: str | None = None, workers: int | None = None, log: Callable = print):
+    def __init__(self, client: Client | None = None, scheduler: str | None = None, workers: int | None = None,
+                 log: Callable[[str], None] = print) -> None:
         from distributed import Client, LocalCluster
 
         self.own = None
@@ -127,7 +131,7 @@ class Campaign:
         """The runs planned: run_id, the varied keys' values, seed."""
         return [{"run_id": r.run_id, **r.values, "seed": r.seed} for r in self.runs]
 
-    def run(self, out: str | Path, client=None, *, scheduler: str | None = None, workers: int | None = None,
+    def run(self, out: str | Path, client: Client | None = None, *, scheduler: str | None = None, workers: int | None = None,
             threads_per_run: int = 1, retry_failed: bool = False, progress: bool = False, plot: bool = True,
             log: Callable[[str], None] = print) -> "CampaignState":
         """Runs into ``out`` what it lacks (see the module's docstring) and
@@ -259,7 +263,7 @@ class CampaignState:
         self.last_write = time.monotonic()
 
     # -- running ------------------------------------------------------------------
-    def execute(self, cluster: Cluster, threads_per_run: int, progress: bool, log: Callable) -> None:
+    def execute(self, cluster: Cluster, threads_per_run: int, progress: bool, log: Callable[[str], None]) -> None:
         import sys
 
         from distributed import as_completed
@@ -319,9 +323,10 @@ class CampaignState:
         self._clean_parts()
 
     @staticmethod
-    def _result(f) -> dict[str, Any]:
+    def _result(f: Future[dict[str, Any]]) -> dict[str, Any]:
         try:
-            return f.result()
+            result: dict[str, Any] = f.result()
+            return result
         except Exception as e:  # the worker died too often (KilledWorker), or the task could not be run
             return {"status": "failed", "error": f"{type(e).__name__}: {e}", "wall_s": None, "worker": None,
                     "grainlink_version": grainlink.__version__}

@@ -9,11 +9,14 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from grainlink._core import InputError
+
+if TYPE_CHECKING:
+    from grainlink.campaign import Campaign
 
 #: The metrics shown, by their summary key; ``{w}`` is the watched platen.
 METRICS = (("platens.{w}.peak_force_N", "peak force (N)"), ("platens.{w}.stiffness_N_per_m", "stiffness (N/m)"),
@@ -22,13 +25,13 @@ METRICS = (("platens.{w}.peak_force_N", "peak force (N)"), ("platens.{w}.stiffne
 WEIBULL_MIN = 5
 
 
-def _text(v) -> str:
+def _text(v: Any) -> str:
     if isinstance(v, float):
         return f"{v:.6g}"
     return "" if v is None else json.dumps(v) if not isinstance(v, str) else v
 
 
-def _exact(v) -> str:
+def _exact(v: Any) -> str:
     """A value as the key of its group: floats to the last digit (two design
     points that agree to 6 digits are still two points)."""
     return repr(v) if isinstance(v, float) else _text(v)
@@ -41,7 +44,7 @@ def _aligned(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(line.rstrip() for line in lines)
 
 
-def plan_text(campaign) -> str:
+def plan_text(campaign: Campaign) -> str:
     """``--dry-run``: one line a run (run_id, the varied keys, seed)."""
     spec = campaign.spec
     parts = [f"grid {' × '.join(str(len(v)) for v in spec.grid.values())}" if spec.grid else None,
@@ -89,13 +92,13 @@ def metrics_of(rows: list[dict[str, Any]]) -> list[tuple[str, str]]:
     return out
 
 
-def _number(v) -> float:
+def _number(v: Any) -> float:
     return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) else math.nan
 
 
-def groups(rows: list[dict[str, Any]], keys: list[str]) -> dict[tuple, list[dict[str, Any]]]:
+def groups(rows: list[dict[str, Any]], keys: list[str]) -> dict[tuple[str, ...], list[dict[str, Any]]]:
     """The ok runs by the values of the varied keys (the seed aside)."""
-    out: dict[tuple, list[dict[str, Any]]] = {}
+    out: dict[tuple[str, ...], list[dict[str, Any]]] = {}
     for r in rows:
         if r.get("status") == "ok":
             out.setdefault(tuple(_exact(r.get(k)) for k in keys), []).append(r)

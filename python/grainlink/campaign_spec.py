@@ -22,10 +22,13 @@ import tomllib
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, NoReturn, TypeGuard
 
 from grainlink._core import InputError
 from grainlink.inputs import read_text, read_toml
+
+if TYPE_CHECKING:
+    from grainlink.scenario import Scenario
 
 #: Keys of [campaign].
 CAMPAIGN_KEYS = ("name", "base", "replicates", "seeds", "test", "sample", "material")
@@ -50,7 +53,7 @@ class PlannedRun:
     raw: dict[str, Any] = field(repr=False)
 
 
-def _refuse(why: str):
+def _refuse(why: str) -> NoReturn:
     raise InputError(f"invalid campaign {why}")
 
 
@@ -103,7 +106,7 @@ def set_key(raw: dict[str, Any], resolved: dict[str, Any], key: str, value: Any)
     parts = key.split(".")
     node, res = raw, resolved
     for part in parts[:-1]:
-        k: Any = int(part) if isinstance(node, list[Any]) else part
+        k: Any = int(part) if isinstance(node, list) else part
         res = res[k]
         child = node[k] if (isinstance(node, list) or k in node) else None
         if child is None:
@@ -131,7 +134,7 @@ def load_base(path: Path, what: str) -> tuple[dict[str, Any], dict[str, Any]]:
     return raw, resolved
 
 
-def scenario_with(base_raw: dict[str, Any], resolved: dict[str, Any], values: dict[str, Any], base: Path, seed: int | None = None):
+def scenario_with(base_raw: dict[str, Any], resolved: dict[str, Any], values: dict[str, Any], base: Path, seed: int | None = None) -> tuple[dict[str, Any], Scenario]:
     """The scenario of one run, as (its TOML dict, the validated Scenario):
     the base file's TOML dict ``base_raw`` (left unchanged) with each dotted
     key of ``values`` set (:func:`set_key`; ``resolved`` is the base's
@@ -160,7 +163,7 @@ def run_id(resolved: dict[str, Any]) -> str:
     return _sha256(finite_json(d))[:16]
 
 
-def _int(v: Any) -> bool:
+def _int(v: Any) -> TypeGuard[int]:
     return isinstance(v, int) and not isinstance(v, bool)
 
 
@@ -214,7 +217,7 @@ class CampaignSpec:
 
     @staticmethod
     def _table(data: dict[str, Any], name: str) -> dict[str, Any]:
-        t = data.get(name, {})
+        t: dict[str, Any] = data.get(name, {})
         if not isinstance(t, dict):
             _refuse(f"key {name}: got {_shown(t)}, expected a table [{name}]")
         return t
@@ -295,7 +298,7 @@ class CampaignSpec:
         self.warnings += [f"[design]: {w.message}" for w in caught]
         points = []
         for row in u:
-            p = {}
+            p: dict[str, float] = {}
             for x, (key, (lo, hi)) in zip(row, ranges.items()):
                 if _int(lo) and _int(hi):
                     p[key] = int(min(hi, lo + math.floor(float(x) * (hi - lo + 1))))
@@ -311,7 +314,8 @@ class CampaignSpec:
         total = len(grid_points) * len(design_points) * len(seeds)
         if total > MAX_RUNS:
             _refuse(f"file {self.path}: {total} runs, expected at most {MAX_RUNS}")
-        runs, ids = [], {}
+        runs: list[PlannedRun] = []
+        ids: dict[str, dict[str, Any]] = {}
         for gp, (k, dp), seed in itertools.product(grid_points, enumerate(design_points), seeds):
             values = {**gp, **dp}
             try:

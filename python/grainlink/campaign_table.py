@@ -25,7 +25,7 @@ LAST = ("wall_s", "worker", "grainlink_version")
 SUMMARY_LEFT_OUT = ("status",)
 
 
-def flat_summary(summary: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+def flat_summary(summary: dict[str, Any] | list[Any], prefix: str = "") -> dict[str, Any]:
     """Every scalar of summary.json, by its dotted key (``platens.1.peak_force_N``)."""
     out: dict[str, Any] = {}
     items = summary.items() if isinstance(summary, dict) else enumerate(summary)

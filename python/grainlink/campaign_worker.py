@@ -86,7 +86,7 @@ class IgnoreSigint(WorkerPlugin):
     idempotent = True
     name = "grainlink-ignore-sigint"
 
-    def setup(self, worker) -> None:
+    def setup(self, worker: Any) -> None:
         import signal
         import threading
 

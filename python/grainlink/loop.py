@@ -16,11 +16,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
 from grainlink._core import InputError
+
+if TYPE_CHECKING:
+    from grainlink.simulation import Simulation
 
 #: The names ``run_loop`` returns, in the order the conditions are checked.
 REASONS = ("until", "max_steps", "duration", "broken_bonds", "platen_travel", "force_drop")
@@ -57,19 +60,20 @@ class StopConditions:
         if isinstance(self.every, bool) or not isinstance(self.every, int) or self.every < 1:
             raise InputError(f"invalid every: got {self.every!r}, expected a step count ≥ 1 between two checks")
 
-    def travel(self, sim) -> float:
+    def travel(self, sim: Simulation) -> float:
         """The watched platen's travel along its inward normal (m)."""
         if self._normal is None:  # a platen's normal does not change: its unit vector computed once
-            n = np.asarray(sim.platens[self.platen].normal, dtype=float)
+            assert self.platen is not None  # a travel is asked of a watched platen only
+            n = np.asarray(sim.platens[self.platen].normal, dtype=np.float64)
             self._normal = n / np.linalg.norm(n)
         return float(sim.platen_displacements[self.platen] @ self._normal)
 
-    def observe(self, sim) -> None:
+    def observe(self, sim: Simulation) -> None:
         """Updates peak_force with the watched platen's force now."""
         if self.platen is not None:
             self.peak_force = max(self.peak_force, float(sim.platen_normal_forces[self.platen]))
 
-    def reached(self, sim) -> str | None:
+    def reached(self, sim: Simulation) -> str | None:
         """The first condition reached now (a name of REASONS), or None."""
         if self.until is not None and self.until(sim):
             return "until"
@@ -88,7 +92,7 @@ class StopConditions:
                 return "force_drop"
         return None
 
-    def steps_to_check(self, sim, marks: Sequence[int] = ()) -> int:
+    def steps_to_check(self, sim: Simulation, marks: Sequence[int] = ()) -> int:
         """Steps to the next check, never past max_steps, the duration or a
         multiple of one of ``marks`` (step intervals, e.g. snapshots); at least 1."""
         n = self.every - (sim.step - self.origin) % self.every
@@ -102,7 +106,7 @@ class StopConditions:
         return max(1, n)
 
 
-def run_loop(sim, stops: StopConditions, on_chunk: Callable[[Any], None] | None = None, *,
+def run_loop(sim: Simulation, stops: StopConditions, on_chunk: Callable[[Any], None] | None = None, *,
              before_chunk: Callable[[Any], None] | None = None, marks: Sequence[int] = (),
              halt: Callable[[], bool] | None = None, check_first: bool = False) -> str | None:
     """Runs ``sim`` until a stop condition is reached and returns its name
