@@ -39,6 +39,8 @@ from grainlink.io import write_json
 if TYPE_CHECKING:
     from distributed import Client, Future
 
+    from grainlink.fit_runs import FitCampaign
+
 CAMPAIGN_FORMAT = "grainlink-campaign-1"
 #: runs.parquet and runs.csv are rewritten at most this often (s) while runs
 #: finish (each rewrite is two files written and synced, about 30 ms), and
@@ -170,7 +172,7 @@ class Campaign:
 class CampaignState:
     """What ``out`` holds of a campaign and what is left to run."""
 
-    def __init__(self, out: Path, campaign: Campaign) -> None:
+    def __init__(self, out: Path, campaign: Campaign | FitCampaign) -> None:
         self.out = out
         self.campaign = campaign
         self.runs_dir = out / "runs"

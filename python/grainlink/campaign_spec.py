@@ -50,7 +50,7 @@ class PlannedRun:
     run_id: str
     values: dict[str, Any]
     seed: int
-    raw: dict[str, Any] = field(repr=False)
+    raw: dict[str, Any] | None = field(repr=False)
 
 
 def _refuse(why: str) -> NoReturn:

@@ -17,7 +17,7 @@ import io
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal, Optional, Union
+from typing import TYPE_CHECKING, Any, Callable, Literal, Optional, TypeGuard, Union
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -25,6 +25,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from grainlink._core import InputError
 from grainlink.inputs import read_text, read_toml
 from grainlink.scenario import _expected
+
+if TYPE_CHECKING:
+    from distributed import Client
+    from numpy.typing import ArrayLike
+
+    from grainlink.fit_methods import FitResult
+    from grainlink.fit_runs import Evaluator
 
 METHODS = ("bayesian_filter", "gaussian_process")
 PRIORS = ("uniform", "loguniform", "lognormal")
@@ -104,25 +111,26 @@ class Prior:
     def log(self) -> bool:
         return self.kind != "uniform"
 
-    def to_unit(self, x):
-        x = np.asarray(x, dtype=float)
+    def to_unit(self, values: ArrayLike) -> np.ndarray:
+        x = np.asarray(values, dtype=np.float64)
         if self.log:
             return (np.log(x) - math.log(self.low)) / (math.log(self.high) - math.log(self.low))
         return (x - self.low) / (self.high - self.low)
 
-    def from_unit(self, u):
-        u = np.asarray(u, dtype=float)
+    def from_unit(self, units: ArrayLike) -> np.ndarray:
+        u = np.asarray(units, dtype=np.float64)
         if self.log:
             return np.exp(math.log(self.low) + u * (math.log(self.high) - math.log(self.low)))
         return self.low + u * (self.high - self.low)
 
-    def log_density_unit(self, u):
+    def log_density_unit(self, u: ArrayLike) -> np.ndarray:
         """ln of the prior's density in u (up to a constant): 0 for the flat
         priors, the lognormal's Gaussian in ln x otherwise; −inf outside [0, 1]."""
         u = np.asarray(u, dtype=float)
         inside = (u >= 0) & (u <= 1)
         if self.kind != "lognormal":
             return np.where(inside, 0.0, -np.inf)
+        assert self.median is not None and self.sigma is not None  # parse_prior sets them for a lognormal
         z = (np.log(self.from_unit(np.clip(u, 0, 1))) - math.log(self.median)) / self.sigma
         return np.where(inside, -0.5 * z * z, -np.inf)
 
@@ -135,17 +143,17 @@ class Prior:
         return float(np.sqrt(w @ (u - m) ** 2))
 
     def to_dict(self) -> dict[str, Any]:
-        d = {"prior": self.kind, "bounds": [self.low, self.high]}
+        d: dict[str, Any] = {"prior": self.kind, "bounds": [self.low, self.high]}
         if self.kind == "lognormal":
             d.update(median=self.median, sigma=self.sigma)
         return d
 
 
-def _number(v) -> bool:
+def _number(v: Any) -> TypeGuard[float]:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def parse_prior(key: str, value) -> Prior:
+def parse_prior(key: str, value: Any) -> Prior:
     """``[low, high]`` (uniform), or a table ``{ prior = "uniform" |
     "loguniform", bounds = [low, high] }`` or ``{ prior = "lognormal",
     median = m, sigma = s [, bounds = [low, high]] }``."""
@@ -161,7 +169,8 @@ def parse_prior(key: str, value) -> Prior:
     for k in value:
         if k not in allowed:
             raise InputError(f"{where}.{k}: unknown key for prior {kind!r} (expected {', '.join(sorted(allowed))})")
-    median = sigma = None
+    median: float | None = None
+    sigma: float | None = None
     if kind == "lognormal":
         for k in ("median", "sigma"):
             v = value.get(k)
@@ -170,6 +179,7 @@ def parse_prior(key: str, value) -> Prior:
         median, sigma = float(value["median"]), float(value["sigma"])
     bounds = value.get("bounds")
     if bounds is None and kind == "lognormal":
+        assert median is not None and sigma is not None  # read above
         bounds = [median * math.exp(-LOGNORMAL_SPAN * sigma), median * math.exp(LOGNORMAL_SPAN * sigma)]
     if not isinstance(bounds, list) or len(bounds) != 2 or not all(_number(b) for b in bounds):
         raise InputError(f"{where}: bounds got {bounds!r}, expected two numbers [low, high]")
@@ -180,7 +190,7 @@ def parse_prior(key: str, value) -> Prior:
         raise InputError(f"{where}: bounds got [{low!r}, {high!r}], expected low < high")
     if kind != "uniform" and low <= 0:
         raise InputError(f"{where}: bounds got [{low!r}, {high!r}], expected low > 0 for a {kind} prior")
-    if kind == "lognormal" and not low < median < high:
+    if kind == "lognormal" and median is not None and not low < median < high:
         raise InputError(f"{where}.median: got {median!r}, expected a median within the bounds [{low!r}, {high!r}]")
     return Prior(key, kind, low, high, median, sigma)
 
@@ -211,7 +221,8 @@ def read_measured(spec: MeasuredSpec, base_dir: Path, index: int) -> Measured:
     for name, col in (("x", spec.x), ("y", spec.y)):
         if col not in cols:
             raise InputError(f"invalid fit spec key fit.measured.{index}.{name}: {path} has no column {col!r} (has {cols})")
-    xs, ys = [], []
+    xs: list[float] = []
+    ys: list[float] = []
     for row in reader:
         for col, out in ((spec.x, xs), (spec.y, ys)):
             text = (row.get(col) or "").strip()
@@ -323,19 +334,20 @@ class Fit:
     list[RunResult]`` and ``close()`` will do
     (:class:`grainlink.fit_runs.FunctionEvaluator` wraps a Python model)."""
 
-    def __init__(self, spec: FitSpec, evaluator=None) -> None:
+    def __init__(self, spec: FitSpec, evaluator: Evaluator | None = None) -> None:
         self.spec = spec
         self.evaluator = evaluator
 
     @classmethod
-    def load(cls, path: str | Path, evaluator=None) -> "Fit":
+    def load(cls, path: str | Path, evaluator: Evaluator | None = None) -> "Fit":
         return cls(FitSpec.load(path), evaluator)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any], base_dir: str | Path = ".", evaluator=None) -> "Fit":
+    def from_dict(cls, data: dict[str, Any], base_dir: str | Path = ".", evaluator: Evaluator | None = None) -> "Fit":
         return cls(FitSpec.from_dict(data, base_dir), evaluator)
 
-    def prepare(self, scheduler: str | None = None, workers: int | None = None, log=lambda m: None):
+    def prepare(self, scheduler: str | None = None, workers: int | None = None,
+                log: Callable[[str], None] = lambda m: None) -> Evaluator:
         """The evaluator, the spec checked against it (every bound of every
         parameter on every test, before any run)."""
         from grainlink.fit_runs import check_spec, default_evaluator
@@ -346,7 +358,8 @@ class Fit:
         return self.evaluator
 
     def run(self, out: str | Path | None = None, overwrite: bool = False, scheduler: str | None = None,
-            workers: int | None = None, progress=None, client=None, log=lambda m: None):
+            workers: int | None = None, progress: Callable[[Any], None] | None = None, client: Client | None = None,
+            log: Callable[[str], None] = lambda m: None) -> FitResult:
         """Runs the fit into ``out`` (None: nothing written, the result
         returned) and returns its :class:`grainlink.fit_methods.FitResult`.
         The runs are campaign runs (docs/campaigns.md): on ``client`` (a

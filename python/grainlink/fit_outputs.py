@@ -9,7 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -17,6 +17,11 @@ import grainlink
 from grainlink._core import InputError
 from grainlink.io import save_figure, write_csv, write_json
 from grainlink.outdir import OutputFolder
+
+if TYPE_CHECKING:
+    from grainlink.fit import FitSpec
+    from grainlink.fit_methods import FitResult
+    from grainlink.fit_runs import Evaluator
 
 #: A parameter whose posterior spread is above this fraction of its prior's is reported as not identified.
 IDENTIFIED_BELOW = 0.5
@@ -26,7 +31,7 @@ _LAW_FAMILIES = ("bond_law", "criterion", "contact_law")
 RUNS_FORMAT = "grainlink-campaign-1"
 
 
-def spec_digest(spec) -> str:
+def spec_digest(spec: FitSpec) -> str:
     """sha256 of the spec without its budget (a larger budget goes on with the same runs)."""
     d = spec.to_dict()
     d["fit"].pop("budget", None)
@@ -35,7 +40,7 @@ def spec_digest(spec) -> str:
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
 
 
-def fit_folder(spec, out, overwrite: bool) -> OutputFolder:
+def fit_folder(spec: FitSpec, out: str | Path, overwrite: bool) -> OutputFolder:
     """The fit's --out: a folder holding a fit of the same spec is continued in
     place; another non-empty folder is refused unless ``overwrite``."""
     out = Path(out)
@@ -59,18 +64,18 @@ def fit_folder(spec, out, overwrite: bool) -> OutputFolder:
     return folder
 
 
-def mark(root: Path, spec) -> None:
+def mark(root: Path, spec: FitSpec) -> None:
     write_json(root / "fit_spec.json", {"digest": spec_digest(spec), "spec": spec.to_dict(), "runs_format": RUNS_FORMAT,
                                         "grainlink_version": grainlink.__version__})
 
 
-def _estimate(result, kind: str) -> dict[str, float]:
+def _estimate(result: FitResult, kind: str) -> dict[str, float]:
     s = result.summary
     v = s["mean"] if kind == "mean" else s["map"]
     return {k: float(x) for k, x in zip(result.keys, v)}
 
 
-def material_dict(spec, values: dict[str, float], evaluator) -> tuple[dict[str, Any], list[str]]:
+def material_dict(spec: FitSpec, values: dict[str, float], evaluator: Evaluator) -> tuple[dict[str, Any], list[str]]:
     """The material (grain and laws, materials.py's sections) of the base
     scenario with ``values`` set; and the keys that are not part of a material."""
     from grainlink.materials import BondMaterial
@@ -92,7 +97,7 @@ def material_dict(spec, values: dict[str, float], evaluator) -> tuple[dict[str, 
     return mat, outside
 
 
-def fit_json(spec, result) -> dict[str, Any]:
+def fit_json(spec: FitSpec, result: FitResult) -> dict[str, Any]:
     s, n = result.summary, result.n_data
     params = {}
     for k, p in enumerate(spec.priors):
@@ -114,7 +119,7 @@ def fit_json(spec, result) -> dict[str, Any]:
     }
 
 
-def write_fit(spec, result, root: Path, evaluator) -> dict[str, Any]:
+def write_fit(spec: FitSpec, result: FitResult, root: Path, evaluator: Evaluator) -> dict[str, Any]:
     """Writes every output of a fit into ``root``; returns fit.json's content."""
     from grainlink.materials import BondMaterial
 
@@ -144,7 +149,7 @@ def write_fit(spec, result, root: Path, evaluator) -> dict[str, Any]:
     return info
 
 
-def plot_fit(spec, result, path: Path) -> None:
+def plot_fit(spec: FitSpec, result: FitResult, path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -177,7 +182,7 @@ def plot_fit(spec, result, path: Path) -> None:
     plt.close(fig)
 
 
-def plot_posterior(spec, result, x: np.ndarray, path: Path) -> None:
+def plot_posterior(spec: FitSpec, result: FitResult, x: np.ndarray, path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -225,7 +230,7 @@ def plot_posterior(spec, result, x: np.ndarray, path: Path) -> None:
     plt.close(fig)
 
 
-def plot_convergence(result, path: Path) -> None:
+def plot_convergence(result: FitResult, path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")

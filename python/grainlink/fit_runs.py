@@ -33,7 +33,7 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, Protocol
 
 import numpy as np
 
@@ -41,6 +41,13 @@ import grainlink
 from grainlink._core import InputError
 from grainlink.campaign_spec import PlannedRun, load_base, run_id, scenario_with
 from grainlink.campaign_table import read_results, table_columns, write_table
+
+if TYPE_CHECKING:
+    from distributed import Client
+
+    from grainlink.campaign import CampaignState, Cluster
+    from grainlink.fit import FitSpec
+    from grainlink.scenario import Scenario
 
 
 @dataclass
@@ -57,7 +64,20 @@ class RunResult:
     wall_s: float = 0.0
 
 
-def _canonical(obj) -> str:
+class Evaluator(Protocol):
+    """What runs a fit's points (:class:`grainlink.fit.Fit`'s ``evaluator``):
+    :class:`ScenarioEvaluator`, :class:`FunctionEvaluator` or any object
+    with these methods."""
+
+    def check_key(self, key: str, numeric: bool) -> str | None: ...
+    def check(self, point: dict[str, Any]) -> None: ...
+    def columns(self, point: dict[str, Any]) -> list[str] | None: ...
+    def open(self, root: Path | None) -> None: ...
+    def evaluate(self, points: list[dict[str, Any]]) -> list[RunResult]: ...
+    def close(self) -> None: ...
+
+
+def _canonical(obj: Any) -> str:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
@@ -100,7 +120,7 @@ class ScenarioEvaluator:
     ``scheduler`` (an address); else a LocalCluster of ``workers`` processes
     (default: one a core, as ``grainlink campaign``)."""
 
-    def __init__(self, base: Path, *, client=None, scheduler: str | None = None, workers: int | None = None,
+    def __init__(self, base: Path, *, client: Client | None = None, scheduler: str | None = None, workers: int | None = None,
                  log: Callable[[str], None] = lambda m: None) -> None:
         from grainlink.runner import _flat
 
@@ -110,8 +130,8 @@ class ScenarioEvaluator:
         self.raw, self.resolved = load_base(self.base, "fit spec key fit.base")
         self.flat = _flat(self.resolved)
         self.client, self.scheduler, self.workers, self.log = client, scheduler, workers, log
-        self.cluster = None
-        self.state = None
+        self.cluster: Cluster | None = None
+        self.state: CampaignState | None = None
         self.scratch: Path | None = None
 
     # -- checks ---------------------------------------------------------------
@@ -139,7 +159,7 @@ class ScenarioEvaluator:
             out[key] = value
         return out
 
-    def planned(self, point: dict[str, Any]) -> tuple[PlannedRun, Any]:
+    def planned(self, point: dict[str, Any]) -> tuple[PlannedRun, Scenario]:
         """The campaign run of ``point`` and its validated scenario
         (InputError naming the key otherwise)."""
         values = self._values(point)
@@ -147,7 +167,7 @@ class ScenarioEvaluator:
         resolved = sc.resolved()
         return PlannedRun(run_id(resolved), values, int(resolved["scenario"]["seed"]), raw), sc
 
-    def scenario_for(self, point: dict[str, Any]):
+    def scenario_for(self, point: dict[str, Any]) -> Scenario:
         """The validated scenario of ``point`` (InputError naming the key otherwise)."""
         return self.planned(point)[1]
 
@@ -191,6 +211,7 @@ class ScenarioEvaluator:
     def evaluate(self, points: list[dict[str, Any]]) -> list[RunResult]:
         if self.state is None:
             self.open(None)
+        assert self.state is not None and isinstance(self.state.campaign, FitCampaign)  # open() made them
         state, campaign = self.state, self.state.campaign
         planned: list[PlannedRun | InputError] = []
         for p in points:
@@ -205,6 +226,7 @@ class ScenarioEvaluator:
         todo = state.pending(batch, retry_failed=False)
         if todo:
             self.connect()
+            assert self.cluster is not None  # connect() made it
             state.todo = todo
             state.write_campaign()
             state.execute(self.cluster, 1, False, self.log)
@@ -215,6 +237,7 @@ class ScenarioEvaluator:
                 for r in planned]
 
     def _result(self, rid: str) -> RunResult:
+        assert self.state is not None  # evaluate() opened it
         row = self.state.rows[rid]
         folder = self.state.runs_dir / rid
         status, error = row["status"], row.get("error")
@@ -295,7 +318,8 @@ class FunctionEvaluator:
         return out
 
 
-def default_evaluator(spec, scheduler: str | None = None, workers: int | None = None, log=lambda m: None):
+def default_evaluator(spec: FitSpec, scheduler: str | None = None, workers: int | None = None,
+                      log: Callable[[str], None] = lambda m: None) -> ScenarioEvaluator:
     """The evaluator of ``spec``: its base scenario's runs on the campaign
     runner, on the scheduler at ``scheduler`` or a LocalCluster of
     ``workers`` processes (default: one a core)."""
@@ -304,7 +328,7 @@ def default_evaluator(spec, scheduler: str | None = None, workers: int | None = 
     return ScenarioEvaluator(spec.base_path, scheduler=scheduler, workers=workers, log=log)
 
 
-def check_spec(spec, evaluator) -> None:
+def check_spec(spec: FitSpec, evaluator: Evaluator) -> None:
     """Every key of the spec settable, every test's scenario valid and holding
     its simulated columns, and every bound of every parameter valid on every
     test: refused (InputError naming the key) before any run."""
