@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 from scipy import special, stats
@@ -38,6 +38,12 @@ from scipy.stats import qmc
 
 from grainlink._core import InputError
 from grainlink.fit_runs import RunResult
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from grainlink.fit import FitSpec, Measured
+    from grainlink.fit_runs import Evaluator
 
 #: The filter stops when the posterior's mean spread changes by less than this in an iteration (at T = 1).
 SPREAD_TOLERANCE = 0.1
@@ -52,15 +58,17 @@ LINEARISED_RUNS = 2
 MAX_COMPONENTS = 8
 
 
-def interpolated(measured, curves: dict[str, Any]) -> np.ndarray:
+def interpolated(measured: Measured, curves: dict[str, Any] | None) -> np.ndarray:
     """The simulated y at the measured x: the simulated x as its running
     maximum (a curve that stops early holds its last value)."""
+    assert curves is not None  # an ok run has its curves
     xs = np.maximum.accumulate(np.asarray(curves[measured.spec.simulated_x], dtype=float))
     ys = np.asarray(curves[measured.spec.simulated_y], dtype=float)
-    return np.interp(measured.x, xs, ys)
+    y: np.ndarray = np.interp(measured.x, xs, ys)
+    return y
 
 
-def chi_square(measured, predicted: np.ndarray) -> float:
+def chi_square(measured: Measured, predicted: np.ndarray) -> float:
     """Σ ((y_sim − y)/σ)² of one test (the module's misfit)."""
     r = (predicted - measured.y) / measured.sigma
     return float(r @ r)
@@ -84,7 +92,7 @@ class Samples:
 class Problem:
     """The spec and the evaluator, seen by a method: points in u in, misfits out."""
 
-    def __init__(self, spec, evaluator, progress=None) -> None:
+    def __init__(self, spec: FitSpec, evaluator: Evaluator, progress: Callable[[Any], None] | None = None) -> None:
         self.spec = spec
         self.evaluator = evaluator
         self.progress = progress
@@ -99,7 +107,8 @@ class Problem:
         return np.column_stack([p.from_unit(u[:, k]) for k, p in enumerate(self.priors)])
 
     def log_prior(self, u: np.ndarray) -> np.ndarray:
-        return np.sum([p.log_density_unit(u[:, k]) for k, p in enumerate(self.priors)], axis=0)
+        total: np.ndarray = np.sum([p.log_density_unit(u[:, k]) for k, p in enumerate(self.priors)], axis=0)
+        return total
 
     @property
     def left(self) -> int:
@@ -125,10 +134,10 @@ class Problem:
                 try:
                     preds = [interpolated(m, r.curves) for m, r in zip(self.spec.measured, rs)]
                     curves = [(np.asarray(r.curves[m.spec.simulated_x]), np.asarray(r.curves[m.spec.simulated_y]))
-                              for m, r in zip(self.spec.measured, rs)]
+                              for m, r in zip(self.spec.measured, rs) if r.curves is not None]
                 except (KeyError, ValueError) as e:
                     bad = RunResult("failed", error=f"the run's curves cannot be compared: {e!r}")
-            chi2[k] = math.inf if bad is not None else sum(chi_square(m, p) for m, p in zip(self.spec.measured, preds))
+            chi2[k] = math.inf if bad is not None or preds is None else sum((chi_square(m, p) for m, p in zip(self.spec.measured, preds)), 0.0)
             if not math.isfinite(chi2[k]) and bad is None:
                 chi2[k] = math.inf
                 bad = RunResult("diverged", error="non-finite misfit")
@@ -157,14 +166,16 @@ def ess(logw: np.ndarray) -> float:
 
 def normalised(logw: np.ndarray) -> np.ndarray:
     w = np.exp(logw - np.max(logw))
-    return w / w.sum()
+    p: np.ndarray = w / w.sum()
+    return p
 
 
-def weighted_quantile(x: np.ndarray, w: np.ndarray, q) -> np.ndarray:
+def weighted_quantile(x: np.ndarray, w: np.ndarray, q: float | Sequence[float] | np.ndarray) -> np.ndarray:
     order = np.argsort(x)
     cw = np.cumsum(w[order])
     cw = (cw - 0.5 * w[order]) / cw[-1]
-    return np.interp(q, cw, x[order])
+    quantiles: np.ndarray = np.interp(q, cw, x[order])
+    return quantiles
 
 
 def posterior_summary(problem: Problem, logw: np.ndarray) -> dict[str, Any]:
@@ -242,7 +253,7 @@ class _Proposal:
     """A mixture of Gaussians (weights, means, covariances) truncated to
     [0, 1]^d: its draws and its log density."""
 
-    def __init__(self, weights, means, covs, rng: np.random.Generator) -> None:
+    def __init__(self, weights: ArrayLike, means: ArrayLike, covs: ArrayLike, rng: np.random.Generator) -> None:
         self.w = np.asarray(weights, dtype=float) / np.sum(weights)
         self.mu = np.asarray(means, dtype=float)
         self.cov = np.asarray(covs, dtype=float)
@@ -253,10 +264,12 @@ class _Proposal:
     def _draw(self, n: int) -> np.ndarray:
         k = self.rng.choice(len(self.w), size=n, p=self.w)
         z = self.rng.standard_normal((n, self.mu.shape[1]))
-        return self.mu[k] + np.einsum("nij,nj->ni", self.chol[k], z)
+        draws: np.ndarray = self.mu[k] + np.einsum("nij,nj->ni", self.chol[k], z)
+        return draws
 
     def sample(self, n: int) -> np.ndarray:
-        kept, drawn = [], 0
+        kept: list[np.ndarray] = []
+        drawn = 0
         while sum(len(a) for a in kept) < n and drawn < 10_000 * n:
             a = self._draw(4 * n)
             drawn += len(a)
@@ -275,7 +288,7 @@ class _Proposal:
         return np.where(inside, special.logsumexp(comps, axis=0) - self.log_accept, -np.inf)
 
 
-def _linearised_posterior(problem: "Problem"):
+def _linearised_posterior(problem: "Problem") -> tuple[np.ndarray, np.ndarray] | None:
     """The Gauss–Newton posterior of the curves linearised about the best
     runs so far: y/σ ≈ a + J (u − ū) fitted to them by least squares, then
     N(ū + Σ Jᵀ (y_obs/σ − a), Σ = (JᵀJ)⁻¹) (flat prior in u). None when the
@@ -304,7 +317,7 @@ def _linearised_posterior(problem: "Problem"):
     return np.clip(mean, 0, 1), 0.5 * (cov + cov.T)
 
 
-def _fit_mixture(u: np.ndarray, w: np.ndarray, rng: np.random.Generator, seed: int):
+def _fit_mixture(u: np.ndarray, w: np.ndarray, rng: np.random.Generator, seed: int) -> Any:
     """A BayesianGaussianMixture fitted to the runs resampled by their weights."""
     from sklearn.mixture import BayesianGaussianMixture
 
@@ -396,13 +409,14 @@ def bayesian_filter(problem: Problem) -> FitResult:
     return FitResult("bayesian_filter", problem.spec.keys, problem.s, final["weights"], final, history, it + 1, converged, notes)
 
 
-def _expected_improvement(mu, sd, best):
+def _expected_improvement(mu: np.ndarray, sd: np.ndarray, best: float) -> np.ndarray:
     sd = np.maximum(sd, 1e-12)
     z = (best - mu) / sd
-    return (best - mu) * stats.norm.cdf(z) + sd * stats.norm.pdf(z)
+    improvement: np.ndarray = (best - mu) * stats.norm.cdf(z) + sd * stats.norm.pdf(z)
+    return improvement
 
 
-def _gp(u, y, seed, kernel=None):
+def _gp(u: np.ndarray, y: np.ndarray, seed: int, kernel: Any = None) -> Any:
     """A GP of y(u) (Matérn 5/2 with a length per parameter, plus noise); its
     hyperparameters fitted by maximum likelihood, or those of ``kernel`` kept."""
     from sklearn.gaussian_process import GaussianProcessRegressor
@@ -439,7 +453,7 @@ def gaussian_process(problem: Problem) -> FitResult:
     history: list[dict[str, Any]] = []
     it, gp = 0, None
 
-    def targets():
+    def targets() -> tuple[np.ndarray, np.ndarray]:
         s = problem.s
         ok = np.isfinite(s.chi2)
         y = np.log(np.maximum(s.chi2, 1e-12))
@@ -474,7 +488,7 @@ def gaussian_process(problem: Problem) -> FitResult:
     return FitResult("gaussian_process", problem.spec.keys, s, normalised(logw), surrogate, history, it + 1, False, notes)
 
 
-def _surrogate_posterior(problem: Problem, gp, rng, seed: int) -> dict[str, Any]:
+def _surrogate_posterior(problem: Problem, gp: Any, rng: np.random.Generator, seed: int) -> dict[str, Any]:
     """The posterior of the surrogate χ² = exp(GP mean), by importance
     sampling: Halton points over the prior, then a Gaussian fitted to their
     weights (twice as wide) around the optimum, both as one mixture."""
@@ -507,7 +521,7 @@ def _surrogate_posterior(problem: Problem, gp, rng, seed: int) -> dict[str, Any]
 METHOD_FUNCTIONS = {"bayesian_filter": bayesian_filter, "gaussian_process": gaussian_process}
 
 
-def run_method(spec, evaluator, progress=None) -> FitResult:
+def run_method(spec: FitSpec, evaluator: Evaluator, progress: Callable[[Any], None] | None = None) -> FitResult:
     """Runs the spec's method on the evaluator."""
     problem = Problem(spec, evaluator, progress)
     result = METHOD_FUNCTIONS[spec.section.method](problem)
