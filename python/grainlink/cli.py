@@ -7,12 +7,18 @@ import os
 import sys
 from enum import Enum
 from pathlib import Path
-from typing import Any, Optional
+from typing import TYPE_CHECKING, Any, NoReturn, Optional
 
 import typer
 
 import grainlink
 from grainlink._core import InputError, SimulationError
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable
+
+    from grainlink.materials import BondMaterial
+    from grainlink.outdir import OutputFolder
 
 app = typer.Typer(
     name="grainlink",
@@ -26,9 +32,14 @@ app = typer.Typer(
 
 # The laws and criteria offered come from the law registry (grainlink.laws,
 # built from the engine's schema): a new law appears here by itself.
-ContactLawName = Enum("ContactLawName", {t: t for t in grainlink.laws.types("contact_law")}, type=str)  # type: ignore[misc]
-CriterionName = Enum("CriterionName", {t: t for t in grainlink.laws.types("criterion")}, type=str)  # type: ignore[misc]
-BondLawName = Enum("BondLawName", {t: t for t in grainlink.laws.types("bond_law")}, type=str)  # type: ignore[misc]
+if TYPE_CHECKING:  # str enums whose members are the registry's types, made below at import
+    class ContactLawName(str, Enum): ...
+    class CriterionName(str, Enum): ...
+    class BondLawName(str, Enum): ...
+else:
+    ContactLawName = Enum("ContactLawName", {t: t for t in grainlink.laws.types("contact_law")}, type=str)
+    CriterionName = Enum("CriterionName", {t: t for t in grainlink.laws.types("criterion")}, type=str)
+    BondLawName = Enum("BondLawName", {t: t for t in grainlink.laws.types("bond_law")}, type=str)
 _DEFAULT_CONTACT_LAW = ContactLawName(grainlink.schema.engine_default("contact_law")["type"])
 _DEFAULT_FRICTION = grainlink.schema.engine_default("friction.default")
 
@@ -53,7 +64,7 @@ class InstructionSetName(str, Enum):
     avx512 = "avx512"
 
 
-def _contact_law(name: "ContactLawName", regularisation_velocity: Optional[float]):
+def _contact_law(name: "ContactLawName", regularisation_velocity: Optional[float]) -> grainlink.laws.Law:
     """The contact law of --contact-law, with --regularisation-velocity for a
     law that has one (the paper's force–velocity form; refused with a law
     that has none, such as the elastic–frictional one)."""
@@ -84,7 +95,7 @@ def _threads(threads: Optional[int]) -> Optional[int]:
     return threads
 
 
-def _fail(e: Exception) -> None:
+def _fail(e: Exception) -> NoReturn:
     """Exit 2 for bad input (nothing written); exit 3 for a run that went
     non-physical (SimulationError; what was written so far is valid)."""
     if isinstance(e, SimulationError):
@@ -98,7 +109,7 @@ def _fail(e: Exception) -> None:
 _OVERWRITE_HELP = "Replace --out if it holds files: the new outputs are written beside it and swapped in at the end."
 
 
-def _out_folder(out: Path, overwrite: bool, inputs=()):
+def _out_folder(out: Path, overwrite: bool, inputs: Iterable[str | os.PathLike[str] | None] = ()) -> OutputFolder:
     """--out checked up front (exit 2, nothing written, if refused)."""
     from grainlink.outdir import output_folder
 
@@ -108,24 +119,24 @@ def _out_folder(out: Path, overwrite: bool, inputs=()):
         _fail(e)
 
 
-def _shown(files: dict[str, Any], written: Path, folder) -> dict[str, Any]:
+def _shown(files: dict[str, Any], written: Path, folder: OutputFolder) -> dict[str, Any]:
     """Paths written into ``written`` as they are once swapped into --out."""
     return {k: folder.shown / Path(p).relative_to(written) for k, p in files.items()}
 
 
-def _diverged_curve(e, folder, title: str) -> None:
+def _diverged_curve(e: SimulationError, folder: OutputFolder, title: str) -> NoReturn:
     """compress: the curve up to the divergence written, then exit 3."""
     from grainlink.compression import write_compression
 
     typer.echo(f"grainlink: diverged: {e}", err=True)
     if getattr(e, "result", None) is not None:
         with folder.writing() as d:
-            write_compression(e.result, d, title)
+            write_compression(getattr(e, "result"), d, title)
         typer.echo(f"grainlink: the curve up to the divergence is in {folder.shown} (summary.json status diverged)", err=True)
     raise typer.Exit(code=3)
 
 
-def _redraw(bar, every: float = 0.1) -> None:
+def _redraw(bar: Any, every: float = 0.1) -> None:
     """Redraws a tqdm bar at most every ``every`` s."""
     import time
 
@@ -207,7 +218,7 @@ class Mode(str, Enum):
     torque = "torque"
 
 
-def _material(path: Optional[Path]):
+def _material(path: Optional[Path]) -> BondMaterial:
     from grainlink.materials import BondMaterial
 
     return BondMaterial.load(path) if path is not None else BondMaterial()
@@ -339,7 +350,7 @@ def fit(
     typer.echo(f"  outputs in {out} (fit.json, material.toml, fit.png, posterior.png, convergence.png, runs/)")
 
 
-def _drop_none(x):
+def _drop_none(x: Any) -> Any:
     if isinstance(x, dict):
         return {k: _drop_none(v) for k, v in x.items() if v is not None}
     if isinstance(x, list):
@@ -442,6 +453,7 @@ def campaign(
                    f"{spec} --out {out})", err=True)
         raise typer.Exit(code=130)
     n = state.counts()
+    assert out is not None  # refused above without one
     typer.echo(f"{spec}: {len(c.runs)} runs, " + ", ".join(f"{v} {k}" for k, v in sorted(n.items()))
                + f"; table in {out / 'runs.parquet'}")
     bad = n.get("failed", 0) + n.get("diverged", 0)
@@ -590,7 +602,7 @@ def material_test(
     except SimulationError as e:
         if getattr(e, "result", None) is not None:
             with folder.writing() as d:
-                write_test(e.result, d, f"{kind.value}, diverged")
+                write_test(getattr(e, "result"), d, f"{kind.value}, diverged")
             typer.echo(f"grainlink: the curve up to the divergence is in {folder.shown} (summary.json status diverged)", err=True)
         _fail(e)
     except InputError as e:
@@ -636,6 +648,7 @@ def sample(
     with folder.writing() as d:
         files = _shown(write_sample(made, d, str(sample_file)), d, folder)
     r = made.report
+    assert r is not None  # sample_from_file gives the sample its report
     a = r["fabric_anisotropy"]
     typer.echo(f"{sample_file}: {r['grains']} discs, {r['bonds']} bonds, porosity {r['porosity']:.4f}, "
                f"coordination {r['coordination_number']:.3f} (mechanical {r['mechanical_coordination_number']:.3f}), "

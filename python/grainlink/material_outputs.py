@@ -6,6 +6,7 @@ Mohr–Coulomb fit at the top."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,6 +15,9 @@ from grainlink.analysis import fragments
 from grainlink.io import save_figure, write_csv, write_json
 from grainlink.material_tests import CURVE_COLUMNS, TestResult
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 EVENT_COLUMNS = ["time_s", "step", "bond_id", "grain_i", "grain_j", "x_m", "y_m", "normal_force_N", "tangential_force_N",
                  "moment_Nm", "term_normal", "term_tangential", "term_moment", "zeta", "energy_J", "mode"]
 
@@ -21,7 +25,7 @@ EVENT_COLUMNS = ["time_s", "step", "bond_id", "grain_i", "grain_j", "x_m", "y_m"
 _MODE_COLOURS = plots.TERM_COLOURS
 
 
-def curve_figure(result: TestResult, title: str = ""):
+def curve_figure(result: TestResult, title: str = "") -> Figure:
     """Stress against axial strain (and lateral and volumetric strain, and the
     lateral stress where held), the 50%-of-peak tangent marked; cumulated
     cracks by mode on a second panel."""
@@ -61,16 +65,18 @@ def curve_figure(result: TestResult, title: str = ""):
     return fig
 
 
-def _platens_y(result: TestResult):
+def _platens_y(result: TestResult) -> tuple[float, float] | None:
     sim = result.simulation
+    assert sim is not None  # a test's result keeps its simulation
     pts = sim.platen_points
     return None if len(pts) < 2 else (float(pts[0, 1]), float(pts[1, 1]))
 
 
-def fracture_figure(result: TestResult, title: str = ""):
+def fracture_figure(result: TestResult, title: str = "") -> Figure:
     """The sample at the end: fragments by colour, intact bonds, broken bonds
     as crosses at their rupture point coloured by mode."""
     sim = result.simulation
+    assert sim is not None and result.bond_rows is not None  # a test's result keeps its simulation and bonds
     labels = fragments(len(sim.radii), result.bond_rows, sim.bond_intact)
     broken = [(e.position[0], e.position[1], m) for e, m in zip(result.events, result.modes)]
     fig = plots.fracture_figure(sim.positions, sim.radii, result.bond_rows, sim.bond_intact, labels, broken,
@@ -116,6 +122,7 @@ def write_test(result: TestResult, out: str | Path, title: str = "", movie: bool
         from grainlink.movies import write_movie
 
         sim = result.simulation
+        assert sim is not None and result.bond_rows is not None  # a test's result keeps its simulation and bonds
         files["movie"] = write_movie(out / "movie", result.snapshots, sim.radii, result.bond_rows, sim.bond_ids, result.events,
                                      (c["platen_displacement_m"], c["platen_force_N"]), title or result.test,
                                      platens=result.test != "tension")
