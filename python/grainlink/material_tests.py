@@ -22,6 +22,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable, Iterable, NoReturn, Sequence
 
 import numpy as np
 
@@ -32,6 +33,15 @@ from grainlink.materials import BondMaterial
 from grainlink.plots import TERM_NAMES, dominant_term
 from grainlink.sample import Material, Platen, Sample
 from grainlink.simulation import Simulation
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from grainlink.simulation import BondBroken
+
+#: A row of a test's curve, by column; the stop rule of a run (row, peak) -> reason or None.
+Row = dict[str, Any]
+Stop = Callable[[Row, float], str | None]
 
 TESTS = ("ucs", "tension", "brazilian", "biaxial")
 
@@ -90,10 +100,10 @@ class TestSettings:
     threads: int = 1
 
     def check(self) -> None:
-        def bad(name, v, expected):
+        def bad(name: str, v: Any, expected: str) -> NoReturn:
             raise InputError(f"invalid {name}: got {v!r}, expected {expected}")
 
-        def number(v):
+        def number(v: Any) -> bool:
             return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
 
         if self.strain_rate is not None and not (number(self.strain_rate) and self.strain_rate > 0):
@@ -122,15 +132,15 @@ class TestResult:
     __test__ = False
 
     test: str
-    curve: dict
-    events: list
-    modes: list
-    summary: dict
+    curve: dict[str, Any]
+    events: list[Any]
+    modes: list[Any]
+    summary: dict[str, Any]
     simulation: Simulation | None = None
-    snapshots: list = field(default_factory=list)
+    snapshots: list[Any] = field(default_factory=list)
     bond_rows: np.ndarray | None = None
     #: biaxial: one TestResult per confinement
-    confinements: list = field(default_factory=list)
+    confinements: list[Any] = field(default_factory=list)
 
 
 # -- the sample's geometry and the loading rate --------------------------------------
@@ -160,7 +170,7 @@ class Geometry:
         return cls(float(np.min(p[:, 0] - r)), float(np.max(p[:, 0] + r)), float(np.min(p[:, 1] - r)),
                    float(np.max(p[:, 1] + r)), float(length), float(r.max()), float(r.mean()))
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {"width_m": self.width, "height_m": self.height, "length_m": self.length,
                 "largest_radius_m": self.r_max, "mean_radius_m": self.r_mean}
 
@@ -201,14 +211,14 @@ def inertial_number(strain_rate: float, geometry: Geometry, density: float, stre
     return float(strain_rate * 2.0 * geometry.r_mean * math.sqrt(density / abs(stress))) if stress else float("nan")
 
 
-def crack_mode(event) -> str:
+def crack_mode(event: BondBroken) -> str:
     """The mode of a broken bond: the term of the rupture criterion that was
     largest at rupture (paraboloid, MODEL.md Eq. 5: f_n/f_n^r for
     ``traction``, (f_t/f_t^r)² for ``shear``, (M/M^r)² for ``moment``)."""
     return dominant_term(event.terms)
 
 
-def mohr_coulomb(sigma3, sigma1) -> dict:
+def mohr_coulomb(sigma3: ArrayLike, sigma1: ArrayLike) -> dict[str, Any]:
     """Cohesion c (Pa) and friction angle φ (deg) of the Mohr–Coulomb line
     through peak stresses (σ3, σ1), compression positive: a least-squares
     line σ1 = a σ3 + b, a = (1 + sin φ)/(1 − sin φ), b = 2c cos φ/(1 − sin φ)."""
@@ -239,7 +249,7 @@ def lateral_strain_of(u_x: np.ndarray, left: np.ndarray, right: np.ndarray, widt
     return float((np.mean(u_x[right]) - np.mean(u_x[left])) / width)
 
 
-def elastic_constants(curve: dict, strength: np.ndarray, peak_index: int) -> dict:
+def elastic_constants(curve: dict[str, Any], strength: np.ndarray, peak_index: int) -> dict[str, Any]:
     """Young's modulus, the tangent of the stress–strain curve at 50% of the
     peak (ISRM): the least-squares slope of ``strength`` (the axial stress;
     the deviator σ1 − σ3 for biaxial) against the axial strain over the points
@@ -256,7 +266,8 @@ def elastic_constants(curve: dict, strength: np.ndarray, peak_index: int) -> dic
 
 
 # -- the one driver ----------------------------------------------------------------------
-def _drive(sim: Simulation, chunk: int, measure, stop, before=None, snapshots: list | None = None, snapshot=None) -> tuple[list, str]:
+def _drive(sim: Simulation, chunk: int, measure: Callable[[Simulation], Row], stop: Stop, before: Callable[[Simulation], None] | None = None,
+           snapshots: list[Any] | None = None, snapshot: Callable[[Simulation, Row], dict[str, Any]] | None = None) -> tuple[list[Any], str]:
     """Runs ``sim`` in chunks of ``chunk`` steps: ``before(sim)`` before each
     chunk (the servo targets), ``measure(sim)`` after it (a row of the curve,
     with ``_strength``, the quantity whose peak is the test's strength), until
@@ -266,6 +277,7 @@ def _drive(sim: Simulation, chunk: int, measure, stop, before=None, snapshots: l
     peak = rows[0]["_strength"]
     stride = 1
     if snapshots is not None:
+        assert snapshot is not None  # given with snapshots
         snapshots.append(snapshot(sim, rows[0]))
     while True:
         if before is not None:
@@ -273,13 +285,15 @@ def _drive(sim: Simulation, chunk: int, measure, stop, before=None, snapshots: l
         try:
             sim.run(chunk)
         except SimulationError as e:
-            e.rows, e.simulation = rows, sim
+            setattr(e, "rows", rows)  # the curve so far rides on the engine's exception
+            setattr(e, "simulation", sim)
             raise
         row = measure(sim)
         rows.append(row)
         peak = max(peak, row["_strength"])
         reason = stop(row, peak)
         if snapshots is not None and (len(rows) % stride == 0 or reason):
+            assert snapshot is not None  # given with snapshots
             snapshots.append(snapshot(sim, row))
             if len(snapshots) > 300:  # keep about 150 frames whatever the length
                 del snapshots[1::2]
@@ -288,8 +302,8 @@ def _drive(sim: Simulation, chunk: int, measure, stop, before=None, snapshots: l
             return rows, reason
 
 
-def _post_peak(settings: TestSettings):
-    def stop(row, peak):
+def _post_peak(settings: TestSettings) -> Stop:
+    def stop(row: Row, peak: float) -> str | None:
         if row["_broken"] > 0 and peak > 0 and row["_strength"] < settings.post_peak_fraction * peak:
             return "post-peak"
         if row["axial_strain"] >= settings.max_strain:
@@ -306,7 +320,7 @@ class _Cracks:
         self.counts = dict.fromkeys(TERM_NAMES, 0)
         self.seen = 0
 
-    def update(self, sim: Simulation) -> dict:
+    def update(self, sim: Simulation) -> dict[str, Any]:
         if sim.broken_bonds > self.seen:
             for e in sim.events[self.seen:]:
                 self.counts[crack_mode(e)] += 1
@@ -314,7 +328,7 @@ class _Cracks:
         return {f"cracks_{k}": v for k, v in self.counts.items()}
 
 
-def _simulation(sample: Sample, material: BondMaterial, settings: TestSettings, geometry: Geometry, platens=(),
+def _simulation(sample: Sample, material: BondMaterial, settings: TestSettings, geometry: Geometry, platens: Sequence[Platen] = (),
                 dt: float | None = None) -> Simulation:
     contact = settings.contact_law or material.contact_law or laws.CundallStrack()
     return Simulation(sample, bond_law=material.bond_law, criterion=material.criterion, contact_law=contact,
@@ -330,7 +344,7 @@ def _chunk(sim: Simulation, material: BondMaterial, geometry: Geometry, test: st
     return max(5, int(round(transit / POINTS_PER_TRANSIT / sim.dt)))
 
 
-def _snapshot(sim, row):
+def _snapshot(sim: Simulation, row: Row) -> dict[str, Any]:
     return {"time": sim.time, "displacement": row["platen_displacement_m"], "force": row["platen_force_N"],
             "positions": sim.positions, "angles": sim.angles, "bond_intact": sim.bond_intact}
 
@@ -341,7 +355,8 @@ def _platens(geometry: Geometry, speed: float) -> list[Platen]:
             Platen(point=(0.0, geometry.ymax), normal=(0.0, -1.0), velocity=(0.0, -speed), material=1)]
 
 
-def _platen_test(test: str, sample, material, settings, geometry, rate, confining: float | None = None):
+def _platen_test(test: str, sample: Sample, material: BondMaterial, settings: TestSettings, geometry: Geometry, rate: float,
+                 confining: float | None = None) -> tuple[Simulation, list[Row], str, list[dict[str, Any]] | None, dict[str, Any]]:
     """ucs, brazilian and one confinement of biaxial: compression between the
     platens; with ``confining`` (Pa) two side walls servo-controlled on it."""
     H, W, L = geometry.height, geometry.width, geometry.length
@@ -359,7 +374,7 @@ def _platen_test(test: str, sample, material, settings, geometry, rate, confinin
     cracks = _Cracks()
     origin = {"travel": 0.0, "lateral": 0.0}
 
-    def measure(s: Simulation) -> dict:
+    def measure(s: Simulation) -> dict[str, Any]:
         d = s.platen_displacements
         travel = -float(d[1, 1]) - origin["travel"]
         force = 0.5 * float(s.platen_normal_forces[0] + s.platen_normal_forces[1])
@@ -411,7 +426,7 @@ def _platen_test(test: str, sample, material, settings, geometry, rate, confinin
         origin["travel"], origin["lateral"] = last["platen_displacement_m"], last["lateral_strain"]
         consolidation = {"steps": int(sim.step), "axial_stress_Pa": last["axial_stress_Pa"],
                          "lateral_stress_Pa": last["lateral_stress_Pa"], "travel_m": origin["travel"]}
-    snaps = [] if settings.movie else None
+    snaps: list[dict[str, Any]] | None = [] if settings.movie else None
     rows, reason = _drive(sim, chunk, measure, _post_peak(settings), before, snaps, _snapshot)
     return sim, rows, reason, snaps, {"chunk_steps": chunk, "consolidation": consolidation}
 
@@ -455,7 +470,8 @@ def _servo(sample: Sample, material: BondMaterial, settings: TestSettings, dt: f
     return settings.servo_gain_fraction / (kn * n * dt), 10.0 * speed
 
 
-def _tension(sample, material, settings, geometry, rate):
+def _tension(sample: Sample, material: BondMaterial, settings: TestSettings, geometry: Geometry,
+             rate: float) -> tuple[Simulation, list[Row], str, list[dict[str, Any]] | None, dict[str, Any]]:
     """Direct tension: the grains whose centres lie within the band of the top
     (bottom) of the sample are driven up (down) at half the speed each,
     translation and rotation prescribed; the rest is free, no platens. The
@@ -471,11 +487,11 @@ def _tension(sample, material, settings, geometry, rate):
     speed = rate * H
     driven = dataclasses.replace(sample, fixed_translation=sample.fixed_translation.copy(), fixed_rotation=sample.fixed_rotation.copy(),
                                  velocities=sample.velocities.copy(), angular_velocities=sample.angular_velocities.copy())
-    for rows, v in ((top, 0.5 * speed), (bottom, -0.5 * speed)):
-        driven.fixed_translation[rows] = True
-        driven.fixed_rotation[rows] = True
-        driven.velocities[rows] = (0.0, v)
-        driven.angular_velocities[rows] = 0.0
+    for band_rows, v in ((top, 0.5 * speed), (bottom, -0.5 * speed)):
+        driven.fixed_translation[band_rows] = True
+        driven.fixed_rotation[band_rows] = True
+        driven.velocities[band_rows] = (0.0, v)
+        driven.angular_velocities[band_rows] = 0.0
     sim = _simulation(driven, material, settings, geometry)
     left, right = edge_grains(sample)
     free = np.ones(len(sample), bool)
@@ -484,7 +500,7 @@ def _tension(sample, material, settings, geometry, rate):
     ref = sample.positions
     cracks = _Cracks()
 
-    def measure(s: Simulation) -> dict:
+    def measure(s: Simulation) -> dict[str, Any]:
         pos, f = s.positions, s.forces
         travel = float(np.mean(pos[top, 1] - ref[top, 1]) - np.mean(pos[bottom, 1] - ref[bottom, 1]))
         force = 0.5 * float(-np.sum(f[top, 1]) + np.sum(f[bottom, 1]))
@@ -499,7 +515,7 @@ def _tension(sample, material, settings, geometry, rate):
         return row
 
     chunk = _chunk(sim, material, geometry, "tension")
-    snaps = [] if settings.movie else None
+    snaps: list[dict[str, Any]] | None = [] if settings.movie else None
     rows, reason = _drive(sim, chunk, measure, _post_peak(settings), None, snaps, _snapshot)
     return sim, rows, reason, snaps, {"chunk_steps": chunk, "band_m": band, "band_grains": [int(len(bottom)), int(len(top))]}
 
@@ -537,14 +553,14 @@ def _run(test: str, sample: Sample, material: BondMaterial | None, settings: Tes
         if getattr(e, "rows", None) is None:
             raise
         # The curve up to the divergence, for the record (summary status "diverged").
-        diverged, sim, rows, reason, snaps, extra = e, e.simulation, e.rows, "divergence", None, {}
+        diverged, sim, rows, reason, snaps, extra = e, getattr(e, "simulation"), getattr(e, "rows"), "divergence", None, {}
     wall = time.perf_counter() - started
     curve = {k: np.array([r[k] for r in rows], dtype=float) for k in CURVE_COLUMNS}
     strength = np.array([r["_strength"] for r in rows])
     ip = int(np.argmax(strength))
     events = sim.events
     modes = [crack_mode(e) for e in events]
-    summary: dict = {"test": test, "status": "finished" if diverged is None else "diverged",
+    summary: dict[str, Any] = {"test": test, "status": "finished" if diverged is None else "diverged",
                      "error": None if diverged is None else str(diverged), "stopped_by": reason}
     summary.update(elastic_constants(curve, strength, ip))
     summary["peak_stress_Pa"] = float(curve["axial_stress_Pa"][ip])
@@ -589,12 +605,12 @@ def _run(test: str, sample: Sample, material: BondMaterial | None, settings: Tes
     summary["particle_steps_per_s"] = len(sample) * sim.step / wall if wall > 0 else None
     result = TestResult(test, curve, events, modes, summary, sim, snaps or [], _bond_rows(sim))
     if diverged is not None:
-        diverged.result = result
+        setattr(diverged, "result", result)  # the curve so far rides on the engine's exception
         raise diverged
     return result
 
 
-def _with_rate_check(test: str, run, settings: TestSettings | None, check_rate: bool) -> TestResult:
+def _with_rate_check(test: str, run: Callable[[TestSettings], TestResult], settings: TestSettings | None, check_rate: bool) -> TestResult:
     """Runs ``run(settings)``; with ``check_rate`` again at half the strain
     rate, and reports the change of the strength (``rate_check``)."""
     settings = settings or TestSettings()
@@ -633,13 +649,13 @@ def brazilian(sample: Sample, material: BondMaterial | None = None, settings: Te
 
 
 def biaxial(sample: Sample, material: BondMaterial | None = None, settings: TestSettings | None = None, *,
-            confining=(1e6, 2e6), length: float | None = None, check_rate: bool = False) -> TestResult:
+            confining: float | Iterable[float] = (1e6, 2e6), length: float | None = None, check_rate: bool = False) -> TestResult:
     """Axial compression at ε̇ under each lateral stress of ``confining``
     (Pa, compression positive), held by two servo-controlled frictionless
     side walls; the Mohr–Coulomb fit of the peaks (≥ 2 confinements) gives
     the cohesion and the friction angle. One result per confinement in
     ``confinements``."""
-    values = list(confining) if np.iterable(confining) else [confining]
+    values = list(confining) if np.iterable(confining) and isinstance(confining, Iterable) else [confining]
     if not values:
         raise InputError("invalid confining: got no value, expected at least one lateral stress ≥ 0 (Pa)")
     for v in values:
@@ -647,8 +663,10 @@ def biaxial(sample: Sample, material: BondMaterial | None = None, settings: Test
             raise InputError(f"invalid confining: got {v!r}, expected a finite lateral stress ≥ 0 (Pa)")
     if len(set(values)) != len(values):
         raise InputError(f"invalid confining: got {values}, expected each lateral stress once")
-    results = [_with_rate_check("biaxial", lambda s, c=c: _run("biaxial", sample, material, s, length, float(c)), settings, check_rate)
-               for c in values]
+    def at(c: float) -> Callable[[TestSettings], TestResult]:
+        return lambda s: _run("biaxial", sample, material, s, length, float(c))
+
+    results = [_with_rate_check("biaxial", at(c), settings, check_rate) for c in values]
     s3 = [r.summary["lateral_stress_at_peak_Pa"] for r in results]
     s1 = [r.summary["peak_stress_Pa"] for r in results]
     fit = mohr_coulomb(s3, s1)
@@ -689,7 +707,7 @@ def load_sample(path: str | Path) -> tuple[Sample, float | None]:
 
 
 # -- the [test] table of a scenario file -----------------------------------------------------
-def _test_section_model():
+def _test_section_model() -> type[Any]:
     """The pydantic model of a ``[test]`` table (built on first use: pydantic
     is not needed by the tests' Python API)."""
     from typing import Annotated, Literal, Optional
@@ -718,7 +736,7 @@ def _test_section_model():
     return TestSection
 
 
-def parse_test_table(table: dict):
+def parse_test_table(table: dict[str, Any]) -> Any:
     """A validated ``[test]`` table; errors name the dotted key (``test.strain_rate``),
     the value and what was expected."""
     from pydantic import ValidationError
@@ -738,7 +756,7 @@ def parse_test_table(table: dict):
         raise InputError(f"invalid scenario key {key}: got {shown}, expected {expected}") from None
 
 
-def run_section(table: dict, sample: Sample, material: BondMaterial | None = None, length: float | None = None) -> TestResult:
+def run_section(table: dict[str, Any], sample: Sample, material: BondMaterial | None = None, length: float | None = None) -> TestResult:
     """Runs the test of a ``[test]`` table (see :func:`parse_test_table`) on ``sample``."""
     t = parse_test_table(table)
     settings = TestSettings(strain_rate=t.strain_rate, platen_friction=t.platen_friction, grain_friction=t.grain_friction,
