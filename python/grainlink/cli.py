@@ -615,7 +615,7 @@ def material_test(
     _report_test(kind.value, result, files)
 
 
-def _report_test(kind: str, result, files: dict) -> None:
+def _report_test(kind: str, result, files: dict[str, Any]) -> None:
     """What `grainlink test` (and `grainlink run` of a [test] scenario) prints."""
     s = result.summary
     if kind == "biaxial":

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy import stats
+from typing import Any
 
 from grainlink.fit_methods import FitResult, Problem, Samples, _halton, normalised, posterior_summary
 
@@ -55,7 +56,7 @@ def gaussian_process(problem: Problem) -> FitResult:
     d = problem.d
     n0 = min(max(2 * d + 2, 8), problem.points_budget)
     problem.run(_halton(d, n0, sec.seed), 0)
-    history: list[dict] = []
+    history: list[dict[str, Any]] = []
     it, gp = 0, None
 
     def targets():
@@ -93,7 +94,7 @@ def gaussian_process(problem: Problem) -> FitResult:
     return FitResult("gaussian_process", problem.spec.keys, s, normalised(logw), surrogate, history, it + 1, False, notes)
 
 
-def _surrogate_posterior(problem: Problem, gp, rng, seed: int) -> dict:
+def _surrogate_posterior(problem: Problem, gp, rng, seed: int) -> dict[str, Any]:
     """The posterior of the surrogate χ² = exp(GP mean), by importance
     sampling: Halton points over the prior, then a Gaussian fitted to their
     weights (twice as wide) around the optimum, both as one mixture."""

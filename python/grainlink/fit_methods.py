@@ -108,7 +108,7 @@ class Problem:
         #: per test, the simulator's scatter s_i at each measured point (fit_scatter; zero until measured)
         self.scatter = [np.zeros(len(m.x)) for m in spec.measured]
         #: the scatter's measurements: centre (parameters), run ids, points spent
-        self.scatter_log: list[dict] = []
+        self.scatter_log: list[dict[str, Any]] = []
         self.extra_points = 0
 
     def sigmas(self) -> list[np.ndarray]:
@@ -263,8 +263,8 @@ class FitResult:
     converged: bool
     notes: list[Any] = field(default_factory=list)
     n_data: int = 0  # measured points compared, over all tests
-    scatter: list = field(default_factory=list)  # per test: the simulator's scatter s_i at each point (fit_scatter)
-    scatter_log: list = field(default_factory=list)  # the scatter's measurements (centre, run ids)
+    scatter: list[Any] = field(default_factory=list)  # per test: the simulator's scatter s_i at each point (fit_scatter)
+    scatter_log: list[Any] = field(default_factory=list)  # the scatter's measurements (centre, run ids)
 
     @property
     def best(self) -> int:

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.stats import qmc
+from typing import Any
 
 #: K = SCATTER_RUNS × (d + 1) runs measure the scatter.
 SCATTER_RUNS = 4
@@ -48,7 +49,7 @@ def jitter_design(d: int, seed: int) -> np.ndarray:
     return 2.0 * qmc.Halton(d, scramble=True, seed=seed).random(SCATTER_RUNS * (d + 1)) - 1.0
 
 
-def scatter_from_runs(z: np.ndarray, predictions: list) -> list[np.ndarray]:
+def scatter_from_runs(z: np.ndarray, predictions: list[Any]) -> list[np.ndarray]:
     """Per measured test, s_i at each of its points (unit of y): the residual
     standard deviation of y ≈ a + J z over the scatter runs' ``predictions``
     (per run: per test, y_sim at the measured x)."""

@@ -7,6 +7,7 @@ SI units; stresses compression positive."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -89,7 +90,7 @@ def _biaxial_test(sample, material, settings, geometry, rate, confining: float):
     return sim, rows, reason, snaps, {"chunk_steps": chunk, "consolidation": consolidation}
 
 
-def confinements(confining) -> list:
+def confinements(confining) -> list[Any]:
     """The lateral stresses (Pa) of ``confining`` (a number or several),
     each finite, ≥ 0 and given once."""
     values = list(confining) if np.iterable(confining) else [confining]
@@ -103,7 +104,7 @@ def confinements(confining) -> list:
     return values
 
 
-def biaxial_summary(results: list) -> dict:
+def biaxial_summary(results: list[Any]) -> dict[str, Any]:
     """The summary of a biaxial test from its confinements' results: the
     peaks and their Mohr–Coulomb fit."""
     s3 = [r.summary["lateral_stress_at_peak_Pa"] for r in results]

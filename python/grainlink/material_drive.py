@@ -15,6 +15,7 @@ from grainlink.materials import BondMaterial
 from grainlink.plots import TERM_NAMES
 from grainlink.sample import Material, Sample
 from grainlink.simulation import Simulation
+from typing import Any
 
 
 class _Curve:
@@ -23,7 +24,7 @@ class _Curve:
     peak is the test's strength), the peak so far, the reason ``stop(row,
     peak)`` gives, and a snapshot of every ``stride``-th row for the movie."""
 
-    def __init__(self, sim: Simulation, measure, stop, snapshots: list | None, snapshot) -> None:
+    def __init__(self, sim: Simulation, measure, stop, snapshots: list[Any] | None, snapshot) -> None:
         self.measure, self.stop, self.snapshots, self.snapshot = measure, stop, snapshots, snapshot
         self.rows = [measure(sim)]
         self.peak = self.rows[0]["_strength"]
@@ -44,7 +45,7 @@ class _Curve:
                 self.stride *= 2
 
 
-def _drive(sim: Simulation, chunk: int, measure, stop, before=None, snapshots: list | None = None, snapshot=None) -> tuple[list, str]:
+def _drive(sim: Simulation, chunk: int, measure, stop, before=None, snapshots: list[Any] | None = None, snapshot=None) -> tuple[list[Any], str]:
     """Runs ``sim`` through the one run loop (:func:`grainlink.loop.run_loop`)
     in chunks of ``chunk`` steps: ``before(sim)`` before each chunk (the servo
     targets), a row of the curve after it (:class:`_Curve`), until
@@ -78,7 +79,7 @@ class _Cracks:
         self.counts = dict.fromkeys(TERM_NAMES, 0)
         self.seen = 0
 
-    def update(self, sim: Simulation) -> dict:
+    def update(self, sim: Simulation) -> dict[str, Any]:
         if sim.broken_bonds > self.seen:
             for e in sim.events[self.seen:]:
                 self.counts[crack_mode(e)] += 1

@@ -6,6 +6,7 @@ test (grainlink.material_biaxial) shares. SI units."""
 from __future__ import annotations
 
 import numpy as np
+from typing import Any
 
 from grainlink._core import InputError
 from grainlink.material_drive import _chunk, _Cracks, _drive, _post_peak, _simulation, _snapshot
@@ -20,7 +21,7 @@ def _platens(geometry: Geometry, speed: float) -> list[Platen]:
             Platen(point=(0.0, geometry.ymax), normal=(0.0, -1.0), velocity=(0.0, -speed), material=1)]
 
 
-def _platen_measure(test: str, sample: Sample, geometry: Geometry, confining: float | None, origin: dict):
+def _platen_measure(test: str, sample: Sample, geometry: Geometry, confining: float | None, origin: dict[str, Any]):
     """The row of the curve of a platen test after a chunk: with ``confining``
     (Pa) the side walls (platens 2 and 3) give the lateral strain and stress;
     ``origin`` (travel, lateral strain) is subtracted (the biaxial test counts
@@ -30,7 +31,7 @@ def _platen_measure(test: str, sample: Sample, geometry: Geometry, confining: fl
     ref = sample.positions
     cracks = _Cracks()
 
-    def measure(s: Simulation) -> dict:
+    def measure(s: Simulation) -> dict[str, Any]:
         d = s.platen_displacements
         travel = -float(d[1, 1]) - origin["travel"]
         force = 0.5 * float(s.platen_normal_forces[0] + s.platen_normal_forces[1])

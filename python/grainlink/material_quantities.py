@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -50,7 +51,7 @@ class Geometry:
         return cls(float(np.min(p[:, 0] - r)), float(np.max(p[:, 0] + r)), float(np.min(p[:, 1] - r)),
                    float(np.max(p[:, 1] + r)), float(length), float(r.max()), float(r.mean()))
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {"width_m": self.width, "height_m": self.height, "length_m": self.length,
                 "largest_radius_m": self.r_max, "mean_radius_m": self.r_mean}
 
@@ -98,7 +99,7 @@ def crack_mode(event) -> str:
     return dominant_term(event.terms)
 
 
-def mohr_coulomb(sigma3, sigma1) -> dict:
+def mohr_coulomb(sigma3, sigma1) -> dict[str, Any]:
     """Cohesion c (Pa) and friction angle φ (deg) of the Mohr–Coulomb line
     through peak stresses (σ3, σ1), compression positive: a least-squares
     line σ1 = a σ3 + b, a = (1 + sin φ)/(1 − sin φ), b = 2c cos φ/(1 − sin φ)."""
@@ -129,7 +130,7 @@ def lateral_strain_of(u_x: np.ndarray, left: np.ndarray, right: np.ndarray, widt
     return float((np.mean(u_x[right]) - np.mean(u_x[left])) / width)
 
 
-def elastic_constants(curve: dict, strength: np.ndarray, peak_index: int) -> dict:
+def elastic_constants(curve: dict[str, Any], strength: np.ndarray, peak_index: int) -> dict[str, Any]:
     """Young's modulus, the tangent of the stress–strain curve at 50% of the
     peak (ISRM): the least-squares slope of ``strength`` (the axial stress;
     the deviator σ1 − σ3 for biaxial) against the axial strain over the points

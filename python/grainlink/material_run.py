@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from typing import Any
 
 import numpy as np
 
@@ -77,7 +78,7 @@ def _run(test: str, sample: Sample, material: BondMaterial | None, settings: Tes
     ip = int(np.argmax(strength))
     events = sim.events
     modes = [crack_mode(e) for e in events]
-    summary: dict = {"test": test, "status": "finished" if diverged is None else "diverged",
+    summary: dict[str, Any] = {"test": test, "status": "finished" if diverged is None else "diverged",
                      "error": None if diverged is None else str(diverged), "stopped_by": reason}
     summary.update(elastic_constants(curve, strength, ip))
     summary["peak_stress_Pa"] = float(curve["axial_stress_Pa"][ip])

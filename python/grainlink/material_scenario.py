@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 from grainlink._core import InputError
 from grainlink.material_settings import TestResult, TestSettings
@@ -128,7 +129,7 @@ def run_test(scenario, threads: int | None = None) -> TestResult:
                check_rate=t.check_rate, **kw)
 
 
-def _manifest(scenario, result: TestResult | None, status: str, error: str | None, threads: int, wall: float) -> dict:
+def _manifest(scenario, result: TestResult | None, status: str, error: str | None, threads: int, wall: float) -> dict[str, Any]:
     import grainlink
     from grainlink.io import finite_json
     from grainlink.runner import _sha256
@@ -178,7 +179,7 @@ def run_test_scenario(scenario, out: str | Path, overwrite: bool = False, thread
     return result, {k: folder.shown / Path(p).relative_to(d) for k, p in files.items()}, folder
 
 
-def run_section(table: dict, sample: Sample, material: BondMaterial | None = None, length: float | None = None) -> TestResult:
+def run_section(table: dict[str, Any], sample: Sample, material: BondMaterial | None = None, length: float | None = None) -> TestResult:
     """Runs the test of a ``[test]`` table (the scenario's schema, errors
     naming ``test.KEY``) on ``sample`` with ``material`` (the Python API's
     form of a [test] scenario)."""
@@ -203,7 +204,7 @@ def run_section(table: dict, sample: Sample, material: BondMaterial | None = Non
 _PATH_KEYS = ("grains", "bonds", "table")
 
 
-def _rebased(table: dict, source_dir: Path, target_dir: Path) -> dict:
+def _rebased(table: dict[str, Any], source_dir: Path, target_dir: Path) -> dict[str, Any]:
     """A [sample] table read from a file in ``source_dir`` with its relative
     paths made relative to ``target_dir`` instead (the same files)."""
     out = dict(table)
@@ -214,7 +215,7 @@ def _rebased(table: dict, source_dir: Path, target_dir: Path) -> dict:
     return out
 
 
-def material_base(kind, sample, material, folder: Path, where: str) -> dict:
+def material_base(kind, sample, material, folder: Path, where: str) -> dict[str, Any]:
     """The scenario (a TOML dict, paths relative to ``folder``) of a material
     test given as ``test = KIND, sample = S, material = M`` in a campaign or a
     fit (``where``: "campaign", "fit"): S a SAMPLE.toml (its [sample],
@@ -230,7 +231,7 @@ def material_base(kind, sample, material, folder: Path, where: str) -> dict:
     if not isinstance(sample, str):
         raise InputError(f"invalid {where} key {where}.sample: got {sample!r}, expected the path of a SAMPLE.toml or of "
                          "a folder written by grainlink sample (relative to this file)")
-    raw: dict = {"test": {"kind": kind}}
+    raw: dict[str, Any] = {"test": {"kind": kind}}
     path = folder / sample
     if path.is_dir():
         _, keys = folder_keys(path, f"{where} key {where}.sample")

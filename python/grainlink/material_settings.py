@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -37,7 +38,7 @@ DEFAULT_CONFINING = (1e6, 2e6)
 #: :class:`TestSettings`: the one declaration, read by ``TestSettings.check``
 #: and by the schema of a scenario's ``[test]`` table (scenario.py), whose
 #: keys are these names.
-BOUNDS: dict[str, tuple[dict, str]] = {
+BOUNDS: dict[str, tuple[dict[str, Any], str]] = {
     "strain_rate": ({"gt": 0}, "Axial strain rate (1/s); unset: the quasi-static rule (straining by one bond's rupture "
                                "strain takes 300 transits of a wave over the height)."),
     "platen_friction": ({"ge": 0}, "Friction coefficient μ between grains and platens (and side walls); 0: lubricated ends."),
@@ -54,12 +55,12 @@ UNITS = {"strain_rate": "1/s", "band": "m"}
 _WORDS = {"gt": ">", "ge": "≥", "lt": "<", "le": "≤"}
 
 
-def bounds_words(bounds: dict) -> str:
+def bounds_words(bounds: dict[str, Any]) -> str:
     """``{"gt": 0, "lt": 1}`` in words: "> 0 and < 1"."""
     return " and ".join(f"{_WORDS[k]} {v:g}" for k, v in bounds.items())
 
 
-def _within(v: float, bounds: dict) -> bool:
+def _within(v: float, bounds: dict[str, Any]) -> bool:
     tests = {"gt": lambda x, b: x > b, "ge": lambda x, b: x >= b, "lt": lambda x, b: x < b, "le": lambda x, b: x <= b}
     return all(tests[k](v, b) for k, b in bounds.items())
 
@@ -120,12 +121,12 @@ class TestResult:
     __test__ = False
 
     test: str
-    curve: dict
-    events: list
-    modes: list
-    summary: dict
+    curve: dict[str, Any]
+    events: list[Any]
+    modes: list[Any]
+    summary: dict[str, Any]
     simulation: Simulation | None = None
-    snapshots: list = field(default_factory=list)
+    snapshots: list[Any] = field(default_factory=list)
     bond_rows: np.ndarray | None = None
     #: biaxial: one TestResult per confinement
-    confinements: list = field(default_factory=list)
+    confinements: list[Any] = field(default_factory=list)

@@ -4,6 +4,7 @@ bands driven apart, translation and rotation prescribed, no platens. SI units.""
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numpy as np
 
@@ -54,7 +55,7 @@ def _tension(sample, material, settings, geometry, rate):
     ref = sample.positions
     cracks = _Cracks()
 
-    def measure(s: Simulation) -> dict:
+    def measure(s: Simulation) -> dict[str, Any]:
         pos, f = s.positions, s.forces
         travel = float(np.mean(pos[top, 1] - ref[top, 1]) - np.mean(pos[bottom, 1] - ref[bottom, 1]))
         force = 0.5 * float(-np.sum(f[top, 1]) + np.sum(f[bottom, 1]))

@@ -16,6 +16,7 @@ import json
 import os
 import socket
 from pathlib import Path
+from typing import Any
 
 from grainlink._core import InputError
 
@@ -37,7 +38,7 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def _read(fd: int) -> dict:
+def _read(fd: int) -> dict[str, Any]:
     os.lseek(fd, 0, os.SEEK_SET)
     try:
         data = json.loads(os.read(fd, 4096).decode("utf-8") or "{}")
@@ -55,10 +56,10 @@ class FolderLock:
         self.folder = Path(folder)
         self.path = self.folder / NAME
         self.fd: int | None = None
-        self.stale: dict | None = None
+        self.stale: dict[str, Any] | None = None
         self.created = False
 
-    def _refuse(self, holder: dict) -> None:
+    def _refuse(self, holder: dict[str, Any]) -> None:
         pid, host = holder.get("pid"), holder.get("host")
         raise InputError(f"invalid --out: {self.folder} is in use by another grainlink campaign (process {pid} on "
                          f"{host}, lock file {self.path}); wait for it to end, or stop it, and run this one again "
