@@ -165,7 +165,7 @@ class Campaign:
         finally:
             lock.release()
 
-    def _run(self, state: "CampaignState", client, scheduler, workers, threads_per_run: int, progress: bool, plot: bool,
+    def _run(self, state: "CampaignState", client: Client | None, scheduler: str | None, workers: int | None, threads_per_run: int, progress: bool, plot: bool,
              log: Callable[[str], None]) -> "CampaignState":
         out = state.out
         if client is None and scheduler is None:

@@ -7,15 +7,15 @@ SI units; stresses compression positive."""
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Iterable
 
 import numpy as np
 
 from grainlink import laws
 from grainlink._core import InputError
-from grainlink.material_drive import _chunk, _drive, _post_peak, _simulation, _snapshot
+from grainlink.material_drive import TestRun, _chunk, _drive, _post_peak, _simulation, _snapshot
 from grainlink.material_platens import _platen_measure, _platens
-from grainlink.material_quantities import _param, edge_grains, mohr_coulomb
+from grainlink.material_quantities import Geometry, _param, edge_grains, mohr_coulomb
 from grainlink.material_settings import TestSettings
 from grainlink.materials import BondMaterial
 from grainlink.sample import Platen, Sample
@@ -45,7 +45,8 @@ def _servo(sample: Sample, material: BondMaterial, settings: TestSettings, dt: f
 
 
 
-def _biaxial_test(sample, material, settings, geometry, rate, confining: float):
+def _biaxial_test(sample: Sample, material: BondMaterial, settings: TestSettings, geometry: Geometry, rate: float,
+                  confining: float) -> TestRun:
     """One confinement of the biaxial test: compression between the platens
     with two side walls servo-controlled on ``confining`` (Pa)."""
     H, L = geometry.height, geometry.length
@@ -85,15 +86,15 @@ def _biaxial_test(sample, material, settings, geometry, rate, confining: float):
         origin["travel"], origin["lateral"] = last["platen_displacement_m"], last["lateral_strain"]
         consolidation = {"steps": int(sim.step), "axial_stress_Pa": last["axial_stress_Pa"],
                          "lateral_stress_Pa": last["lateral_stress_Pa"], "travel_m": origin["travel"]}
-    snaps = [] if settings.movie else None
+    snaps: list[dict[str, Any]] | None = [] if settings.movie else None
     rows, reason = _drive(sim, chunk, measure, _post_peak(settings), before, snaps, _snapshot)
     return sim, rows, reason, snaps, {"chunk_steps": chunk, "consolidation": consolidation}
 
 
-def confinements(confining) -> list[Any]:
+def confinements(confining: float | Iterable[float]) -> list[Any]:
     """The lateral stresses (Pa) of ``confining`` (a number or several),
     each finite, ≥ 0 and given once."""
-    values = list(confining) if np.iterable(confining) else [confining]
+    values = list(confining) if np.iterable(confining) and isinstance(confining, Iterable) else [confining]
     if not values:
         raise InputError("invalid confining: got no value, expected at least one lateral stress ≥ 0 (Pa)")
     for v in values:

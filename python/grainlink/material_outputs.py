@@ -6,7 +6,7 @@ Mohr–Coulomb fit at the top."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
@@ -93,7 +93,7 @@ def confinement_folder(confining: float) -> str:
     return f"confining_{int(confining)}Pa" if confining == int(confining) else f"confining_{confining!r}Pa"
 
 
-def curve_columns(kind: str, confining=()) -> list[str]:
+def curve_columns(kind: str, confining: Sequence[float] = ()) -> list[str]:
     """The columns of a test's curve.csv (lateral_stress_Pa for biaxial
     only); biaxial: each confinement's, as ``confining_<Pa>Pa/COLUMN``."""
     if kind != "biaxial":

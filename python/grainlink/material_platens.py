@@ -5,14 +5,19 @@ test (grainlink.material_biaxial) shares. SI units."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any, Callable
+
 import numpy as np
-from typing import Any
 
 from grainlink._core import InputError
-from grainlink.material_drive import _chunk, _Cracks, _drive, _post_peak, _simulation, _snapshot
+from grainlink.material_drive import Row, TestRun, _chunk, _Cracks, _drive, _post_peak, _simulation, _snapshot
 from grainlink.material_quantities import Geometry, brazilian_stress, edge_grains, lateral_strain_of
 from grainlink.sample import Platen, Sample
 from grainlink.simulation import Simulation
+
+if TYPE_CHECKING:
+    from grainlink.material_settings import TestSettings
+    from grainlink.materials import BondMaterial
 
 
 def _platens(geometry: Geometry, speed: float) -> list[Platen]:
@@ -21,7 +26,7 @@ def _platens(geometry: Geometry, speed: float) -> list[Platen]:
             Platen(point=(0.0, geometry.ymax), normal=(0.0, -1.0), velocity=(0.0, -speed), material=1)]
 
 
-def _platen_measure(test: str, sample: Sample, geometry: Geometry, confining: float | None, origin: dict[str, Any]):
+def _platen_measure(test: str, sample: Sample, geometry: Geometry, confining: float | None, origin: dict[str, Any]) -> Callable[[Simulation], Row]:
     """The row of the curve of a platen test after a chunk: with ``confining``
     (Pa) the side walls (platens 2 and 3) give the lateral strain and stress;
     ``origin`` (travel, lateral strain) is subtracted (the biaxial test counts
@@ -59,13 +64,13 @@ def _platen_measure(test: str, sample: Sample, geometry: Geometry, confining: fl
     return measure
 
 
-def _platen_test(test: str, sample, material, settings, geometry, rate):
+def _platen_test(test: str, sample: Sample, material: BondMaterial, settings: TestSettings, geometry: Geometry, rate: float) -> TestRun:
     """ucs and brazilian: compression between the platens, no side walls."""
     platens = _platens(geometry, rate * geometry.height)
     sim = _simulation(sample, material, settings, geometry, platens)
     measure = _platen_measure(test, sample, geometry, None, {"travel": 0.0, "lateral": 0.0})
     chunk = _chunk(sim, material, geometry, test)
-    snaps = [] if settings.movie else None
+    snaps: list[dict[str, Any]] | None = [] if settings.movie else None
     rows, reason = _drive(sim, chunk, measure, _post_peak(settings), None, snaps, _snapshot)
     return sim, rows, reason, snaps, {"chunk_steps": chunk, "consolidation": None}
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -18,6 +18,11 @@ from grainlink.materials import BondMaterial
 from grainlink.plots import dominant_term
 from grainlink.material_settings import WAVE_TRANSITS
 from grainlink.sample import Sample
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from grainlink.simulation import BondBroken
 
 #: A grain is on the left (right) edge of a sample when its leftmost
 #: (rightmost) point is within this fraction of the largest radius of the
@@ -92,14 +97,14 @@ def inertial_number(strain_rate: float, geometry: Geometry, density: float, stre
     return float(strain_rate * 2.0 * geometry.r_mean * math.sqrt(density / abs(stress))) if stress else float("nan")
 
 
-def crack_mode(event) -> str:
+def crack_mode(event: BondBroken) -> str:
     """The mode of a broken bond: the term of the rupture criterion that was
     largest at rupture (paraboloid, MODEL.md Eq. 5: f_n/f_n^r for
     ``traction``, (f_t/f_t^r)² for ``shear``, (M/M^r)² for ``moment``)."""
     return dominant_term(event.terms)
 
 
-def mohr_coulomb(sigma3, sigma1) -> dict[str, Any]:
+def mohr_coulomb(sigma3: ArrayLike, sigma1: ArrayLike) -> dict[str, Any]:
     """Cohesion c (Pa) and friction angle φ (deg) of the Mohr–Coulomb line
     through peak stresses (σ3, σ1), compression positive: a least-squares
     line σ1 = a σ3 + b, a = (1 + sin φ)/(1 − sin φ), b = 2c cos φ/(1 − sin φ)."""

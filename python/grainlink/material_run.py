@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -64,6 +64,7 @@ def _run(test: str, sample: Sample, material: BondMaterial | None, settings: Tes
         if test == "tension":
             sim, rows, reason, snaps, extra = _tension(sample, material, settings, geometry, rate)
         elif test == "biaxial":
+            assert confining is not None  # biaxial runs get their confinement (material_tests.biaxial)
             sim, rows, reason, snaps, extra = _biaxial_test(sample, material, settings, geometry, rate, confining)
         else:
             sim, rows, reason, snaps, extra = _platen_test(test, sample, material, settings, geometry, rate)
@@ -71,7 +72,7 @@ def _run(test: str, sample: Sample, material: BondMaterial | None, settings: Tes
         if getattr(e, "rows", None) is None:
             raise
         # The curve up to the divergence, for the record (summary status "diverged").
-        diverged, sim, rows, reason, snaps, extra = e, e.simulation, e.rows, "divergence", None, {}
+        diverged, sim, rows, reason, snaps, extra = e, getattr(e, "simulation"), getattr(e, "rows"), "divergence", None, {}
     wall = time.perf_counter() - started
     curve = {k: np.array([r[k] for r in rows], dtype=float) for k in CURVE_COLUMNS}
     strength = np.array([r["_strength"] for r in rows])
@@ -123,12 +124,12 @@ def _run(test: str, sample: Sample, material: BondMaterial | None, settings: Tes
     summary["particle_steps_per_s"] = len(sample) * sim.step / wall if wall > 0 else None
     result = TestResult(test, curve, events, modes, summary, sim, snaps or [], _bond_rows(sim))
     if diverged is not None:
-        diverged.result = result
+        setattr(diverged, "result", result)  # the curve so far rides on the engine's exception
         raise diverged
     return result
 
 
-def _with_rate_check(test: str, run, settings: TestSettings | None, check_rate: bool) -> TestResult:
+def _with_rate_check(test: str, run: Callable[[TestSettings], TestResult], settings: TestSettings | None, check_rate: bool) -> TestResult:
     """Runs ``run(settings)``; with ``check_rate`` again at half the strain
     rate, and reports the change of the strength (``rate_check``)."""
     settings = settings or TestSettings()

@@ -4,20 +4,26 @@ bands driven apart, translation and rotation prescribed, no platens. SI units.""
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from grainlink._core import InputError
-from grainlink.material_drive import _chunk, _Cracks, _drive, _post_peak, _simulation, _snapshot
+from grainlink.material_drive import Row, TestRun, _chunk, _Cracks, _drive, _post_peak, _simulation, _snapshot
 from grainlink.material_quantities import edge_grains, lateral_strain_of
 from grainlink.simulation import Simulation
+
+if TYPE_CHECKING:
+    from grainlink.material_quantities import Geometry
+    from grainlink.material_settings import TestSettings
+    from grainlink.materials import BondMaterial
+    from grainlink.sample import Sample
 
 #: Thickness of the end bands of the tension test, in largest radii.
 BAND_RADII = 2.0
 
 
-def end_bands(sample, geometry, band: float | None) -> tuple[float, np.ndarray, np.ndarray]:
+def end_bands(sample: Sample, geometry: Geometry, band: float | None) -> tuple[float, np.ndarray, np.ndarray]:
     """The thickness (m; default :data:`BAND_RADII` largest radii) and the
     rows of the grains of the top and bottom end bands: those whose centres
     lie within it of the sample's top (bottom). InputError if a band holds
@@ -32,7 +38,7 @@ def end_bands(sample, geometry, band: float | None) -> tuple[float, np.ndarray, 
     return band, top, bottom
 
 
-def _tension(sample, material, settings, geometry, rate):
+def _tension(sample: Sample, material: BondMaterial, settings: TestSettings, geometry: Geometry, rate: float) -> TestRun:
     """Direct tension: the grains whose centres lie within the band of the top
     (bottom) of the sample are driven up (down) at half the speed each,
     translation and rotation prescribed; the rest is free, no platens. The
@@ -42,11 +48,11 @@ def _tension(sample, material, settings, geometry, rate):
     speed = rate * H
     driven = dataclasses.replace(sample, fixed_translation=sample.fixed_translation.copy(), fixed_rotation=sample.fixed_rotation.copy(),
                                  velocities=sample.velocities.copy(), angular_velocities=sample.angular_velocities.copy())
-    for rows, v in ((top, 0.5 * speed), (bottom, -0.5 * speed)):
-        driven.fixed_translation[rows] = True
-        driven.fixed_rotation[rows] = True
-        driven.velocities[rows] = (0.0, v)
-        driven.angular_velocities[rows] = 0.0
+    for band_rows, v in ((top, 0.5 * speed), (bottom, -0.5 * speed)):
+        driven.fixed_translation[band_rows] = True
+        driven.fixed_rotation[band_rows] = True
+        driven.velocities[band_rows] = (0.0, v)
+        driven.angular_velocities[band_rows] = 0.0
     sim = _simulation(driven, material, settings, geometry)
     left, right = edge_grains(sample)
     free = np.ones(len(sample), bool)
@@ -70,6 +76,6 @@ def _tension(sample, material, settings, geometry, rate):
         return row
 
     chunk = _chunk(sim, material, geometry, "tension")
-    snaps = [] if settings.movie else None
+    snaps: list[dict[str, Any]] | None = [] if settings.movie else None
     rows, reason = _drive(sim, chunk, measure, _post_peak(settings), None, snaps, _snapshot)
     return sim, rows, reason, snaps, {"chunk_steps": chunk, "band_m": band, "band_grains": [int(len(bottom)), int(len(top))]}

@@ -25,6 +25,8 @@ holds the four tests' functions and re-exports the public names.
 
 from __future__ import annotations
 
+from typing import Iterable
+
 from grainlink.material_biaxial import SERVO_INTEGRAL, biaxial_summary, confinements
 from grainlink.material_quantities import (EDGE_FRACTION, Geometry, brazilian_stress, crack_mode, edge_grains,
                                            elastic_constants, inertial_number, lateral_strain_of, mohr_coulomb,
@@ -67,7 +69,7 @@ def brazilian(sample: Sample, material: BondMaterial | None = None, settings: Te
 
 
 def biaxial(sample: Sample, material: BondMaterial | None = None, settings: TestSettings | None = None, *,
-            confining=DEFAULT_CONFINING, length: float | None = None, check_rate: bool = False) -> TestResult:
+            confining: float | Iterable[float] = DEFAULT_CONFINING, length: float | None = None, check_rate: bool = False) -> TestResult:
     """Axial compression at ε̇ under each lateral stress of ``confining``
     (Pa, compression positive), held by two servo-controlled frictionless
     side walls; the Mohr–Coulomb fit of the peaks (≥ 2 confinements) gives

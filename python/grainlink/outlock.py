@@ -16,10 +16,12 @@ import json
 import os
 import socket
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 from grainlink._core import InputError
 
+fcntl: ModuleType | None
 try:
     import fcntl
 except ImportError:  # not POSIX: the pid alone decides
@@ -52,7 +54,7 @@ class FolderLock:
     ``release()`` when it ends (or ``with FolderLock(out):``). ``stale``:
     the record of a dead campaign's lock taken over, else None."""
 
-    def __init__(self, folder: str | os.PathLike) -> None:
+    def __init__(self, folder: str | os.PathLike[str]) -> None:
         self.folder = Path(folder)
         self.path = self.folder / NAME
         self.fd: int | None = None
@@ -123,5 +125,5 @@ class FolderLock:
     def __enter__(self) -> "FolderLock":
         return self.acquire()
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.release()
