@@ -202,7 +202,7 @@ class OutputSection(Strict):
     flush_seconds: float = Field(2.0, gt=0, description="Wall time between two rewrites of series.csv and events.csv (s).")
 
 
-def _test_setting(name: str):
+def _test_setting(name: str) -> tuple[Any, Any]:
     """A [test] key: the bounds, default and meaning of TestSettings' own
     (material_settings.BOUNDS, the one declaration)."""
     bounds, doc = BOUNDS[name]
@@ -214,17 +214,34 @@ def _test_setting(name: str):
 #: The [test] table: the material test a scenario runs on its [sample]
 #: (docs/material-tests.md); its keys are the names of ``grainlink test``'s
 #: options and of TestSettings' fields.
-TestSection = create_model(
-    "TestSection", __base__=Strict,
-    kind=(Literal[TESTS], Field(description="The test: ucs, tension, brazilian or biaxial (`grainlink test KIND`).")),
-    confining=(Annotated[list[Annotated[float, Field(ge=0)]], Field(min_length=1)],
-               Field(list(DEFAULT_CONFINING), description="biaxial: the lateral stresses (Pa, compression positive), "
-                                                          "one test each, each once.")),
-    **{name: _test_setting(name) for name in BOUNDS},
-    check_rate=(bool, Field(False, description="Run again at half the strain rate and report the change of the strength "
-                                               "(summary.json rate_check).")),
-    movie=(bool, Field(False, description="Also write movie.mp4 of the test.")),
-)
+if TYPE_CHECKING:
+    # What create_model makes below, declared for type checkers
+    # (python/tests/test_typing.py checks the fields against it).
+    class TestSection(Strict):
+        kind: Literal["ucs", "tension", "brazilian", "biaxial"]
+        confining: list[float]
+        strain_rate: float | None
+        platen_friction: float
+        grain_friction: float
+        local_damping: float
+        post_peak_fraction: float
+        max_strain: float
+        band: float | None
+        servo_gain_fraction: float
+        check_rate: bool
+        movie: bool
+else:
+    TestSection = create_model(
+        "TestSection", __base__=Strict,
+        kind=(Literal[TESTS], Field(description="The test: ucs, tension, brazilian or biaxial (`grainlink test KIND`).")),
+        confining=(Annotated[list[Annotated[float, Field(ge=0)]], Field(min_length=1)],
+                   Field(list(DEFAULT_CONFINING), description="biaxial: the lateral stresses (Pa, compression positive), "
+                                                              "one test each, each once.")),
+        **{name: _test_setting(name) for name in BOUNDS},
+        check_rate=(bool, Field(False, description="Run again at half the strain rate and report the change of the strength "
+                                                   "(summary.json rate_check).")),
+        movie=(bool, Field(False, description="Also write movie.mp4 of the test.")),
+    )
 
 
 class ScenarioModel(Strict):
@@ -244,7 +261,7 @@ class ScenarioModel(Strict):
     stop: StopSection = Field(default_factory=StopSection)
     output: OutputSection = Field(default_factory=OutputSection)
     dispersion: Optional[DispersionSection] = Field(None, description="Per-bond strength factors (docs/material-tests.md#bond-dispersion).")
-    test: Optional[TestSection] = Field(None, description="A material test on the sample instead of the platens, "  # type: ignore[valid-type]
+    test: Optional[TestSection] = Field(None, description="A material test on the sample instead of the platens, "
                                                           "loading and stops of the sections above (docs/material-tests.md).")
 
 
@@ -415,7 +432,7 @@ class Scenario:
         the gap tolerance, length and overlap tolerance of its sample.json
         (genesis.folder_keys), set as the scenario's own keys."""
         s = self.model.sample
-        if s.generator != "file" or not (self.base / s.grains).is_dir():
+        if s.generator != "file" or s.grains is None or not (self.base / s.grains).is_dir():
             return
         from grainlink.genesis import folder_keys
 
@@ -673,7 +690,8 @@ class Scenario:
 
             if restart is not None:
                 raise InputError("invalid restart: a scenario with a [test] table runs whole, from its sample (no state.json)")
-            return run_test_scenario(self, out, overwrite=overwrite, threads=threads)[0]
+            result: Results = run_test_scenario(self, out, overwrite=overwrite, threads=threads)[0]
+            return result
         from grainlink.runner import run_scenario
 
         return run_scenario(self, Path(out), restart=None if restart is None else Path(restart), progress=progress, threads=threads,

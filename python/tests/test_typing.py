@@ -23,8 +23,8 @@ PACKAGE = Path(grainlink.__file__).parent
 def _type_checking_block(module: str) -> list[ast.stmt]:
     tree = ast.parse((PACKAGE / module).read_text())
     blocks = [n for n in ast.walk(tree) if isinstance(n, ast.If) and isinstance(n.test, ast.Name) and n.test.id == "TYPE_CHECKING"]
-    assert len(blocks) == 1, module
-    return blocks[0].body
+    assert blocks, module
+    return [node for block in blocks for node in block.body]
 
 
 def _classes(module: str) -> dict[str, ast.ClassDef]:
@@ -71,3 +71,18 @@ def test_the_names_imported_on_first_use_are_declared_for_type_checkers():
             assert alias.asname == alias.name  # an explicit re-export
             declared[alias.name] = node.module if node.module != "grainlink" else f"grainlink.{alias.name}"
     assert declared == grainlink._LAZY
+
+
+def test_the_test_section_made_by_create_model_is_declared_with_its_fields():
+    from typing import get_args
+
+    from grainlink import scenario
+    from grainlink.material_settings import TESTS
+
+    declared = _fields(_classes("scenario.py")["TestSection"])
+    runtime = scenario.TestSection.model_fields
+    assert [k for k, _ in declared] == list(runtime)
+    for key, annotation in declared:
+        optional = type(None) in get_args(runtime[key].annotation)
+        assert annotation.endswith("| None") == optional, key
+    assert dict(declared)["kind"] == "Literal[" + ", ".join(repr(t) for t in TESTS) + "]"  # ast.unparse quotes with '.
