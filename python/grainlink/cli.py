@@ -17,8 +17,10 @@ from grainlink._core import InputError, SimulationError
 if TYPE_CHECKING:
     from collections.abc import Iterable
 
+    from grainlink.material_settings import TestResult
     from grainlink.materials import BondMaterial
     from grainlink.outdir import OutputFolder
+    from grainlink.scenario import Scenario
 
 app = typer.Typer(
     name="grainlink",
@@ -615,7 +617,7 @@ def material_test(
     _report_test(kind.value, result, files)
 
 
-def _report_test(kind: str, result, files: dict[str, Any]) -> None:
+def _report_test(kind: str, result: TestResult, files: dict[str, Any]) -> None:
     """What `grainlink test` (and `grainlink run` of a [test] scenario) prints."""
     s = result.summary
     if kind == "biaxial":
@@ -636,7 +638,7 @@ def _report_test(kind: str, result, files: dict[str, Any]) -> None:
         typer.echo(f"  {name}: {p}")
 
 
-def _run_test_scenario(sc, out: Path, restart: Optional[Path], threads: Optional[int], overwrite: bool) -> None:
+def _run_test_scenario(sc: Scenario, out: Path, restart: Optional[Path], threads: Optional[int], overwrite: bool) -> None:
     """`grainlink run` of a scenario with a [test] table: what `grainlink
     test` writes, and manifest.json."""
     from grainlink.material_scenario import run_test_scenario
@@ -649,6 +651,7 @@ def _run_test_scenario(sc, out: Path, restart: Optional[Path], threads: Optional
         if getattr(e, "result", None) is not None:
             typer.echo(f"grainlink: the curve up to the divergence is in {out} (summary.json status diverged)", err=True)
         _fail(e)
+    assert sc.model.test is not None  # only a [test] scenario comes here
     _report_test(sc.model.test.kind, result, files)
 
 

@@ -9,20 +9,22 @@ the data would give if the surrogate were the simulator."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from scipy import stats
-from typing import Any
 
 from grainlink.fit_methods import FitResult, Problem, Samples, _halton, normalised, posterior_summary
 
 
-def _expected_improvement(mu, sd, best):
+def _expected_improvement(mu: np.ndarray, sd: np.ndarray, best: float) -> np.ndarray:
     sd = np.maximum(sd, 1e-12)
     z = (best - mu) / sd
-    return (best - mu) * stats.norm.cdf(z) + sd * stats.norm.pdf(z)
+    improvement: np.ndarray = (best - mu) * stats.norm.cdf(z) + sd * stats.norm.pdf(z)
+    return improvement
 
 
-def _gp(u, y, seed, kernel=None):
+def _gp(u: np.ndarray, y: np.ndarray, seed: int, kernel: Any = None) -> Any:
     """A GP of y(u) (Matérn 5/2 with a length per parameter, plus noise); its
     hyperparameters fitted by maximum likelihood, or those of ``kernel`` kept."""
     from sklearn.gaussian_process import GaussianProcessRegressor
@@ -59,7 +61,7 @@ def gaussian_process(problem: Problem) -> FitResult:
     history: list[dict[str, Any]] = []
     it, gp = 0, None
 
-    def targets():
+    def targets() -> tuple[np.ndarray, np.ndarray]:
         s = problem.s
         ok = np.isfinite(s.chi2)
         y = np.log(np.maximum(s.chi2, 1e-12))
@@ -94,7 +96,7 @@ def gaussian_process(problem: Problem) -> FitResult:
     return FitResult("gaussian_process", problem.spec.keys, s, normalised(logw), surrogate, history, it + 1, False, notes)
 
 
-def _surrogate_posterior(problem: Problem, gp, rng, seed: int) -> dict[str, Any]:
+def _surrogate_posterior(problem: Problem, gp: Any, rng: np.random.Generator, seed: int) -> dict[str, Any]:
     """The posterior of the surrogate χ² = exp(GP mean), by importance
     sampling: Halton points over the prior, then a Gaussian fitted to their
     weights (twice as wide) around the optimum, both as one mixture."""

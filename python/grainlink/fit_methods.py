@@ -115,7 +115,7 @@ class Problem:
         """Per test, σ_i = √(σ_test² + 2 s_i²) at each measured point (fit_scatter)."""
         return [np.sqrt(m.sigma**2 + 2.0 * s * s) for m, s in zip(self.spec.measured, self.scatter)]
 
-    def _evaluate(self, x: np.ndarray):
+    def _evaluate(self, x: np.ndarray) -> list[tuple[list[RunResult], RunResult | None, list[np.ndarray] | None, list[Any] | None]]:
         """Runs the points ``x`` (parameters), one run per measured test each:
         per point, its results and its predictions at the measured x (None if
         a run failed or its curves cannot be compared)."""
@@ -124,17 +124,18 @@ class Problem:
             values = {p.key: float(v) for p, v in zip(self.priors, row)}
             points += [self.spec.point(values, t) for t in range(self.tests)]
         results = self.evaluator.evaluate(points)
-        out = []
+        out: list[tuple[list[RunResult], RunResult | None, list[np.ndarray] | None, list[Any] | None]] = []
         for k in range(len(x)):
             rs = results[k * self.tests:(k + 1) * self.tests]
             self.s.simulations += len(rs)
             bad = next((r for r in rs if r.status != "ok"), None)
-            preds = curves = None
+            preds: list[np.ndarray] | None = None
+            curves: list[Any] | None = None
             if bad is None:
                 try:
                     preds = [interpolated(m, r.curves) for m, r in zip(self.spec.measured, rs)]
                     curves = [(np.asarray(r.curves[m.spec.simulated_x]), np.asarray(r.curves[m.spec.simulated_y]))
-                              for m, r in zip(self.spec.measured, rs)]
+                              for m, r in zip(self.spec.measured, rs) if r.curves is not None]
                 except (KeyError, ValueError) as e:
                     bad = RunResult("failed", error=f"the run's curves cannot be compared: {e!r}")
             out.append((rs, bad, preds, curves))
@@ -156,7 +157,7 @@ class Problem:
         self.scatter_log.append({"centre": {p.key: float(v) for p, v in zip(self.priors, centre)},
                                  "relative_offsets": SCATTER_JITTER, "run_ids": [[r.run_id for r in rs] for rs, *_ in runs]})
         if any(preds is None for _, _, preds, _ in runs):
-            self.scatter_log[-1]["error"] = next(b.error for _, b, p, _ in runs if p is None)
+            self.scatter_log[-1]["error"] = next(b.error for _, b, p, _ in runs if p is None and b is not None)
             return False
         self.scatter = scatter_from_runs(z, [preds for _, _, preds, _ in runs])
         sig = self.sigmas()
@@ -183,8 +184,8 @@ class Problem:
         chi2 = np.empty(len(u))
         sig = self.sigmas()
         for k, (rs, bad, preds, curves) in enumerate(self._evaluate(self.x_of(u))):
-            chi2[k] = math.inf if bad is not None else sum(chi_square(m, p, g) for m, p, g in
-                                                              zip(self.spec.measured, preds, sig))
+            chi2[k] = math.inf if bad is not None or preds is None else sum((chi_square(m, p, g) for m, p, g in
+                                                                              zip(self.spec.measured, preds, sig)), 0.0)
             if not math.isfinite(chi2[k]) and bad is None:
                 chi2[k] = math.inf
                 bad = RunResult("diverged", error="non-finite misfit")

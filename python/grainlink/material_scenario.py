@@ -6,12 +6,16 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from grainlink._core import InputError
 from grainlink.material_settings import TestResult, TestSettings
 from grainlink.materials import BondMaterial
 from grainlink.sample import Sample
+
+if TYPE_CHECKING:
+    from grainlink.outdir import OutputFolder
+    from grainlink.scenario import Scenario, TestSection
 
 
 def load_sample(path: str | Path) -> tuple[Sample, float | None]:
@@ -53,11 +57,18 @@ NOT_IN_A_TEST = {
 ONLY_FOR = {"confining": "biaxial", "servo_gain_fraction": "biaxial", "band": "tension"}
 
 
-def _refuse(key: str, why: str):
+def _refuse(key: str, why: str) -> NoReturn:
     raise InputError(f"invalid scenario key {key}: {why}")
 
 
-def refuse_sections(scenario) -> None:
+def _test_of(scenario: Scenario) -> TestSection:
+    """The scenario's [test] table: these functions are called only for a scenario that has one."""
+    t = _test_of(scenario)
+    assert t is not None
+    return t
+
+
+def refuse_sections(scenario: Scenario) -> None:
     """A [test] scenario's sections that the test sets itself, refused
     naming the key (before anything else is checked against them)."""
     m = scenario.model
@@ -70,7 +81,7 @@ def refuse_sections(scenario) -> None:
                                     "engine's rule; time.threads only)")
     if len(m.materials) > 1:
         _refuse("materials.1", "a scenario with a [test] table has one material, the grains' (the platens are steel)")
-    t = m.test
+    t = _test_of(scenario)
     for key, kind in ONLY_FOR.items():
         if key in t.model_fields_set and t.kind != kind:
             _refuse(f"test.{key}", f"got {getattr(t, key)!r}, but only the {kind} test takes it (test.kind = {t.kind!r})")
@@ -78,7 +89,7 @@ def refuse_sections(scenario) -> None:
         _refuse("test.confining", f"got {t.confining}, expected each lateral stress once")
 
 
-def scenario_material(scenario) -> BondMaterial:
+def scenario_material(scenario: Scenario) -> BondMaterial:
     """The material of a [test] scenario: its bond law, criterion, contact
     law (the tests' default, elastic–frictional, unless [contact_law] is
     given), the density of its one material and sample.length."""
@@ -87,25 +98,25 @@ def scenario_material(scenario) -> BondMaterial:
                         density=m.materials[0].density, length=m.sample.length)
 
 
-def scenario_settings(scenario, threads: int | None = None) -> TestSettings:
+def scenario_settings(scenario: Scenario, threads: int | None = None) -> TestSettings:
     """The TestSettings of a [test] scenario: its [test] keys by their names;
     the engine's threads from ``threads`` or time.threads (0: one per core)."""
     from grainlink.material_settings import BOUNDS
 
-    t = scenario.model.test
+    t = _test_of(scenario)
     n = threads or scenario.model.time.threads
     if n == 0:
         n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     return TestSettings(**{k: getattr(t, k) for k in BOUNDS}, movie=t.movie, threads=n)
 
 
-def check_test_scenario(scenario) -> None:
+def check_test_scenario(scenario: Scenario) -> None:
     """What the test would refuse (material_run.check_inputs), named by the
     scenario's keys; the engine built once on the sample (it checks the laws)."""
     from grainlink.material_drive import _simulation
     from grainlink.material_run import check_inputs
 
-    t = scenario.model.test
+    t = _test_of(scenario)
     material, settings = scenario_material(scenario), scenario_settings(scenario, threads=1)
     try:
         _, _, geometry = check_inputs(t.kind, scenario.sample, material, settings, material.length)
@@ -117,11 +128,11 @@ def check_test_scenario(scenario) -> None:
     _simulation(scenario.sample, material, settings, geometry)
 
 
-def run_test(scenario, threads: int | None = None) -> TestResult:
+def run_test(scenario: Scenario, threads: int | None = None) -> TestResult:
     """Runs the test of a [test] scenario and returns its result."""
     from grainlink.material_tests import biaxial, brazilian, tension, ucs
 
-    t = scenario.model.test
+    t = _test_of(scenario)
     run = {"ucs": ucs, "tension": tension, "brazilian": brazilian, "biaxial": biaxial}[t.kind]
     kw = {"confining": t.confining} if t.kind == "biaxial" else {}
     material = scenario_material(scenario)
@@ -129,7 +140,7 @@ def run_test(scenario, threads: int | None = None) -> TestResult:
                check_rate=t.check_rate, **kw)
 
 
-def _manifest(scenario, result: TestResult | None, status: str, error: str | None, threads: int, wall: float) -> dict[str, Any]:
+def _manifest(scenario: Scenario, result: TestResult | None, status: str, error: str | None, threads: int, wall: float) -> dict[str, Any]:
     import grainlink
     from grainlink.io import finite_json
     from grainlink.runner import _sha256
@@ -137,13 +148,14 @@ def _manifest(scenario, result: TestResult | None, status: str, error: str | Non
     s = result.summary if result is not None else {}
     parts = [] if result is None else (result.confinements or [result])
     resolved = scenario.resolved()
-    return {"grainlink_version": grainlink.__version__, "status": status, "test": scenario.model.test.kind,
+    return {"grainlink_version": grainlink.__version__, "status": status, "test": _test_of(scenario).kind,
             "stopped_by": s.get("stopped_by"), "error": error, "scenario_file": scenario.source, "scenario": resolved,
             "scenario_digest": _sha256(finite_json(resolved)), "seed": scenario.model.scenario.seed, "threads": threads,
             "steps": sum(int(r.summary["steps"]) for r in parts), "wall_time_s": wall}
 
 
-def run_test_scenario(scenario, out: str | Path, overwrite: bool = False, threads: int | None = None):
+def run_test_scenario(scenario: Scenario, out: str | Path, overwrite: bool = False,
+                      threads: int | None = None) -> tuple[TestResult, dict[str, Path], OutputFolder]:
     """Runs a [test] scenario into ``out`` (the rules of every --out,
     grainlink.outdir): what ``grainlink test`` writes (material_outputs), and
     manifest.json (status ``finished`` or ``diverged``, the resolved scenario
@@ -159,7 +171,7 @@ def run_test_scenario(scenario, out: str | Path, overwrite: bool = False, thread
 
     folder = output_folder(Path(out), overwrite, inputs=[scenario.source] if scenario.source else [])
     settings = scenario_settings(scenario, threads)
-    kind = scenario.model.test.kind
+    kind = _test_of(scenario).kind
     title = f"{kind}, {len(scenario.sample)} grains"
     started = time.perf_counter()
     try:
@@ -173,7 +185,7 @@ def run_test_scenario(scenario, out: str | Path, overwrite: bool = False, thread
                                                           time.perf_counter() - started))
         raise
     with folder.writing() as d:
-        files = write_test(result, d, title, movie=scenario.model.test.movie)
+        files = write_test(result, d, title, movie=_test_of(scenario).movie)
         files["manifest"] = write_json(d / "manifest.json", _manifest(scenario, result, "finished", None, settings.threads,
                                                                       time.perf_counter() - started))
     return result, {k: folder.shown / Path(p).relative_to(d) for k, p in files.items()}, folder
@@ -193,6 +205,7 @@ def run_section(table: dict[str, Any], sample: Sample, material: BondMaterial | 
         t = ScenarioModel.model_validate({"test": table}).test
     except ValidationError as e:
         raise InputError(_explain(e)) from None
+    assert t is not None  # a [test] table was validated
     settings = TestSettings(**{k: getattr(t, k) for k in BOUNDS}, movie=t.movie)
     run = {"ucs": ucs, "tension": tension, "brazilian": brazilian, "biaxial": biaxial}[t.kind]
     kw = {"confining": t.confining} if t.kind == "biaxial" else {}
@@ -215,7 +228,7 @@ def _rebased(table: dict[str, Any], source_dir: Path, target_dir: Path) -> dict[
     return out
 
 
-def material_base(kind, sample, material, folder: Path, where: str) -> dict[str, Any]:
+def material_base(kind: Any, sample: Any, material: Any, folder: Path, where: str) -> dict[str, Any]:
     """The scenario (a TOML dict, paths relative to ``folder``) of a material
     test given as ``test = KIND, sample = S, material = M`` in a campaign or a
     fit (``where``: "campaign", "fit"): S a SAMPLE.toml (its [sample],

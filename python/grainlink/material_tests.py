@@ -25,7 +25,7 @@ holds the four tests' functions and re-exports the public names.
 
 from __future__ import annotations
 
-from typing import Iterable
+from typing import Callable, Iterable
 
 from grainlink.material_biaxial import SERVO_INTEGRAL, biaxial_summary, confinements
 from grainlink.material_quantities import (EDGE_FRACTION, Geometry, brazilian_stress, crack_mode, edge_grains,
@@ -75,6 +75,8 @@ def biaxial(sample: Sample, material: BondMaterial | None = None, settings: Test
     side walls; the Mohr–Coulomb fit of the peaks (≥ 2 confinements) gives
     the cohesion and the friction angle. One result per confinement in
     ``confinements``."""
-    results = [_with_rate_check("biaxial", lambda s, c=c: _run("biaxial", sample, material, s, length, float(c)), settings, check_rate)
-               for c in confinements(confining)]
+    def at(c: float) -> Callable[[TestSettings], TestResult]:
+        return lambda s: _run("biaxial", sample, material, s, length, float(c))
+
+    results = [_with_rate_check("biaxial", at(c), settings, check_rate) for c in confinements(confining)]
     return TestResult("biaxial", {}, [], [], biaxial_summary(results), None, confinements=results)

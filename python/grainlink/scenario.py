@@ -32,6 +32,7 @@ from grainlink.schema import engine_bounds, engine_default, engine_doc, engine_f
 if TYPE_CHECKING:
     from pydantic_core import ErrorDetails
 
+    from grainlink.material_settings import TestResult
     from grainlink.results import Results
     from grainlink.simulation import Simulation
 
@@ -678,7 +679,7 @@ class Scenario:
         return config
 
     def run(self, out: str | Path, restart: str | Path | None = None, progress: bool = False, threads: int | None = None,
-            overwrite: bool = False) -> Results:
+            overwrite: bool = False) -> Results | TestResult:
         """Runs the scenario into ``out`` (see docs/scenario.md for the files
         and the rules of the output folder: a folder that holds files is
         refused unless ``overwrite``, or a restart into its own folder) and
@@ -690,8 +691,7 @@ class Scenario:
 
             if restart is not None:
                 raise InputError("invalid restart: a scenario with a [test] table runs whole, from its sample (no state.json)")
-            result: Results = run_test_scenario(self, out, overwrite=overwrite, threads=threads)[0]
-            return result
+            return run_test_scenario(self, out, overwrite=overwrite, threads=threads)[0]
         from grainlink.runner import run_scenario
 
         return run_scenario(self, Path(out), restart=None if restart is None else Path(restart), progress=progress, threads=threads,
