@@ -63,7 +63,7 @@ def _refuse(key: str, why: str) -> NoReturn:
 
 def _test_of(scenario: Scenario) -> TestSection:
     """The scenario's [test] table: these functions are called only for a scenario that has one."""
-    t = _test_of(scenario)
+    t = scenario.model.test
     assert t is not None
     return t
 
