@@ -30,13 +30,18 @@ import shutil
 import time
 import uuid
 from pathlib import Path
-from typing import Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import grainlink
 from grainlink._core import InputError
 from grainlink.campaign_spec import CampaignSpec, PlannedRun
 from grainlink.campaign_table import PART, finished_folder, read_results, row_from_folder, table_columns, write_table
 from grainlink.io import write_json
+
+if TYPE_CHECKING:
+    from distributed import Client, Future
+
+    from grainlink.fit_runs import FitCampaign
 
 CAMPAIGN_FORMAT = "grainlink-campaign-1"
 #: runs.parquet and runs.csv are rewritten at most this often (s) while runs
@@ -67,7 +72,8 @@ class Cluster:
     scheduler's address, or a LocalCluster of ``workers`` processes of one
     thread each (closed with the campaign)."""
 
-    def __init__(self, client=None, scheduler: str | None = None, workers: int | None = None, log: Callable = print):
+    def __init__(self, client: Client | None = None, scheduler: str | None = None, workers: int | None = None,
+                 log: Callable[[str], None] = print) -> None:
         from distributed import Client, LocalCluster
 
         self.own = None
@@ -125,11 +131,11 @@ class Campaign:
     def keys(self) -> list[str]:
         return self.spec.keys
 
-    def table(self) -> list[dict]:
+    def table(self) -> list[dict[str, Any]]:
         """The runs planned: run_id, the varied keys' values, seed."""
         return [{"run_id": r.run_id, **r.values, "seed": r.seed} for r in self.runs]
 
-    def run(self, out: str | Path, client=None, *, scheduler: str | None = None, workers: int | None = None,
+    def run(self, out: str | Path, client: Client | None = None, *, scheduler: str | None = None, workers: int | None = None,
             threads_per_run: int = 1, retry_failed: bool = False, progress: bool = False, plot: bool = True,
             log: Callable[[str], None] = print) -> "CampaignState":
         """Runs into ``out`` what it lacks (see the module's docstring) and
@@ -159,7 +165,7 @@ class Campaign:
         finally:
             lock.release()
 
-    def _run(self, state: "CampaignState", client, scheduler, workers, threads_per_run: int, progress: bool, plot: bool,
+    def _run(self, state: "CampaignState", client: Client | None, scheduler: str | None, workers: int | None, threads_per_run: int, progress: bool, plot: bool,
              log: Callable[[str], None]) -> "CampaignState":
         out = state.out
         if client is None and scheduler is None:
@@ -184,12 +190,12 @@ class Campaign:
 class CampaignState:
     """What ``out`` holds of a campaign and what is left to run."""
 
-    def __init__(self, out: Path, campaign: Campaign) -> None:
+    def __init__(self, out: Path, campaign: Campaign | FitCampaign) -> None:
         self.out = out
         self.campaign = campaign
         self.runs_dir = out / "runs"
-        self.rows: dict[str, dict] = {}
-        self.earlier: list[dict] = []
+        self.rows: dict[str, dict[str, Any]] = {}
+        self.earlier: list[dict[str, Any]] = []
         self.todo: list[PlannedRun] = []
         self.last_write = 0.0
 
@@ -263,7 +269,7 @@ class CampaignState:
             "earlier_runs": self.earlier})
 
     # -- the table -----------------------------------------------------------------
-    def table_rows(self) -> tuple[list[str], list[dict]]:
+    def table_rows(self) -> tuple[list[str], list[dict[str, Any]]]:
         """The columns and rows of runs.parquet: the runs planned, then the
         earlier ones, those done only."""
         listed = [{"run_id": r.run_id, **r.values, "seed": r.seed} for r in self.campaign.runs]
@@ -277,7 +283,7 @@ class CampaignState:
         self.last_write = time.monotonic()
 
     # -- running ------------------------------------------------------------------
-    def execute(self, cluster: Cluster, threads_per_run: int, progress: bool, log: Callable) -> None:
+    def execute(self, cluster: Cluster, threads_per_run: int, progress: bool, log: Callable[[str], None]) -> None:
         import sys
 
         from distributed import as_completed
@@ -337,9 +343,10 @@ class CampaignState:
         self._clean_parts()
 
     @staticmethod
-    def _result(f) -> dict:
+    def _result(f: Future[dict[str, Any]]) -> dict[str, Any]:
         try:
-            return f.result()
+            result: dict[str, Any] = f.result()
+            return result
         except Exception as e:  # the worker died too often (KilledWorker), or the task could not be run
             return {"status": "failed", "error": f"{type(e).__name__}: {e}", "wall_s": None, "worker": None,
                     "grainlink_version": grainlink.__version__}

@@ -22,10 +22,13 @@ import tomllib
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, NoReturn, TypeGuard
 
 from grainlink._core import InputError
 from grainlink.inputs import read_text, read_toml
+
+if TYPE_CHECKING:
+    from grainlink.scenario import Scenario
 
 #: Keys of [campaign].
 CAMPAIGN_KEYS = ("name", "base", "replicates", "seeds", "test", "sample", "material")
@@ -47,10 +50,10 @@ class PlannedRun:
     run_id: str
     values: dict[str, Any]
     seed: int
-    raw: dict = field(repr=False)
+    raw: dict[str, Any] | None = field(repr=False)
 
 
-def _refuse(why: str):
+def _refuse(why: str) -> NoReturn:
     raise InputError(f"invalid campaign {why}")
 
 
@@ -58,7 +61,7 @@ def _shown(v: Any) -> str:
     return json.dumps(v) if not isinstance(v, float) else repr(v)
 
 
-def _flatten(table: dict, prefix: str = "") -> dict[str, Any]:
+def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     """[grid] and [design] keys, quoted (``"sample.defect" = …``) or bare
     (``sample.defect = …``, a nested table in TOML), as dotted strings."""
     out: dict[str, Any] = {}
@@ -71,7 +74,7 @@ def _flatten(table: dict, prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def resolve_key(resolved: dict, key: str, where: str) -> Any:
+def resolve_key(resolved: dict[str, Any], key: str, where: str) -> Any:
     """The value of the dotted ``key`` in the resolved scenario; InputError
     naming it (and what its parent holds) if there is no such key."""
     node: Any = resolved
@@ -96,7 +99,7 @@ def resolve_key(resolved: dict, key: str, where: str) -> Any:
     return node
 
 
-def set_key(raw: dict, resolved: dict, key: str, value: Any) -> None:
+def set_key(raw: dict[str, Any], resolved: dict[str, Any], key: str, value: Any) -> None:
     """Sets the dotted ``key`` to ``value`` in the scenario's TOML dict
     ``raw``; a table or array the file leaves to its default is first copied
     from the resolved scenario (the same values, so the same scenario)."""
@@ -114,7 +117,7 @@ def set_key(raw: dict, resolved: dict, key: str, value: Any) -> None:
     node[int(last) if isinstance(node, list) else last] = value
 
 
-def load_base(path: Path, what: str) -> tuple[dict, dict]:
+def load_base(path: Path, what: str) -> tuple[dict[str, Any], dict[str, Any]]:
     """The base scenario file of a campaign or a fit: its TOML dict and its
     resolved scenario; InputError "invalid {what}: …" if it is not a valid
     scenario."""
@@ -131,7 +134,7 @@ def load_base(path: Path, what: str) -> tuple[dict, dict]:
     return raw, resolved
 
 
-def material_base_of(table: dict, path: Path, where: str) -> tuple[dict, dict]:
+def material_base_of(table: dict[str, Any], path: Path, where: str) -> tuple[dict[str, Any], dict[str, Any]]:
     """The base of a campaign or a fit given as a material test (``test``,
     ``sample``, ``material`` in ``table``, paths relative to ``path``'s
     folder, never with ``base``): its scenario's TOML dict and its resolved
@@ -153,7 +156,7 @@ def material_base_of(table: dict, path: Path, where: str) -> tuple[dict, dict]:
     return raw, resolved
 
 
-def scenario_with(base_raw: dict, resolved: dict, values: dict[str, Any], base: Path, seed: int | None = None):
+def scenario_with(base_raw: dict[str, Any], resolved: dict[str, Any], values: dict[str, Any], base: Path, seed: int | None = None) -> tuple[dict[str, Any], Scenario]:
     """The scenario of one run, as (its TOML dict, the validated Scenario):
     the base file's TOML dict ``base_raw`` (left unchanged) with each dotted
     key of ``values`` set (:func:`set_key`; ``resolved`` is the base's
@@ -170,7 +173,7 @@ def scenario_with(base_raw: dict, resolved: dict, values: dict[str, Any], base: 
     return raw, Scenario.from_dict(copy.deepcopy(raw), Path(base).parent, str(base))
 
 
-def run_id(resolved: dict) -> str:
+def run_id(resolved: dict[str, Any]) -> str:
     """16 hex digits of the sha256 of the resolved scenario's canonical JSON,
     without the keys in ID_FREE."""
     from grainlink.io import finite_json
@@ -182,7 +185,7 @@ def run_id(resolved: dict) -> str:
     return _sha256(finite_json(d))[:16]
 
 
-def _int(v: Any) -> bool:
+def _int(v: Any) -> TypeGuard[int]:
     return isinstance(v, int) and not isinstance(v, bool)
 
 
@@ -193,7 +196,7 @@ def _number(v: Any) -> bool:
 class CampaignSpec:
     """A campaign file read and checked: ``CampaignSpec.load(path)``."""
 
-    def __init__(self, data: dict, path: Path) -> None:
+    def __init__(self, data: dict[str, Any], path: Path) -> None:
         self.path = path
         self.warnings: list[str] = []
         unknown = [k for k in data if k not in ("campaign", "grid", "design")]
@@ -239,13 +242,13 @@ class CampaignSpec:
         return cls(data, path)
 
     @staticmethod
-    def _table(data: dict, name: str) -> dict:
-        t = data.get(name, {})
+    def _table(data: dict[str, Any], name: str) -> dict[str, Any]:
+        t: dict[str, Any] = data.get(name, {})
         if not isinstance(t, dict):
             _refuse(f"key {name}: got {_shown(t)}, expected a table [{name}]")
         return t
 
-    def _seeds(self, c: dict) -> list[int] | None:
+    def _seeds(self, c: dict[str, Any]) -> list[int] | None:
         if "replicates" in c and "seeds" in c:
             _refuse("key campaign.seeds: given with campaign.replicates, expected one of the two")
         if "replicates" in c:
@@ -262,7 +265,7 @@ class CampaignSpec:
             return list(s)
         return None
 
-    def _grid(self, table: dict) -> dict[str, list]:
+    def _grid(self, table: dict[str, Any]) -> dict[str, list[Any]]:
         grid = _flatten(table)
         for key, values in grid.items():
             resolve_key(self.resolved, key, "grid")
@@ -276,7 +279,7 @@ class CampaignSpec:
                 seen.add(text)
         return grid
 
-    def _design(self, table: dict) -> dict:
+    def _design(self, table: dict[str, Any]) -> dict[str, Any]:
         if not table:
             return {}
         method = table.get("method", "sobol")
@@ -300,7 +303,7 @@ class CampaignSpec:
         return {"method": method, "count": count, "seed": seed, "ranges": ranges,
                 "points": self._points(method, count, seed, ranges)}
 
-    def _points(self, method: str, count: int, seed: int, ranges: dict[str, list]) -> list[dict]:
+    def _points(self, method: str, count: int, seed: int, ranges: dict[str, list[Any]]) -> list[dict[str, Any]]:
         """The design's points: unit-cube samples of scipy.stats.qmc scaled to
         the ranges; a range of two integers gives integers (each equally
         likely)."""
@@ -321,7 +324,7 @@ class CampaignSpec:
         self.warnings += [f"[design]: {w.message}" for w in caught]
         points = []
         for row in u:
-            p = {}
+            p: dict[str, float] = {}
             for x, (key, (lo, hi)) in zip(row, ranges.items()):
                 if _int(lo) and _int(hi):
                     p[key] = int(min(hi, lo + math.floor(float(x) * (hi - lo + 1))))
@@ -337,7 +340,8 @@ class CampaignSpec:
         total = len(grid_points) * len(design_points) * len(seeds)
         if total > MAX_RUNS:
             _refuse(f"file {self.path}: {total} runs, expected at most {MAX_RUNS}")
-        runs, ids = [], {}
+        runs: list[PlannedRun] = []
+        ids: dict[str, dict[str, Any]] = {}
         for gp, (k, dp), seed in itertools.product(grid_points, enumerate(design_points), seeds):
             values = {**gp, **dp}
             try:
@@ -356,7 +360,7 @@ class CampaignSpec:
             runs.append(PlannedRun(rid, values, int(resolved["scenario"]["seed"]), raw))
         return runs
 
-    def resolved_spec(self) -> dict:
+    def resolved_spec(self) -> dict[str, Any]:
         """What campaign.json records of the file: the spec with its defaults
         and the design's points."""
         return {"name": self.name, "file": str(self.path), "base": self.base_text, "base_file": str(self.base),

@@ -10,6 +10,7 @@ import shutil
 import time
 import uuid
 from pathlib import Path
+from typing import Any
 
 import grainlink
 from grainlink._core import SimulationError
@@ -27,7 +28,7 @@ def _worker_name() -> str | None:
         return None
 
 
-def execute_run(task: dict) -> dict:
+def execute_run(task: dict[str, Any]) -> dict[str, Any]:
     """Runs one scenario (or its material test, a [test] scenario) on a
     worker into ``runs/<run_id>/`` (written beside, renamed once whole) and returns its result columns. A folder already
     whole is read, not run again (a task Dask reruns because the worker that
@@ -90,7 +91,7 @@ class IgnoreSigint(WorkerPlugin):
     idempotent = True
     name = "grainlink-ignore-sigint"
 
-    def setup(self, worker) -> None:
+    def setup(self, worker: Any) -> None:
         import signal
         import threading
 

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 from scipy import special, stats
@@ -38,6 +39,12 @@ from scipy.stats import qmc
 from grainlink._core import InputError
 from grainlink.fit_runs import RunResult
 from grainlink.fit_scatter import SCATTER_LOCAL, SCATTER_MOVE, SCATTER_NEGLIGIBLE
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from grainlink.fit import FitSpec, Measured
+    from grainlink.fit_runs import Evaluator
 
 #: The filter stops when the posterior's mean spread changes by less than this in an iteration (at T = 1).
 SPREAD_TOLERANCE = 0.1
@@ -52,15 +59,17 @@ LINEARISED_RUNS = 2
 MAX_COMPONENTS = 8
 
 
-def interpolated(measured, curves: dict) -> np.ndarray:
+def interpolated(measured: Measured, curves: dict[str, Any] | None) -> np.ndarray:
     """The simulated y at the measured x: the simulated x as its running
     maximum (a curve that stops early holds its last value)."""
+    assert curves is not None  # an ok run has its curves
     xs = np.maximum.accumulate(np.asarray(curves[measured.spec.simulated_x], dtype=float))
     ys = np.asarray(curves[measured.spec.simulated_y], dtype=float)
-    return np.interp(measured.x, xs, ys)
+    y: np.ndarray = np.interp(measured.x, xs, ys)
+    return y
 
 
-def chi_square(measured, predicted: np.ndarray, sigma=None) -> float:
+def chi_square(measured: Measured, predicted: np.ndarray, sigma: np.ndarray | None = None) -> float:
     """Σ ((y_sim − y)/σ_i)² of one test (the module's misfit); σ_i the
     measurement's σ unless given (per point, with the simulator's scatter:
     :mod:`grainlink.fit_scatter`)."""
@@ -75,18 +84,18 @@ class Samples:
     u: np.ndarray
     chi2: np.ndarray  # inf for a failed or diverged point
     iteration: np.ndarray
-    predictions: list = field(default_factory=list)  # per point: per test, y_sim at the measured x (None if failed)
-    curves: list = field(default_factory=list)  # per point: per test, (x_sim, y_sim) (None if failed)
-    run_ids: list = field(default_factory=list)
-    status: list = field(default_factory=list)
-    errors: list = field(default_factory=list)
+    predictions: list[Any] = field(default_factory=list)  # per point: per test, y_sim at the measured x (None if failed)
+    curves: list[Any] = field(default_factory=list)  # per point: per test, (x_sim, y_sim) (None if failed)
+    run_ids: list[Any] = field(default_factory=list)
+    status: list[Any] = field(default_factory=list)
+    errors: list[Any] = field(default_factory=list)
     simulations: int = 0
 
 
 class Problem:
     """The spec and the evaluator, seen by a method: points in u in, misfits out."""
 
-    def __init__(self, spec, evaluator, progress=None) -> None:
+    def __init__(self, spec: FitSpec, evaluator: Evaluator, progress: Callable[[Any], None] | None = None) -> None:
         self.spec = spec
         self.evaluator = evaluator
         self.progress = progress
@@ -99,14 +108,14 @@ class Problem:
         #: per test, the simulator's scatter s_i at each measured point (fit_scatter; zero until measured)
         self.scatter = [np.zeros(len(m.x)) for m in spec.measured]
         #: the scatter's measurements: centre (parameters), run ids, points spent
-        self.scatter_log: list[dict] = []
+        self.scatter_log: list[dict[str, Any]] = []
         self.extra_points = 0
 
     def sigmas(self) -> list[np.ndarray]:
         """Per test, σ_i = √(σ_test² + 2 s_i²) at each measured point (fit_scatter)."""
         return [np.sqrt(m.sigma**2 + 2.0 * s * s) for m, s in zip(self.spec.measured, self.scatter)]
 
-    def _evaluate(self, x: np.ndarray):
+    def _evaluate(self, x: np.ndarray) -> list[tuple[list[RunResult], RunResult | None, list[np.ndarray] | None, list[Any] | None]]:
         """Runs the points ``x`` (parameters), one run per measured test each:
         per point, its results and its predictions at the measured x (None if
         a run failed or its curves cannot be compared)."""
@@ -115,17 +124,18 @@ class Problem:
             values = {p.key: float(v) for p, v in zip(self.priors, row)}
             points += [self.spec.point(values, t) for t in range(self.tests)]
         results = self.evaluator.evaluate(points)
-        out = []
+        out: list[tuple[list[RunResult], RunResult | None, list[np.ndarray] | None, list[Any] | None]] = []
         for k in range(len(x)):
             rs = results[k * self.tests:(k + 1) * self.tests]
             self.s.simulations += len(rs)
             bad = next((r for r in rs if r.status != "ok"), None)
-            preds = curves = None
+            preds: list[np.ndarray] | None = None
+            curves: list[Any] | None = None
             if bad is None:
                 try:
                     preds = [interpolated(m, r.curves) for m, r in zip(self.spec.measured, rs)]
                     curves = [(np.asarray(r.curves[m.spec.simulated_x]), np.asarray(r.curves[m.spec.simulated_y]))
-                              for m, r in zip(self.spec.measured, rs)]
+                              for m, r in zip(self.spec.measured, rs) if r.curves is not None]
                 except (KeyError, ValueError) as e:
                     bad = RunResult("failed", error=f"the run's curves cannot be compared: {e!r}")
             out.append((rs, bad, preds, curves))
@@ -147,7 +157,7 @@ class Problem:
         self.scatter_log.append({"centre": {p.key: float(v) for p, v in zip(self.priors, centre)},
                                  "relative_offsets": SCATTER_JITTER, "run_ids": [[r.run_id for r in rs] for rs, *_ in runs]})
         if any(preds is None for _, _, preds, _ in runs):
-            self.scatter_log[-1]["error"] = next(b.error for _, b, p, _ in runs if p is None)
+            self.scatter_log[-1]["error"] = next(b.error for _, b, p, _ in runs if p is None and b is not None)
             return False
         self.scatter = scatter_from_runs(z, [preds for _, _, preds, _ in runs])
         sig = self.sigmas()
@@ -160,7 +170,8 @@ class Problem:
         return np.column_stack([p.from_unit(u[:, k]) for k, p in enumerate(self.priors)])
 
     def log_prior(self, u: np.ndarray) -> np.ndarray:
-        return np.sum([p.log_density_unit(u[:, k]) for k, p in enumerate(self.priors)], axis=0)
+        total: np.ndarray = np.sum([p.log_density_unit(u[:, k]) for k, p in enumerate(self.priors)], axis=0)
+        return total
 
     @property
     def left(self) -> int:
@@ -173,8 +184,8 @@ class Problem:
         chi2 = np.empty(len(u))
         sig = self.sigmas()
         for k, (rs, bad, preds, curves) in enumerate(self._evaluate(self.x_of(u))):
-            chi2[k] = math.inf if bad is not None else sum(chi_square(m, p, g) for m, p, g in
-                                                              zip(self.spec.measured, preds, sig))
+            chi2[k] = math.inf if bad is not None or preds is None else sum((chi_square(m, p, g) for m, p, g in
+                                                                              zip(self.spec.measured, preds, sig)), 0.0)
             if not math.isfinite(chi2[k]) and bad is None:
                 chi2[k] = math.inf
                 bad = RunResult("diverged", error="non-finite misfit")
@@ -203,17 +214,19 @@ def ess(logw: np.ndarray) -> float:
 
 def normalised(logw: np.ndarray) -> np.ndarray:
     w = np.exp(logw - np.max(logw))
-    return w / w.sum()
+    p: np.ndarray = w / w.sum()
+    return p
 
 
-def weighted_quantile(x: np.ndarray, w: np.ndarray, q) -> np.ndarray:
+def weighted_quantile(x: np.ndarray, w: np.ndarray, q: float | Sequence[float] | np.ndarray) -> np.ndarray:
     order = np.argsort(x)
     cw = np.cumsum(w[order])
     cw = (cw - 0.5 * w[order]) / cw[-1]
-    return np.interp(q, cw, x[order])
+    quantiles: np.ndarray = np.interp(q, cw, x[order])
+    return quantiles
 
 
-def posterior_summary(problem: Problem, logw: np.ndarray) -> dict:
+def posterior_summary(problem: Problem, logw: np.ndarray) -> dict[str, Any]:
     """Mean, std, 95% interval, identifiability (posterior std over prior
     std, in u), correlation and MAP of weighted points."""
     s, w = problem.s, normalised(logw)
@@ -242,17 +255,17 @@ class FitResult:
     """What a fit found (see docs/calibration.md and fit.json)."""
 
     method: str
-    keys: list
+    keys: list[Any]
     samples: Samples
     weights: np.ndarray  # posterior weight of each point run (the band, the scatter)
-    summary: dict  # posterior_summary of the final posterior
-    history: list  # per iteration: simulations, best_misfit, spread, temperature, ess
+    summary: dict[str, Any]  # posterior_summary of the final posterior
+    history: list[Any]  # per iteration: simulations, best_misfit, spread, temperature, ess
     iterations: int
     converged: bool
-    notes: list = field(default_factory=list)
+    notes: list[Any] = field(default_factory=list)
     n_data: int = 0  # measured points compared, over all tests
-    scatter: list = field(default_factory=list)  # per test: the simulator's scatter s_i at each point (fit_scatter)
-    scatter_log: list = field(default_factory=list)  # the scatter's measurements (centre, run ids)
+    scatter: list[Any] = field(default_factory=list)  # per test: the simulator's scatter s_i at each point (fit_scatter)
+    scatter_log: list[Any] = field(default_factory=list)  # the scatter's measurements (centre, run ids)
 
     @property
     def best(self) -> int:
@@ -290,7 +303,7 @@ class _Proposal:
     """A mixture of Gaussians (weights, means, covariances) truncated to
     [0, 1]^d: its draws and its log density."""
 
-    def __init__(self, weights, means, covs, rng: np.random.Generator) -> None:
+    def __init__(self, weights: ArrayLike, means: ArrayLike, covs: ArrayLike, rng: np.random.Generator) -> None:
         self.w = np.asarray(weights, dtype=float) / np.sum(weights)
         self.mu = np.asarray(means, dtype=float)
         self.cov = np.asarray(covs, dtype=float)
@@ -301,10 +314,12 @@ class _Proposal:
     def _draw(self, n: int) -> np.ndarray:
         k = self.rng.choice(len(self.w), size=n, p=self.w)
         z = self.rng.standard_normal((n, self.mu.shape[1]))
-        return self.mu[k] + np.einsum("nij,nj->ni", self.chol[k], z)
+        draws: np.ndarray = self.mu[k] + np.einsum("nij,nj->ni", self.chol[k], z)
+        return draws
 
     def sample(self, n: int) -> np.ndarray:
-        kept, drawn = [], 0
+        kept: list[np.ndarray] = []
+        drawn = 0
         while sum(len(a) for a in kept) < n and drawn < 10_000 * n:
             a = self._draw(4 * n)
             drawn += len(a)
@@ -323,7 +338,7 @@ class _Proposal:
         return np.where(inside, special.logsumexp(comps, axis=0) - self.log_accept, -np.inf)
 
 
-def _linearised_posterior(problem: "Problem"):
+def _linearised_posterior(problem: "Problem") -> tuple[np.ndarray, np.ndarray] | None:
     """The Gauss–Newton posterior of the curves linearised about the best
     runs so far: y/σ ≈ a + J (u − ū) fitted to them by least squares, then
     N(ū + Σ Jᵀ (y_obs/σ − a), Σ = (JᵀJ)⁻¹) (flat prior in u). None when the
@@ -353,7 +368,7 @@ def _linearised_posterior(problem: "Problem"):
     return np.clip(mean, 0, 1), 0.5 * (cov + cov.T)
 
 
-def _fit_mixture(u: np.ndarray, w: np.ndarray, rng: np.random.Generator, seed: int):
+def _fit_mixture(u: np.ndarray, w: np.ndarray, rng: np.random.Generator, seed: int) -> Any:
     """A BayesianGaussianMixture fitted to the runs resampled by their weights."""
     from sklearn.mixture import BayesianGaussianMixture
 
@@ -381,9 +396,9 @@ def bayesian_filter(problem: Problem) -> FitResult:
 
     n_it = first_iteration(sec, problem.d)
     rng = np.random.default_rng(sec.seed)
-    proposals: list = [None]  # None: the uniform first iteration
+    proposals: list[Any] = [None]  # None: the uniform first iteration
     counts: list[int] = []
-    history: list[dict] = []
+    history: list[dict[str, Any]] = []
     u = _halton(problem.d, n_it, sec.seed)
     it, converged = 0, False
     scatter_centre, scatter_smooth = None, False
@@ -470,7 +485,7 @@ def _gaussian_process(problem: Problem) -> FitResult:
 METHOD_FUNCTIONS = {"bayesian_filter": bayesian_filter, "gaussian_process": _gaussian_process}
 
 
-def run_method(spec, evaluator, progress=None) -> FitResult:
+def run_method(spec: FitSpec, evaluator: Evaluator, progress: Callable[[Any], None] | None = None) -> FitResult:
     """Runs the spec's method on the evaluator."""
     problem = Problem(spec, evaluator, progress)
     result = METHOD_FUNCTIONS[spec.section.method](problem)

@@ -33,7 +33,7 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, Protocol
 
 import numpy as np
 
@@ -41,6 +41,13 @@ import grainlink
 from grainlink._core import InputError
 from grainlink.campaign_spec import PlannedRun, load_base, run_id, scenario_with
 from grainlink.campaign_table import read_results, table_columns, write_table
+
+if TYPE_CHECKING:
+    from distributed import Client
+
+    from grainlink.campaign import CampaignState, Cluster
+    from grainlink.fit import FitSpec
+    from grainlink.scenario import Scenario
 
 
 @dataclass
@@ -57,7 +64,20 @@ class RunResult:
     wall_s: float = 0.0
 
 
-def _canonical(obj) -> str:
+class Evaluator(Protocol):
+    """What runs a fit's points (:class:`grainlink.fit.Fit`'s ``evaluator``):
+    :class:`ScenarioEvaluator`, :class:`FunctionEvaluator` or any object
+    with these methods."""
+
+    def check_key(self, key: str, numeric: bool) -> str | None: ...
+    def check(self, point: dict[str, Any]) -> None: ...
+    def columns(self, point: dict[str, Any]) -> list[str] | None: ...
+    def open(self, root: Path | None) -> None: ...
+    def evaluate(self, points: list[dict[str, Any]]) -> list[RunResult]: ...
+    def close(self) -> None: ...
+
+
+def _canonical(obj: Any) -> str:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
@@ -87,7 +107,7 @@ class FitCampaign:
         self._runs[run.run_id] = run
         self.keys += [k for k in run.values if k not in self.keys]
 
-    def resolved_spec(self) -> dict:
+    def resolved_spec(self) -> dict[str, Any]:
         """What campaign.json records: ``kind`` fit (``grainlink campaign``
         refuses the folder), the base, the keys; no grid, no design."""
         return {"kind": "fit", "name": self.name, "base": str(self.base), "base_file": str(self.base), "seeds": None,
@@ -100,8 +120,9 @@ class ScenarioEvaluator:
     ``scheduler`` (an address); else a LocalCluster of ``workers`` processes
     (default: one a core, as ``grainlink campaign``)."""
 
-    def __init__(self, base: Path, *, client=None, scheduler: str | None = None, workers: int | None = None,
-                 log: Callable[[str], None] = lambda m: None, base_scenario: tuple[dict, dict] | None = None) -> None:
+    def __init__(self, base: Path, *, client: Client | None = None, scheduler: str | None = None, workers: int | None = None,
+                 log: Callable[[str], None] = lambda m: None,
+                 base_scenario: tuple[dict[str, Any], dict[str, Any]] | None = None) -> None:
         from grainlink.runner import _flat
 
         if workers is not None and workers < 1:
@@ -113,8 +134,8 @@ class ScenarioEvaluator:
         self.test = self.resolved.get("test")
         self.flat = _flat(self.resolved)
         self.client, self.scheduler, self.workers, self.log = client, scheduler, workers, log
-        self.cluster = None
-        self.state = None
+        self.cluster: Cluster | None = None
+        self.state: CampaignState | None = None
         self.scratch: Path | None = None
 
     # -- checks ---------------------------------------------------------------
@@ -142,7 +163,7 @@ class ScenarioEvaluator:
             out[key] = value
         return out
 
-    def planned(self, point: dict[str, Any]) -> tuple[PlannedRun, Any]:
+    def planned(self, point: dict[str, Any]) -> tuple[PlannedRun, Scenario]:
         """The campaign run of ``point`` and its validated scenario
         (InputError naming the key otherwise)."""
         values = self._values(point)
@@ -150,7 +171,7 @@ class ScenarioEvaluator:
         resolved = sc.resolved()
         return PlannedRun(run_id(resolved), values, int(resolved["scenario"]["seed"]), raw), sc
 
-    def scenario_for(self, point: dict[str, Any]):
+    def scenario_for(self, point: dict[str, Any]) -> Scenario:
         """The validated scenario of ``point`` (InputError naming the key otherwise)."""
         return self.planned(point)[1]
 
@@ -199,6 +220,7 @@ class ScenarioEvaluator:
     def evaluate(self, points: list[dict[str, Any]]) -> list[RunResult]:
         if self.state is None:
             self.open(None)
+        assert self.state is not None and isinstance(self.state.campaign, FitCampaign)  # open() made them
         state, campaign = self.state, self.state.campaign
         planned: list[PlannedRun | InputError] = []
         for p in points:
@@ -213,6 +235,7 @@ class ScenarioEvaluator:
         todo = state.pending(batch, retry_failed=False)
         if todo:
             self.connect()
+            assert self.cluster is not None  # connect() made it
             state.todo = todo
             state.write_campaign()
             state.execute(self.cluster, 1, False, self.log)
@@ -223,6 +246,7 @@ class ScenarioEvaluator:
                 for r in planned]
 
     def _result(self, rid: str) -> RunResult:
+        assert self.state is not None  # evaluate() opened it
         row = self.state.rows[rid]
         folder = self.state.runs_dir / rid
         status, error = row["status"], row.get("error")
@@ -259,12 +283,12 @@ class FunctionEvaluator:
     Its runs go into the same runs.parquet / runs.csv as a campaign's (no
     summary, no folder)."""
 
-    def __init__(self, model: Callable[[dict], dict], keys: list[str] | None = None) -> None:
+    def __init__(self, model: Callable[[dict[str, Any]], dict[str, Any]], keys: list[str] | None = None) -> None:
         self.model = model
         self.keys = None if keys is None else set(keys)
         self.calls = 0
         self.root: Path | None = None
-        self.rows: dict[str, dict] = {}
+        self.rows: dict[str, dict[str, Any]] = {}
         self.columns_of_keys: list[str] = []
 
     def check_key(self, key: str, numeric: bool) -> str | None:
@@ -272,10 +296,10 @@ class FunctionEvaluator:
             return f"not a key of the model (expected one of {', '.join(sorted(self.keys))})"
         return None
 
-    def check(self, point: dict) -> None:
+    def check(self, point: dict[str, Any]) -> None:
         return None
 
-    def columns(self, point: dict) -> list[str] | None:
+    def columns(self, point: dict[str, Any]) -> list[str] | None:
         return None
 
     def open(self, root: Path | None) -> None:
@@ -285,7 +309,7 @@ class FunctionEvaluator:
     def close(self) -> None:
         return None
 
-    def evaluate(self, points: list[dict]) -> list[RunResult]:
+    def evaluate(self, points: list[dict[str, Any]]) -> list[RunResult]:
         out = []
         for p in points:
             rid = hashlib.sha256(_canonical(p).encode()).hexdigest()[:16]
@@ -308,7 +332,8 @@ class FunctionEvaluator:
         return out
 
 
-def default_evaluator(spec, scheduler: str | None = None, workers: int | None = None, log=lambda m: None):
+def default_evaluator(spec: FitSpec, scheduler: str | None = None, workers: int | None = None,
+                      log: Callable[[str], None] = lambda m: None) -> ScenarioEvaluator:
     """The evaluator of ``spec``: its base scenario's runs on the campaign
     runner, on the scheduler at ``scheduler`` or a LocalCluster of
     ``workers`` processes (default: one a core)."""
@@ -316,7 +341,7 @@ def default_evaluator(spec, scheduler: str | None = None, workers: int | None = 
     return ScenarioEvaluator(path, scheduler=scheduler, workers=workers, log=log, **kw)
 
 
-def base_of(spec) -> tuple[Path, dict]:
+def base_of(spec: FitSpec) -> tuple[Path, dict[str, Any]]:
     """The base of ``spec``'s runs, as ScenarioEvaluator takes it: the base
     scenario's path, or for a material test (fit.test, fit.sample,
     fit.material) the spec's path with ``base_scenario``."""
@@ -333,7 +358,7 @@ def base_of(spec) -> tuple[Path, dict]:
     return spec.base_path, {}
 
 
-def check_spec(spec, evaluator) -> None:
+def check_spec(spec: FitSpec, evaluator: Evaluator) -> None:
     """Every key of the spec settable, every test's scenario valid and holding
     its simulated columns, and every bound of every parameter valid on every
     test: refused (InputError naming the key) before any run."""

@@ -25,6 +25,8 @@ holds the four tests' functions and re-exports the public names.
 
 from __future__ import annotations
 
+from typing import Callable, Iterable
+
 from grainlink.material_biaxial import SERVO_STEP_FRACTION, biaxial_summary, confinements
 from grainlink.material_quantities import (EDGE_FRACTION, Geometry, brazilian_stress, crack_mode, edge_grains,
                                            elastic_constants, inertial_number, lateral_strain_of, mohr_coulomb,
@@ -67,12 +69,14 @@ def brazilian(sample: Sample, material: BondMaterial | None = None, settings: Te
 
 
 def biaxial(sample: Sample, material: BondMaterial | None = None, settings: TestSettings | None = None, *,
-            confining=DEFAULT_CONFINING, length: float | None = None, check_rate: bool = False) -> TestResult:
+            confining: float | Iterable[float] = DEFAULT_CONFINING, length: float | None = None, check_rate: bool = False) -> TestResult:
     """Axial compression at ε̇ under each lateral stress of ``confining``
     (Pa, compression positive), held by two servo-controlled frictionless
     side walls; the Mohr–Coulomb fit of the peaks (≥ 2 confinements) gives
     the cohesion and the friction angle. One result per confinement in
     ``confinements``."""
-    results = [_with_rate_check("biaxial", lambda s, c=c: _run("biaxial", sample, material, s, length, float(c)), settings, check_rate)
-               for c in confinements(confining)]
+    def at(c: float) -> Callable[[TestSettings], TestResult]:
+        return lambda s: _run("biaxial", sample, material, s, length, float(c))
+
+    results = [_with_rate_check("biaxial", at(c), settings, check_rate) for c in confinements(confining)]
     return TestResult("biaxial", {}, [], [], biaxial_summary(results), None, confinements=results)

@@ -16,9 +16,12 @@ import json
 import os
 import socket
 from pathlib import Path
+from types import ModuleType
+from typing import Any
 
 from grainlink._core import InputError
 
+fcntl: ModuleType | None
 try:
     import fcntl
 except ImportError:  # not POSIX: the pid alone decides
@@ -37,7 +40,7 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def _read(fd: int) -> dict:
+def _read(fd: int) -> dict[str, Any]:
     os.lseek(fd, 0, os.SEEK_SET)
     try:
         data = json.loads(os.read(fd, 4096).decode("utf-8") or "{}")
@@ -51,14 +54,14 @@ class FolderLock:
     ``release()`` when it ends (or ``with FolderLock(out):``). ``stale``:
     the record of a dead campaign's lock taken over, else None."""
 
-    def __init__(self, folder: str | os.PathLike) -> None:
+    def __init__(self, folder: str | os.PathLike[str]) -> None:
         self.folder = Path(folder)
         self.path = self.folder / NAME
         self.fd: int | None = None
-        self.stale: dict | None = None
+        self.stale: dict[str, Any] | None = None
         self.created = False
 
-    def _refuse(self, holder: dict) -> None:
+    def _refuse(self, holder: dict[str, Any]) -> None:
         pid, host = holder.get("pid"), holder.get("host")
         raise InputError(f"invalid --out: {self.folder} is in use by another grainlink campaign (process {pid} on "
                          f"{host}, lock file {self.path}); wait for it to end, or stop it, and run this one again "
@@ -122,5 +125,5 @@ class FolderLock:
     def __enter__(self) -> "FolderLock":
         return self.acquire()
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.release()

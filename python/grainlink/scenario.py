@@ -15,7 +15,7 @@ import csv
 import difflib
 import io
 from pathlib import Path
-from typing import Annotated, Any, Literal, Optional, Union
+from typing import TYPE_CHECKING, Annotated, Any, Callable, Literal, Optional, Union
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, model_validator
@@ -23,11 +23,18 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 from grainlink import _core, dispersion, laws
 from grainlink.dispersion import DispersionSection
 from grainlink._core import InputError
-from grainlink.genesis import CompactedKeys
+from grainlink.genesis import CompactedKeys, CompactedSample
 from grainlink.inputs import read_text, read_toml
 from grainlink.material_settings import BOUNDS, DEFAULT_CONFINING, TESTS, TestSettings
 from grainlink.sample import Material, Platen, Sample
 from grainlink.schema import engine_bounds, engine_default, engine_doc, engine_field
+
+if TYPE_CHECKING:
+    from pydantic_core import ErrorDetails
+
+    from grainlink.material_settings import TestResult
+    from grainlink.results import Results
+    from grainlink.simulation import Simulation
 
 #: A 2D vector (two finite numbers).
 Vec = Annotated[list[float], Field(min_length=2, max_length=2)]
@@ -98,7 +105,7 @@ class SampleSection(Strict, CompactedKeys):  # CompactedKeys: the keys of genera
     material: int = Field(0, ge=0, le=2**31, description="Material index of the grains (a file's column overrides it).")
 
     @model_validator(mode="after")
-    def _needs_file(self):
+    def _needs_file(self) -> SampleSection:
         if self.generator == "file" and not self.grains:
             raise ValueError("generator 'file' needs sample.grains, the path of a grains CSV")
         return self
@@ -133,12 +140,12 @@ class PlatenEntry(Strict):
     max_speed: float = Field(0.05, gt=0, description="control 'force': largest platen speed (m/s).")
 
     @model_validator(mode="after")
-    def _placed(self):
+    def _placed(self) -> PlatenEntry:
         if self.side is not None and (self.point is not None or self.normal is not None):
             raise ValueError("a platen is placed by side, or by point and normal, not both")
         if self.side is None and (self.point is None or self.normal is None):
             raise ValueError("a platen needs a side, or a point and a normal")
-        if self.normal is not None and not np.hypot(*self.normal) > 0:
+        if self.normal is not None and not np.hypot(self.normal[0], self.normal[1]) > 0:
             raise ValueError("the normal must have a length > 0")
         if self.control == "force" and self.force is None:
             raise ValueError("control 'force' needs force, the target compressive force (N)")
@@ -196,7 +203,7 @@ class OutputSection(Strict):
     flush_seconds: float = Field(2.0, gt=0, description="Wall time between two rewrites of series.csv and events.csv (s).")
 
 
-def _test_setting(name: str):
+def _test_setting(name: str) -> tuple[Any, Any]:
     """A [test] key: the bounds, default and meaning of TestSettings' own
     (material_settings.BOUNDS, the one declaration)."""
     bounds, doc = BOUNDS[name]
@@ -208,17 +215,34 @@ def _test_setting(name: str):
 #: The [test] table: the material test a scenario runs on its [sample]
 #: (docs/material-tests.md); its keys are the names of ``grainlink test``'s
 #: options and of TestSettings' fields.
-TestSection = create_model(
-    "TestSection", __base__=Strict,
-    kind=(Literal[TESTS], Field(description="The test: ucs, tension, brazilian or biaxial (`grainlink test KIND`).")),
-    confining=(Annotated[list[Annotated[float, Field(ge=0)]], Field(min_length=1)],
-               Field(list(DEFAULT_CONFINING), description="biaxial: the lateral stresses (Pa, compression positive), "
-                                                          "one test each, each once.")),
-    **{name: _test_setting(name) for name in BOUNDS},
-    check_rate=(bool, Field(False, description="Run again at half the strain rate and report the change of the strength "
-                                               "(summary.json rate_check).")),
-    movie=(bool, Field(False, description="Also write movie.mp4 of the test.")),
-)
+if TYPE_CHECKING:
+    # What create_model makes below, declared for type checkers
+    # (python/tests/test_typing.py checks the fields against it).
+    class TestSection(Strict):
+        kind: Literal["ucs", "tension", "brazilian", "biaxial"]
+        confining: list[float]
+        strain_rate: float | None
+        platen_friction: float
+        grain_friction: float
+        local_damping: float
+        post_peak_fraction: float
+        max_strain: float
+        band: float | None
+        servo_gain_fraction: float
+        check_rate: bool
+        movie: bool
+else:
+    TestSection = create_model(
+        "TestSection", __base__=Strict,
+        kind=(Literal[TESTS], Field(description="The test: ucs, tension, brazilian or biaxial (`grainlink test KIND`).")),
+        confining=(Annotated[list[Annotated[float, Field(ge=0)]], Field(min_length=1)],
+                   Field(list(DEFAULT_CONFINING), description="biaxial: the lateral stresses (Pa, compression positive), "
+                                                              "one test each, each once.")),
+        **{name: _test_setting(name) for name in BOUNDS},
+        check_rate=(bool, Field(False, description="Run again at half the strain rate and report the change of the strength "
+                                                   "(summary.json rate_check).")),
+        movie=(bool, Field(False, description="Also write movie.mp4 of the test.")),
+    )
 
 
 class ScenarioModel(Strict):
@@ -238,20 +262,20 @@ class ScenarioModel(Strict):
     stop: StopSection = Field(default_factory=StopSection)
     output: OutputSection = Field(default_factory=OutputSection)
     dispersion: Optional[DispersionSection] = Field(None, description="Per-bond strength factors (docs/material-tests.md#bond-dispersion).")
-    test: Optional[TestSection] = Field(None, description="A material test on the sample instead of the platens, "  # type: ignore[valid-type]
+    test: Optional[TestSection] = Field(None, description="A material test on the sample instead of the platens, "
                                                           "loading and stops of the sections above (docs/material-tests.md).")
 
 
-def dotted(loc: tuple) -> str:
+def dotted(loc: tuple[Any, ...]) -> str:
     """A key path in the scenario's dotted form: ``platens.1.velocity``."""
     return ".".join(str(p) for p in loc)
 
 
-def _walk(loc: tuple) -> tuple[tuple, type[BaseModel] | None]:
+def _walk(loc: tuple[Any, ...]) -> tuple[tuple[Any, ...], type[BaseModel] | None]:
     """The part of a pydantic error location that names scenario keys (union
     members' tags left out), and the model that holds its last key."""
     model: Any = ScenarioModel
-    keys: list = []
+    keys: list[Any] = []
     for part in loc:
         if isinstance(part, int):
             keys.append(part)
@@ -289,10 +313,10 @@ def _explain(e: ValidationError) -> str:
     return f"invalid scenario key {path}: got {shown}, expected {_expected(err)}"
 
 
-def _expected(err: dict) -> str:
+def _expected(err: ErrorDetails) -> str:
     """What a pydantic error expected, in words."""
     ctx = err.get("ctx") or {}
-    words = {
+    words: dict[str, Callable[[], str]] = {
         "less_than_equal": lambda: f"a value ≤ {ctx.get('le')}",
         "less_than": lambda: f"a value < {ctx.get('lt')}",
         "greater_than": lambda: f"a value > {ctx.get('gt')}",
@@ -313,11 +337,11 @@ def _expected(err: dict) -> str:
     }
     if err["type"] in words:
         return words[err["type"]]()
-    msg = err["msg"].removeprefix("Input should be ")
+    msg: str = err["msg"].removeprefix("Input should be ")
     return msg[0].lower() + msg[1:]
 
 
-def _read_csv(path: Path, key: str, columns: list[str]) -> list[dict]:
+def _read_csv(path: Path, key: str, columns: list[str]) -> list[dict[str, Any]]:
     """The rows of a CSV file as dicts, every row with every column."""
     text = read_text(path, f"scenario key {key}")
     reader = csv.DictReader(io.StringIO(text, newline=""))
@@ -342,7 +366,7 @@ def _read_csv(path: Path, key: str, columns: list[str]) -> list[dict]:
     return rows
 
 
-def _csv_number(path: Path, key: str, row: dict, column: str, kind: type, low: float | None = None):
+def _csv_number(path: Path, key: str, row: dict[str, Any], column: str, kind: Callable[[str], float], low: float | None = None) -> float:
     """One value of a CSV row, converted, with a message naming the file, line and column."""
     text = (row.get(column) or "").strip()
     try:
@@ -396,7 +420,7 @@ class Scenario:
         return cls.from_dict(data, path.parent, str(path))
 
     @classmethod
-    def from_dict(cls, data: dict, base: str | Path = ".", source: str = "") -> "Scenario":
+    def from_dict(cls, data: dict[str, Any], base: str | Path = ".", source: str = "") -> "Scenario":
         try:
             model = ScenarioModel.model_validate(data)
         except ValidationError as e:
@@ -409,7 +433,7 @@ class Scenario:
         the gap tolerance, length and overlap tolerance of its sample.json
         (genesis.folder_keys), set as the scenario's own keys."""
         s = self.model.sample
-        if s.generator != "file" or not (self.base / s.grains).is_dir():
+        if s.generator != "file" or s.grains is None or not (self.base / s.grains).is_dir():
             return
         from grainlink.genesis import folder_keys
 
@@ -432,11 +456,11 @@ class Scenario:
                 raise InputError(f"invalid scenario key platens.{k}.material: got {p.material}, expected an index below {n_mat} "
                                  f"(the number of [[materials]])")
         seen: dict[tuple[int, int], int] = {}
-        for k, p in enumerate(m.friction.pairs):
-            for x in p.materials:
+        for k, pair in enumerate(m.friction.pairs):
+            for x in pair.materials:
                 if x >= n_mat:
                     raise InputError(f"invalid scenario key friction.pairs.{k}.materials: got {x}, expected an index below {n_mat}")
-            key = (min(p.materials), max(p.materials))
+            key = (min(pair.materials), max(pair.materials))
             if key in seen:
                 raise InputError(f"invalid scenario key friction.pairs.{k}.materials: the pair {list(key)} is already given by "
                                  f"friction.pairs.{seen[key]}, expected each pair of materials once")
@@ -460,7 +484,7 @@ class Scenario:
             return None
         return self.model.stop.platen if self.model.stop.platen is not None else n - 1
 
-    def resolved(self) -> dict:
+    def resolved(self) -> dict[str, Any]:
         """The scenario with every default filled in (laws included)."""
         d = self.model.model_dump(mode="json")
         d["bond_law"] = self.bond_law.to_dict()
@@ -487,7 +511,7 @@ class Scenario:
 
         s = self.model.sample
         if s.generator == "delenne2002":
-            kw = {"rows": s.rows} if s.rows else {}
+            kw: dict[str, Any] = {"rows": s.rows} if s.rows else {}
             try:
                 sample = samples.delenne2002(s.defect, radius=s.radius, gap_tolerance=s.gap_tolerance, **kw)
             except InputError as e:
@@ -534,6 +558,7 @@ class Scenario:
         value checked: ids integers ≥ 0 and unique, coordinates finite, radii
         > 0, explicit bonds between grains of the file within the gap tolerance."""
         s = self.model.sample
+        assert s.grains is not None  # SampleSection._needs_file requires it
         path = self.base / s.grains
         rows = _read_csv(path, "sample.grains", ["id", "x_m", "y_m", "radius_m"])
         num = _csv_number
@@ -590,10 +615,14 @@ class Scenario:
                "right": ((float(np.max(pos[:, 0] + rad)), 0.0), (-1.0, 0.0))}
         out = []
         for p in self.model.platens:
-            point, normal = box[p.side] if p.side else (p.point, p.normal)
-            control = {"type": "velocity"} if p.control == "velocity" else {
+            if p.side:
+                point, normal = box[p.side]
+            else:
+                assert p.point is not None and p.normal is not None  # PlatenEntry._placed requires them without a side
+                point, normal = (p.point[0], p.point[1]), (p.normal[0], p.normal[1])
+            control: dict[str, Any] = {"type": "velocity"} if p.control == "velocity" else {
                 "type": "force", "target": p.force, "gain": p.gain, "max_speed": p.max_speed}
-            out.append(Platen(point=tuple(point), normal=tuple(normal), velocity=tuple(p.velocity), material=p.material, control=control))
+            out.append(Platen(point=point, normal=normal, velocity=(p.velocity[0], p.velocity[1]), material=p.material, control=control))
         return out
 
     def _check_geometry(self) -> None:
@@ -603,6 +632,7 @@ class Scenario:
         s = self.sample
         tol = self.model.sample.overlap_tolerance
         if self.model.sample.generator == "compacted":  # its overlaps are the compaction's, all bonded (genesis.py)
+            assert isinstance(s, CompactedSample) and s.report is not None  # genesis.build made it
             tol = max(tol, s.report["largest_overlap_m"])
         pairs = _core.find_pairs(s.positions, s.radii, 0.0).astype(np.int64)
         if len(pairs):
@@ -622,16 +652,16 @@ class Scenario:
                 raise InputError(f"invalid sample: grain {s.ids[worst]} is {-gap[worst]:.3e} m beyond platen {k} "
                                  f"(point {p.point}, normal {p.normal}), expected every grain on the sample's side")
 
-    def simulation(self, threads: int | None = None):
+    def simulation(self, threads: int | None = None) -> Simulation:
         """A new engine for this scenario (the one built by the checks, the first time)."""
         from grainlink.simulation import Simulation
 
-        prepared = self.__dict__.pop("_prepared", None)
+        prepared: Simulation | None = self.__dict__.pop("_prepared", None)
         if prepared is not None and (threads or self.model.time.threads) == self.model.time.threads:
             return prepared
         return Simulation(self.sample, platens=self.platen_list, threads=threads or self.model.time.threads, **self.engine_config())
 
-    def engine_config(self) -> dict:
+    def engine_config(self) -> dict[str, Any]:
         """The engine's parameters of this scenario, by the engine's names
         (``ENGINE_KEYS``), as :class:`~grainlink.simulation.Simulation` takes them."""
         m = self.model
@@ -641,7 +671,7 @@ class Scenario:
             for part in where:
                 node = getattr(node, part)
             config[key] = node
-        pairs: dict = {(p.materials[0], p.materials[1]): p.coefficient for p in m.friction.pairs}
+        pairs: dict[Any, float] = {(p.materials[0], p.materials[1]): p.coefficient for p in m.friction.pairs}
         pairs["default"] = m.friction.default
         config.update(bond_law=self.bond_law, criterion=self.criterion, contact_law=self.contact_law,
                       materials=[Material(x.name, x.density) for x in m.materials], friction=pairs,
@@ -649,7 +679,7 @@ class Scenario:
         return config
 
     def run(self, out: str | Path, restart: str | Path | None = None, progress: bool = False, threads: int | None = None,
-            overwrite: bool = False):
+            overwrite: bool = False) -> Results | TestResult:
         """Runs the scenario into ``out`` (see docs/scenario.md for the files
         and the rules of the output folder: a folder that holds files is
         refused unless ``overwrite``, or a restart into its own folder) and
