@@ -68,7 +68,7 @@ impl Simulation {
             initial_energy: self.initial_energy,
             energy_scale: self.energy_scale,
             loads_ready: self.loads_ready,
-            pending_damping: self.pending_damping,
+            pending_damping: self.work.pending_damping,
             input_slot: self.input_slot.clone(),
         };
         serde_json::to_string(&s).expect("state serialises")
@@ -134,7 +134,7 @@ impl Simulation {
         sim.initial_energy = s.initial_energy;
         sim.energy_scale = s.energy_scale;
         sim.loads_ready = s.loads_ready;
-        sim.pending_damping = s.pending_damping;
+        sim.work.pending_damping = s.pending_damping;
         sim.input_slot = s.input_slot;
         Ok(sim)
     }

@@ -47,10 +47,13 @@ pub fn kick_drift(
             if due.get(o / crate::par::CHUNK) == Some(&false) {
                 return Partial::default();
             }
-            Partial { max: kick_drift_chunk(&masses, o, v, w, x, a, r, f, t, dt, gravity, isa), ..Partial::default() }
+            Partial {
+                max_step2: kick_drift_chunk(&masses, o, v, w, x, a, r, f, t, dt, gravity, isa),
+                ..Partial::default()
+            }
         }
     );
-    reduce(partial).max
+    reduce(partial).max_step2
 }
 
 /// `kick_drift` for the grains of slots o..o+n (`v`, `w`, `x`, `a`, `r`,

@@ -171,17 +171,26 @@ impl<A: Parts, B: Parts> Parts for (A, B) {
     }
 }
 
-/// Per-chunk partial results of one pass: five sums (added in chunk order),
-/// a maximum, and a flag of the chunk's own (read per chunk, not reduced).
+/// Per-chunk partial results of one pass (the bond pass's, or the drift's
+/// `max_step2` alone): sums added in chunk order, a count, a maximum, and a
+/// flag of the chunk's own (read per chunk, not reduced).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Partial {
-    pub a: f64,
-    pub b: f64,
-    pub c: f64,
-    pub d: f64,
-    pub e: f64,
-    pub max: f64,
-    pub flag: bool,
+    /// Energy dissipated by bond damage this step (J).
+    pub damage: f64,
+    /// Bonds whose law failed under these loads (flagged for the rupture pass).
+    pub failing: u64,
+    /// Work of the local damping over this step's second half kick (J).
+    pub damping_now: f64,
+    /// Work of the local damping over the next step's first half kick (J),
+    /// which the same loads make.
+    pub damping_next: f64,
+    /// Work of the bonds' non-potential loads over the step (J, `nonpotential_load`).
+    pub bond_work: f64,
+    /// The largest squared step of a grain in a drift (m²; NaN when one is not finite).
+    pub max_step2: f64,
+    /// Whether the chunk's grains were kicked and drifted ahead of the next step.
+    pub drifted: bool,
 }
 
 /// The larger of `a` and `b`, NaN if either is (`f64::max` drops a NaN: the
@@ -200,12 +209,12 @@ pub fn max_nan(a: f64, b: f64) -> f64 {
 pub fn reduce(partial: &[Partial]) -> Partial {
     let mut r = Partial::default();
     for p in partial {
-        r.a += p.a;
-        r.b += p.b;
-        r.c += p.c;
-        r.d += p.d;
-        r.e += p.e;
-        r.max = max_nan(r.max, p.max);
+        r.damage += p.damage;
+        r.failing += p.failing;
+        r.damping_now += p.damping_now;
+        r.damping_next += p.damping_next;
+        r.bond_work += p.bond_work;
+        r.max_step2 = max_nan(r.max_step2, p.max_step2);
     }
     r
 }

@@ -274,11 +274,11 @@ impl Block {
                 }
                 if B::DAMAGES {
                     *s.memory.get(b) = self.memory.get(l);
-                    p.a += self.out.dissipated[l];
+                    p.damage += self.out.dissipated[l];
                 }
                 if self.out.fails[l] {
                     *s.fails.get(b) = true;
-                    p.b += 1.0;
+                    p.failing += 1;
                 }
             }
         }

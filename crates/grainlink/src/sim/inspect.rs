@@ -92,7 +92,7 @@ impl Simulation {
     pub(super) fn check_platen_steps(&self) -> Result<()> {
         for (k, p) in self.platens.iter().enumerate() {
             let d = p.velocity * self.dt;
-            if !(d.norm2() < self.step_limit2) {
+            if !(d.norm2() < self.work.step_limit2) {
                 return Err(Error::Diverged {
                     step: self.step + 1,
                     time: self.time + self.dt,
@@ -107,7 +107,7 @@ impl Simulation {
                     ),
                     expected: format!(
                         "less than the smallest grain radius, {:e} m, in one step",
-                        self.step_limit2.sqrt()
+                        self.work.step_limit2.sqrt()
                     ),
                 });
             }
@@ -140,7 +140,7 @@ impl Simulation {
             + e.external_work.abs()
             + e.bond_work.abs()
             + self.initial_energy.abs();
-        let r_min = self.step_limit2.sqrt(); // the smallest radius, kept for the step check
+        let r_min = self.work.step_limit2.sqrt(); // the smallest radius, kept for the step check
         let floor = energy_noise_floor(self.grains.len(), self.config.contact_law.as_dyn().normal_stiffness(), r_min);
         self.energy_scale = self.energy_scale.max(in_play).max(floor);
         let err = e.balance_error;
@@ -171,8 +171,14 @@ impl Simulation {
             let (i, j) = (i as usize, j as usize);
             g.radius[i] + g.radius[j] - (g.position[j] - g.position[i]).norm() > 0.5 * g.radius[i].min(g.radius[j])
         };
-        crate::detect::CellList::default().find_pairs_where(&g.position, &g.radius, 0.0, too_deep, &mut self.found);
-        for &(i, j) in &self.found {
+        crate::detect::CellList::default().find_pairs_where(
+            &g.position,
+            &g.radius,
+            0.0,
+            too_deep,
+            &mut self.work.found,
+        );
+        for &(i, j) in &self.work.found {
             let (i, j) = (i as usize, j as usize);
             let overlap = g.radius[i] + g.radius[j] - (g.position[j] - g.position[i]).norm();
             let limit = 0.5 * g.radius[i].min(g.radius[j]);
@@ -192,12 +198,18 @@ impl Simulation {
     /// `dt_fraction` of the stable step; above `MAX_DT_FRACTION` of it, refused.
     pub(super) fn set_time_step(&mut self) -> Result<()> {
         let g = &self.grains;
-        let (bonds, first_bond) = (&self.bonds, &self.first_bond);
+        let (bonds, first_bond) = (&self.bonds, &self.work.first_bond);
         let unbonded = |i: u32, j: u32| {
             !(first_bond[i as usize] as usize..first_bond[i as usize + 1] as usize)
                 .any(|b| bonds.j[b] == j && bonds.intact[b])
         };
-        crate::detect::CellList::default().find_pairs_where(&g.position, &g.radius, 0.0, unbonded, &mut self.found);
+        crate::detect::CellList::default().find_pairs_where(
+            &g.position,
+            &g.radius,
+            0.0,
+            unbonded,
+            &mut self.work.found,
+        );
         let mut platen_pairs = Vec::new();
         for (w, p) in self.platens.iter().enumerate() {
             platen_pairs.extend(
@@ -205,8 +217,8 @@ impl Simulation {
             );
         }
         self.critical_dt =
-            critical_time_step(&self.config, g, bonds, &self.found, &platen_pairs, &mut self.stability_rows);
-        self.found.clear();
+            critical_time_step(&self.config, g, bonds, &self.work.found, &platen_pairs, &mut self.work.stability_rows);
+        self.work.found.clear();
         self.dt = self.config.dt.unwrap_or(self.config.dt_fraction * self.critical_dt);
         let limit = MAX_DT_FRACTION * self.critical_dt;
         if !(self.dt <= limit) {
@@ -225,9 +237,9 @@ impl Simulation {
     /// and at each rebuild of the neighbour lists, which a rupture, a spatial
     /// sort or a restart brings).
     pub(super) fn bond_rows_of_intact_bonds(&mut self) {
-        gershgorin_bound(&self.config, &self.grains, &self.bonds, &[], &[], &mut self.stability_rows);
-        self.contact_rows.clear();
-        self.contact_rows.resize(self.grains.len(), [0.0; 2]);
+        gershgorin_bound(&self.config, &self.grains, &self.bonds, &[], &[], &mut self.work.stability_rows);
+        self.work.contact_rows.clear();
+        self.work.contact_rows.resize(self.grains.len(), [0.0; 2]);
     }
 
     /// Each step, once the contacts are known: whether a grain's Gershgorin
@@ -241,7 +253,7 @@ impl Simulation {
     pub(super) fn check_contact_stiffness(&mut self) {
         let lambda_accepted = (2.0 * MAX_DT_FRACTION / self.dt).powi(2);
         let contact = PairStiffness::of_contact(self.config.contact_law.as_dyn());
-        let (g, rows, extra) = (&self.grains, &self.stability_rows, &mut self.contact_rows);
+        let (g, rows, extra) = (&self.grains, &self.work.stability_rows, &mut self.work.contact_rows);
         let (pairs, platen_pairs) = (&self.contacts.pairs, &self.platen_contacts.list.pairs);
         for &(i, j) in pairs {
             let (i, j) = (i as usize, j as usize);
@@ -257,7 +269,7 @@ impl Simulation {
         let row = |k: usize| (rows[k][0] + extra[k][0]).max(rows[k][1] + extra[k][1]);
         let touched = pairs.iter().flat_map(|&(i, j)| [i, j]).chain(platen_pairs.iter().map(|&(_, k)| k));
         let lambda = touched.clone().fold(0.0f64, |m, k| m.max(row(k as usize)));
-        if lambda > lambda_accepted && self.time_step_breach.is_none() {
+        if lambda > lambda_accepted && self.work.time_step_breach.is_none() {
             // The stable step of this step's bonds and contacts (with the floor).
             let lambda = rows.iter().enumerate().fold(lambda, |m, (k, _)| m.max(row(k))).max(six_neighbour_bound(
                 &self.config,
@@ -266,7 +278,7 @@ impl Simulation {
             ));
             self.critical_dt = stable_time_step(lambda);
             let limit = MAX_DT_FRACTION * self.critical_dt;
-            self.time_step_breach = Some(Error::TimeStepTooLarge {
+            self.work.time_step_breach = Some(Error::TimeStepTooLarge {
                 dt: self.dt,
                 limit,
                 critical: self.critical_dt,
@@ -340,7 +352,7 @@ impl Simulation {
 
     /// How many times the neighbour list was rebuilt (a measure of the skin's use).
     pub fn neighbour_rebuilds(&self) -> u64 {
-        self.neighbours.rebuilds
+        self.work.neighbours.rebuilds
     }
 
     /// Sets the velocity (m/s) and angular velocity (rad/s) of the grain of
@@ -617,7 +629,7 @@ impl Simulation {
     /// spatial sorting does not change). Sorted (O(M log M)) on the first
     /// call after a spatial sort, kept until the next.
     pub fn bond_slots_by_id(&self) -> &[u32] {
-        self.bond_slots_by_id.get_or_init(|| {
+        self.work.bond_slots_by_id.get_or_init(|| {
             let mut s: Vec<u32> = (0..self.bonds.len() as u32).collect();
             s.sort_unstable_by_key(|&k| self.bonds.id[k as usize]);
             s

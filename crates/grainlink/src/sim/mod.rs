@@ -6,11 +6,14 @@
 
 mod bond_block;
 mod bond_chunks;
+mod bond_pass;
 mod hints;
 mod inspect;
 mod neighbours;
 mod passes;
+mod rupture_pass;
 mod sort;
+mod workspace;
 
 use crate::bond::{BondLaw, BondLawKind, BondSpec, Bonds};
 use crate::boundary::{Platen, PlatenContacts, PlatenSpec};
@@ -19,10 +22,9 @@ use crate::contact::{ContactLaw, ContactLawKind, Contacts};
 use crate::energy::Ledger;
 use crate::error::{Error, Result};
 use crate::events::BondBroken;
-use crate::par::Partial;
 use crate::rupture::{CriterionKind, RuptureCriterion};
 use crate::state::{GrainSpec, Grains};
-use neighbours::Neighbours;
+use workspace::Workspace;
 
 pub use crate::simd::InstructionSet;
 pub use inspect::{
@@ -53,48 +55,19 @@ pub struct Simulation {
     /// The stable step 2/sqrt(λ_bound) (s; `critical_time_step`), at the
     /// start (and where a run stopped because contacts lowered it).
     pub critical_dt: f64,
-    /// Gershgorin rows of each grain's intact bonds (1/s²), and scratch for its contacts'.
-    stability_rows: Vec<[f64; 2]>,
-    contact_rows: Vec<[f64; 2]>,
-    /// Set when a rebuild found dt above the accepted fraction of the stable step.
-    time_step_breach: Option<Error>,
     pub(crate) ledger: Ledger,
     pub(crate) initial_energy: f64,
-    /// Work of the damping over the first half kick of the next step (J),
-    /// known when the loads are (booked to the ledger when the kick is made).
-    pub(crate) pending_damping: f64,
     /// The largest energy in play so far (J; see `check_energy`).
     pub(crate) energy_scale: f64,
-    /// The smallest radius squared (m²): a drift whose largest step is
-    /// not below it (or NaN) makes the divergence check look grain by grain.
-    step_limit2: f64,
-    /// For bonds sorted by (i, j): bonds first_bond[k]..first_bond[k+1] have i = k.
-    first_bond: Vec<u32>,
-    /// How bonds are shared among threads (see `bond_chunks.rs`).
-    chunks: bond_chunks::BondChunks,
-    friction: Vec<f64>,
-    n_materials: usize,
-    neighbours: Neighbours,
-    found: Vec<(u32, u32)>,
-    /// Contacts (with grains and platens) of each grain this step, by slot.
-    contact_count: Vec<u32>,
-    /// Slots of the grains with a driven degree of freedom.
-    driven: Vec<u32>,
-    /// Partial results of the passes, one per chunk of grains or bonds.
-    partial: Vec<Partial>,
-    /// Whether the last bond pass flagged a bond for the rupture pass.
-    any_fails: bool,
-    /// Per chunk of grains, whether the next `kick_drift` must still kick and
-    /// drift it (false: the last bond pass did); empty: every chunk.
-    drift_due: Vec<bool>,
-    /// The largest squared step of a grain among the chunks the last bond pass drifted (m²).
-    drifted_step2: f64,
+    /// Whether the grains' forces and torques hold the loads of their
+    /// current positions (false: the next run evaluates them first).
     pub(crate) loads_ready: bool,
     /// Slot of each grain in the order they were given (empty until the
     /// first spatial sort: then the identity no longer holds).
     pub(crate) input_slot: Vec<u32>,
-    /// `bond_slots_by_id`, once asked for (emptied by a spatial sort).
-    bond_slots_by_id: std::sync::OnceLock<Vec<u32>>,
+    /// The tables derived from the state, the scratch of the passes and the
+    /// values one pass leaves for the next (`workspace.rs`).
+    pub(crate) work: Workspace,
     pool: Option<rayon::ThreadPool>,
     threads: usize,
     /// The vector instructions of the bond loop (the widest available).
@@ -226,8 +199,7 @@ impl Simulation {
     ) -> Result<()> {
         self.find_driven(); // driven degrees of freedom may have been set between runs
         if !self.loads_ready {
-            self.reset_loads();
-            self.compute_loads(b, c, k, false, f64::INFINITY, false);
+            self.initial_loads(b, c, k);
             self.loads_ready = true;
         }
         for s in 0..n {
@@ -239,9 +211,9 @@ impl Simulation {
             // Every FINITE_CHECK_EVERY steps of the run as a whole (runs of
             // a step at a time are checked too).
             let check_after = (self.step + 1).is_multiple_of(FINITE_CHECK_EVERY);
-            let drift_ahead = s + 1 < n && !sort_after && !check_after && self.driven.is_empty();
+            let drift_ahead = s + 1 < n && !sort_after && !check_after && self.work.driven.is_empty();
             self.step_with(b, c, k, drift_ahead)?;
-            if let Some(e) = self.time_step_breach.take() {
+            if let Some(e) = self.work.time_step_breach.take() {
                 return Err(e); // the contacts made lowered the stable step below dt / MAX_DT_FRACTION
             }
             if sort_after {
@@ -267,49 +239,50 @@ impl Simulation {
         drift_ahead: bool,
     ) -> Result<()> {
         let dt = self.dt;
-        self.ledger.external_work += 0.5 * self.driver_power() * dt; // work of drivers, first half
-        self.ledger.damping += std::mem::take(&mut self.pending_damping); // damping, first half
+        // First half: v += dt/2 F/m, x += dt v (the drivers move first).
+        self.ledger.external_work += 0.5 * self.driver_power() * dt; // drivers' work over the first half
+        self.ledger.damping += std::mem::take(&mut self.work.pending_damping); // damping's, known with the loads
         self.move_platens(dt);
         self.check_platen_steps()?;
-        let step2 = self.kick_drift(); // half kick, drift; loads reset to the weight
-        if !(step2 < self.step_limit2) {
+        let step2 = self.kick_drift(); // skips the chunks the last bond pass drifted ahead; loads := weight
+        if !(step2 < self.work.step_limit2) {
             self.check_grain_steps()?; // NaN, or a step of a radius or more: which grain
         }
-        self.compute_loads(b, c, k, true, step2, drift_ahead); // contacts, platens, bonds; damping; half kick
-        self.ledger.external_work += 0.5 * self.driver_power() * dt; // second half
+        // The loads at the new positions, on the weight.
+        self.detect_contacts(c, step2);
+        self.contact_loads(c);
+        self.platen_loads(c);
+        // Second half, fused per chunk of grains in the bond pass: bond
+        // loads, damping, v += dt/2 F/m; then, `drift_ahead`, the next step's
+        // first half of the chunk.
+        self.bond_pass(b, k, true, drift_ahead);
+        self.ledger.external_work += 0.5 * self.driver_power() * dt; // drivers' work over the second half
         self.time += dt;
         self.step += 1;
-        if std::mem::take(&mut self.any_fails) {
-            self.rupture_pass(b, c, k); // breaks bonds with ζ ≥ 0, emits events
+        if std::mem::take(&mut self.work.any_fails) {
+            self.rupture_pass(b, c, k); // breaks the flagged bonds, emits their events
         }
         Ok(())
     }
 
-    /// Forces and torques at the current positions, added to the weight
-    /// already in place: contacts (detected first), platens, bonds; then the
-    /// damping and, within a step (`kick`), the second half kick.
-    /// `step2` is the largest squared step of a grain in the drift (m²; ∞:
-    /// grains may have been moved by other means since the last loads).
-    fn compute_loads<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(
-        &mut self,
-        b: &B,
-        c: &C,
-        k: &K,
-        kick: bool,
-        step2: f64,
-        drift_ahead: bool,
-    ) {
-        self.detect_contacts(c, step2);
-        self.clear_platen_loads();
+    /// Forces and torques at the current positions, before a run's first
+    /// step (grains may have been moved by other means since the last
+    /// loads): the weight, contacts (detected), platens, bonds and the
+    /// damping, without a kick.
+    fn initial_loads<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(&mut self, b: &B, c: &C, k: &K) {
+        self.reset_loads();
+        self.detect_contacts(c, f64::INFINITY);
         self.contact_loads(c);
         self.platen_loads(c);
-        self.bond_pass(b, k, kick, drift_ahead); // with the damping and the second half kick (and the next kick-drift)
+        self.bond_pass(b, k, false, false);
     }
 
     fn find_driven(&mut self) {
         let g = &self.grains;
-        self.driven.clear();
-        self.driven.extend((0..g.len() as u32).filter(|&k| g.inv_mass[k as usize] == 0.0 || !g.rotates[k as usize]));
+        self.work.driven.clear();
+        self.work
+            .driven
+            .extend((0..g.len() as u32).filter(|&k| g.inv_mass[k as usize] == 0.0 || !g.rotates[k as usize]));
     }
 
     /// Power of platens and driven grains on the system (W): −Σ F·v over driven
@@ -320,7 +293,7 @@ impl Simulation {
             p -= w.force.dot(w.velocity);
         }
         let g = &self.grains;
-        for &k in &self.driven {
+        for &k in &self.work.driven {
             let k = k as usize;
             if g.inv_mass[k] == 0.0 {
                 p -= g.force[k].dot(g.velocity[k]);
@@ -368,9 +341,8 @@ impl Simulation {
         let r_min = grains.radius.iter().copied().fold(f64::INFINITY, f64::min);
         let mut first_bond = Vec::new();
         neighbours::first_bond_of(&bonds, grains.len(), &mut first_bond);
+        let (friction, n_materials) = (config.friction_matrix(), config.materials.len());
         Ok(Simulation {
-            friction: config.friction_matrix(),
-            n_materials: config.materials.len(),
             config,
             grains,
             bonds,
@@ -382,27 +354,12 @@ impl Simulation {
             step: 0,
             dt,
             critical_dt,
-            stability_rows: Vec::new(),
-            contact_rows: Vec::new(),
-            time_step_breach: None,
             ledger: Ledger::default(),
             initial_energy: 0.0,
-            pending_damping: 0.0,
             energy_scale: 0.0,
-            step_limit2: r_min * r_min,
-            first_bond,
-            chunks: Default::default(),
-            found: Vec::new(),
-            contact_count: Vec::new(),
-            neighbours: Neighbours::default(),
-            driven: Vec::new(),
-            partial: Vec::new(),
-            any_fails: false,
-            drift_due: Vec::new(),
-            drifted_step2: 0.0,
             loads_ready: false,
             input_slot: Vec::new(),
-            bond_slots_by_id: Default::default(),
+            work: Workspace::new(first_bond, friction, n_materials, r_min * r_min),
             pool,
             threads,
             isa: InstructionSet::detect(),

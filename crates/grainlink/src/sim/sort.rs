@@ -54,7 +54,7 @@ impl Simulation {
     /// every table that refers to slots; the Verlet lists are rebuilt at the
     /// next step.
     pub(crate) fn spatial_sort(&mut self) {
-        self.bond_slots_by_id = Default::default(); // bonds are renumbered below
+        self.work.bond_slots_by_id = Default::default(); // bonds are renumbered below
         let g = &self.grains;
         let n = g.len();
         let (mut lo_x, mut lo_y) = (f64::INFINITY, f64::INFINITY);
@@ -107,9 +107,9 @@ impl Simulation {
         self.renumber_bonds(&old_to_new);
         renumber_contacts(&mut self.contacts, true, |(i, j)| (old_to_new[i as usize], old_to_new[j as usize]));
         renumber_contacts(&mut self.platen_contacts.list, false, |(w, k)| (w, old_to_new[k as usize]));
-        self.neighbours.valid = false;
+        self.work.neighbours.valid = false;
         self.find_driven();
-        self.chunks.build(&self.bonds, self.grains.len());
+        self.work.chunks.build(&self.bonds, self.grains.len());
     }
 
     /// New slots for the bonds' grains, (i < j) again, and the bonds sorted
@@ -121,8 +121,8 @@ impl Simulation {
             let (i, j) = (old_to_new[b.i[k] as usize], old_to_new[b.j[k] as usize]);
             (b.i[k], b.j[k]) = (i.min(j), i.max(j));
         }
-        neighbours::first_bond_of(b, n, &mut self.first_bond);
-        let mut cursor = self.first_bond.clone();
+        neighbours::first_bond_of(b, n, &mut self.work.first_bond);
+        let mut cursor = self.work.first_bond.clone();
         let mut new_to_old = vec![0u32; m];
         for k in 0..m {
             let i = b.i[k] as usize;
@@ -131,7 +131,7 @@ impl Simulation {
         }
         drop(cursor);
         for i in 0..n {
-            let range = self.first_bond[i] as usize..self.first_bond[i + 1] as usize;
+            let range = self.work.first_bond[i] as usize..self.work.first_bond[i + 1] as usize;
             new_to_old[range].sort_unstable_by_key(|&k| b.j[k as usize]);
         }
         let mut done = vec![false; m];
