@@ -13,12 +13,19 @@ use pyo3::prelude::*;
 #[global_allocator]
 static ALLOCATOR: grainlink::huge_pages::HugePages = grainlink::huge_pages::HugePages;
 
-create_exception!(_core, InputError, PyValueError, "Bad input: the message names the field or grain, the value and what was expected.");
+create_exception!(
+    _core,
+    InputError,
+    PyValueError,
+    "Bad input: the message names the field or grain, the value and what was expected."
+);
 create_exception!(_core, SimulationError, PyRuntimeError, "The run became unphysical (a non-finite state, a grain or platen moving a radius in one step, an energy balance error beyond max_energy_error); the message names the step, the time, the grain or platen and the quantity.");
 
 fn to_py(e: Error) -> PyErr {
     match e {
-        Error::NonFinite { .. } | Error::Diverged { .. } | Error::TimeStepTooLarge { step: Some(_), .. } => SimulationError::new_err(e.to_string()),
+        Error::NonFinite { .. } | Error::Diverged { .. } | Error::TimeStepTooLarge { step: Some(_), .. } => {
+            SimulationError::new_err(e.to_string())
+        }
         Error::InvalidInput { .. } | Error::TimeStepTooLarge { step: None, .. } => InputError::new_err(e.to_string()),
     }
 }
@@ -27,8 +34,14 @@ fn to_py(e: Error) -> PyErr {
 /// SimulationError naming it, instead of a PanicException and a traceback.
 fn guarded<T>(what: &str, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or_else(|p| {
-        let msg = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default();
-        Err(SimulationError::new_err(format!("internal error in {what} (a bug in grainlink, please report it with the input): {msg}")))
+        let msg = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        Err(SimulationError::new_err(format!(
+            "internal error in {what} (a bug in grainlink, please report it with the input): {msg}"
+        )))
     })
 }
 
@@ -40,7 +53,9 @@ const MAX_THREADS: usize = 1024;
 
 fn check_threads(threads: usize) -> PyResult<()> {
     if threads > MAX_THREADS {
-        return Err(InputError::new_err(format!("invalid threads: got {threads}, expected 0 (one per core) to {MAX_THREADS}")));
+        return Err(InputError::new_err(format!(
+            "invalid threads: got {threads}, expected 0 (one per core) to {MAX_THREADS}"
+        )));
     }
     Ok(())
 }
@@ -115,15 +130,29 @@ impl Engine {
             let n = ids.len();
             let pos = vec2s(&positions, "positions", n)?;
             let vel = vec2s(&velocities, "velocities", n)?;
-            let (radii, materials, w, ft, fr) =
-                (radii.as_array(), materials.as_array(), angular_velocities.as_array(), fixed_translation.as_array(), fixed_rotation.as_array());
-            for (name, len) in [("radii", radii.len()), ("materials", materials.len()), ("angular_velocities", w.len()), ("fixed_translation", ft.len()), ("fixed_rotation", fr.len())] {
+            let (radii, materials, w, ft, fr) = (
+                radii.as_array(),
+                materials.as_array(),
+                angular_velocities.as_array(),
+                fixed_translation.as_array(),
+                fixed_rotation.as_array(),
+            );
+            for (name, len) in [
+                ("radii", radii.len()),
+                ("materials", materials.len()),
+                ("angular_velocities", w.len()),
+                ("fixed_translation", ft.len()),
+                ("fixed_rotation", fr.len()),
+            ] {
                 check_len(name, len, n)?;
             }
             let mut grains = Vec::with_capacity(n);
             for k in 0..n {
                 if materials[k] < 0 {
-                    return Err(InputError::new_err(format!("invalid material of grain id {}: got {}, expected an index ≥ 0", ids[k], materials[k])));
+                    return Err(InputError::new_err(format!(
+                        "invalid material of grain id {}: got {}, expected an index ≥ 0",
+                        ids[k], materials[k]
+                    )));
                 }
                 grains.push(GrainSpec {
                     id: ids[k],
@@ -138,23 +167,43 @@ impl Engine {
             }
             let b = bonds.as_array();
             if b.ncols() != 3 && b.nrows() > 0 {
-                return Err(InputError::new_err(format!("invalid bonds: got shape {:?}, expected (M, 3): bond id, grain id i, grain id j", b.shape())));
+                return Err(InputError::new_err(format!(
+                    "invalid bonds: got shape {:?}, expected (M, 3): bond id, grain id i, grain id j",
+                    b.shape()
+                )));
             }
-            let bonds: Vec<BondSpec> = b.rows().into_iter().map(|r| BondSpec { id: r[0], grain_i: r[1], grain_j: r[2] }).collect();
+            let bonds: Vec<BondSpec> =
+                b.rows().into_iter().map(|r| BondSpec { id: r[0], grain_i: r[1], grain_j: r[2] }).collect();
             let np = platen_materials.as_array().len();
-            let (pp, pn, pv) = (vec2s(&platen_points, "platen_points", np)?, vec2s(&platen_normals, "platen_normals", np)?, vec2s(&platen_velocities, "platen_velocities", np)?);
+            let (pp, pn, pv) = (
+                vec2s(&platen_points, "platen_points", np)?,
+                vec2s(&platen_normals, "platen_normals", np)?,
+                vec2s(&platen_velocities, "platen_velocities", np)?,
+            );
             let pm = platen_materials.as_array();
             let controls: Vec<grainlink::PlatenControl> = serde_json::from_str(platen_controls_json)
                 .map_err(|e| InputError::new_err(format!("invalid platen control: {e}")))?;
             if !controls.is_empty() && controls.len() != np {
-                return Err(InputError::new_err(format!("invalid platen controls: got {}, expected one per platen ({np})", controls.len())));
+                return Err(InputError::new_err(format!(
+                    "invalid platen controls: got {}, expected one per platen ({np})",
+                    controls.len()
+                )));
             }
             let mut platens = Vec::with_capacity(np);
             for k in 0..np {
                 if pm[k] < 0 {
-                    return Err(InputError::new_err(format!("invalid material of platen {k}: got {}, expected an index ≥ 0", pm[k])));
+                    return Err(InputError::new_err(format!(
+                        "invalid material of platen {k}: got {}, expected an index ≥ 0",
+                        pm[k]
+                    )));
                 }
-                platens.push(PlatenSpec { point: pp[k], normal: pn[k], velocity: pv[k], material: pm[k] as usize, control: controls.get(k).copied().unwrap_or_default() });
+                platens.push(PlatenSpec {
+                    point: pp[k],
+                    normal: pn[k],
+                    velocity: pv[k],
+                    material: pm[k] as usize,
+                    control: controls.get(k).copied().unwrap_or_default(),
+                });
             }
             let sim = Simulation::new(config, &grains, &bonds, &platens, threads).map_err(to_py)?;
             Ok(Engine { sim })
@@ -206,7 +255,6 @@ impl Engine {
         serde_json::to_string(&self.sim.config).expect("config serialises")
     }
 
-
     fn ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
         PyArray1::from_vec(py, self.grain_values(&self.sim.grains.id))
     }
@@ -232,7 +280,10 @@ impl Engine {
         PyArray1::from_vec(py, self.grain_values(&self.sim.grains.radius))
     }
     fn masses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_vec(py, self.grain_values(&(0..self.sim.grains.len()).map(|k| self.sim.grains.mass(k)).collect::<Vec<_>>()))
+        PyArray1::from_vec(
+            py,
+            self.grain_values(&(0..self.sim.grains.len()).map(|k| self.sim.grains.mass(k)).collect::<Vec<_>>()),
+        )
     }
 
     fn bond_ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
@@ -350,9 +401,7 @@ impl Engine {
     }
     /// (M,) damage D of each bond (0 for the brittle law).
     fn bond_damage<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let b = &self.sim.bonds;
-        let v: Vec<f64> = (0..b.len()).map(|k| b.memory_of(k).damage).collect();
-        PyArray1::from_vec(py, self.bond_values(&v))
+        PyArray1::from_vec(py, self.bond_values(&self.sim.bond_damage()))
     }
     /// (P, 2) velocity of each platen (m/s).
     fn platen_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
@@ -383,7 +432,12 @@ impl Engine {
 /// Every pair (i, j), i < j (row indices), of discs closer than `margin`
 /// (m): |C_iC_j| < R_i + R_j + margin. O(N) cell-list search.
 #[pyfunction]
-fn find_pairs<'py>(py: Python<'py>, positions: PyReadonlyArray2<f64>, radii: PyReadonlyArray1<f64>, margin: f64) -> PyResult<Bound<'py, PyArray2<u32>>> {
+fn find_pairs<'py>(
+    py: Python<'py>,
+    positions: PyReadonlyArray2<f64>,
+    radii: PyReadonlyArray1<f64>,
+    margin: f64,
+) -> PyResult<Bound<'py, PyArray2<u32>>> {
     let r = radii.as_array().to_vec();
     let p = vec2s(&positions, "positions", r.len())?;
     // Any values (NaN, infinities, 1e300): the grid stays O(N) cells (detect.rs); the
@@ -398,7 +452,11 @@ fn find_pairs<'py>(py: Python<'py>, positions: PyReadonlyArray2<f64>, radii: PyR
 /// (K, 3) array of loads (f_n N, f_t N, M N·m): returns (K, 5) columns
 /// term 1, term 2, term 3, ζ, load factor s.
 #[pyfunction]
-fn evaluate_criterion<'py>(py: Python<'py>, criterion_json: &str, loads: PyReadonlyArray2<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn evaluate_criterion<'py>(
+    py: Python<'py>,
+    criterion_json: &str,
+    loads: PyReadonlyArray2<f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let c: grainlink::CriterionKind =
         serde_json::from_str(criterion_json).map_err(|e| InputError::new_err(format!("invalid criterion: {e}")))?;
     c.validate().map_err(to_py)?;
@@ -421,36 +479,64 @@ fn evaluate_criterion<'py>(py: Python<'py>, criterion_json: &str, loads: PyReado
 /// `bond_law`: a bond law's `type`, with its default parameters.
 #[pyfunction]
 #[pyo3(signature = (discs, steps, threads, instruction_set = "auto", bond_law = "linear_elastic_brittle"))]
-fn bench_lattice(py: Python<'_>, discs: usize, steps: u64, threads: usize, instruction_set: &str, bond_law: &str) -> PyResult<String> {
+fn bench_lattice(
+    py: Python<'_>,
+    discs: usize,
+    steps: u64,
+    threads: usize,
+    instruction_set: &str,
+    bond_law: &str,
+) -> PyResult<String> {
     let isa = match instruction_set {
         "auto" => None,
-        name => Some(name.parse::<grainlink::sim::InstructionSet>().map_err(|_| InputError::new_err(format!("invalid --instruction-set: got {name:?}, expected auto, baseline, avx2 or avx512")))?),
+        name => Some(name.parse::<grainlink::sim::InstructionSet>().map_err(|_| {
+            InputError::new_err(format!(
+                "invalid --instruction-set: got {name:?}, expected auto, baseline, avx2 or avx512"
+            ))
+        })?),
     };
     let law = grainlink::bond::BondLawKind::by_name(bond_law).map_err(to_py)?;
     check_threads(threads)?;
     if discs > MAX_GRAINS {
         return Err(InputError::new_err(format!("invalid discs: got {discs}, expected at most {MAX_GRAINS}")));
     }
-    let r = guarded("bench_lattice", || py.detach(|| grainlink::bench::lattice_benchmark(discs, steps, threads, isa, law)).map_err(to_py))?;
+    let r = guarded("bench_lattice", || {
+        py.detach(|| grainlink::bench::lattice_benchmark(discs, steps, threads, isa, law)).map_err(to_py)
+    })?;
     Ok(serde_json::to_string(&r).expect("report serialises"))
 }
 
 /// A random polydisperse packing by sequential deposition (grainlink::deposit):
 /// returns ((N, 2) centres m, (N,) radii m).
 #[pyfunction]
-fn deposit<'py>(py: Python<'py>, n: usize, r_min: f64, r_max: f64, width: f64, seed: u64) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+fn deposit<'py>(
+    py: Python<'py>,
+    n: usize,
+    r_min: f64,
+    r_max: f64,
+    width: f64,
+    seed: u64,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
     if !(r_min > 0.0 && r_max >= r_min && r_max.is_finite()) {
-        return Err(InputError::new_err(format!("invalid radii: got r_min = {r_min}, r_max = {r_max}, expected 0 < r_min ≤ r_max (m)")));
+        return Err(InputError::new_err(format!(
+            "invalid radii: got r_min = {r_min}, r_max = {r_max}, expected 0 < r_min ≤ r_max (m)"
+        )));
     }
     if !(width > 2.0 * r_max && width.is_finite()) {
-        return Err(InputError::new_err(format!("invalid width: got {width}, expected more than 2 r_max = {} (m)", 2.0 * r_max)));
+        return Err(InputError::new_err(format!(
+            "invalid width: got {width}, expected more than 2 r_max = {} (m)",
+            2.0 * r_max
+        )));
     }
     // The pile keeps a column of cells 2 r_max wide across the width, and room for n discs.
     if n > MAX_GRAINS {
         return Err(InputError::new_err(format!("invalid n: got {n}, expected at most {MAX_GRAINS} discs")));
     }
     if width / (2.0 * r_max) > MAX_GRAINS as f64 {
-        return Err(InputError::new_err(format!("invalid width: got {width}, expected at most {MAX_GRAINS} × 2 r_max = {:e} (m)", MAX_GRAINS as f64 * 2.0 * r_max)));
+        return Err(InputError::new_err(format!(
+            "invalid width: got {width}, expected at most {MAX_GRAINS} × 2 r_max = {:e} (m)",
+            MAX_GRAINS as f64 * 2.0 * r_max
+        )));
     }
     let (p, r) = guarded("deposit", || Ok(py.detach(|| grainlink::deposit::deposit(n, r_min, r_max, width, seed))))?;
     Ok((vec2_array(py, p.into_iter()), PyArray1::from_vec(py, r)))
@@ -481,7 +567,10 @@ fn compact<'py>(
     use grainlink::genesis::{CompactionSettings, Region};
     let radii = radii.as_array().to_vec();
     if radii.len() > MAX_GRAINS {
-        return Err(InputError::new_err(format!("invalid radii: got {} discs, expected at most {MAX_GRAINS}", radii.len())));
+        return Err(InputError::new_err(format!(
+            "invalid radii: got {} discs, expected at most {MAX_GRAINS}",
+            radii.len()
+        )));
     }
     if let Some(r) = radii.iter().find(|r| !(r.is_finite() && **r > 0.0)) {
         return Err(InputError::new_err(format!("invalid radii: got {r}, expected finite radii > 0 (m)")));
@@ -495,22 +584,43 @@ fn compact<'py>(
     } else {
         let v = vec2s(&vertices, "vertices", k)?;
         if k < 3 || v.iter().any(|p| !p.is_finite()) {
-            return Err(InputError::new_err(format!("invalid vertices: got {k}, expected at least 3 finite vertices (m)")));
+            return Err(InputError::new_err(format!(
+                "invalid vertices: got {k}, expected at least 3 finite vertices (m)"
+            )));
         }
         Region::polygon(v)
     };
-    for (name, x) in [("confining_stress", confining_stress), ("tolerance", tolerance), ("overlap_ratio", overlap_ratio), ("kinetic_ratio", kinetic_ratio)] {
+    for (name, x) in [
+        ("confining_stress", confining_stress),
+        ("tolerance", tolerance),
+        ("overlap_ratio", overlap_ratio),
+        ("kinetic_ratio", kinetic_ratio),
+    ] {
         if !(x > 0.0 && x.is_finite()) {
             return Err(InputError::new_err(format!("invalid {name}: got {x}, expected a finite value > 0")));
         }
     }
-    let settings = CompactionSettings { confining_stress, tolerance, overlap_ratio, kinetic_ratio, max_steps, seed, ..Default::default() };
-    let c = guarded("compact", || py.detach(|| grainlink::genesis::compact(&radii, &region, &settings)).map_err(to_py))?;
+    let settings = CompactionSettings {
+        confining_stress,
+        tolerance,
+        overlap_ratio,
+        kinetic_ratio,
+        max_steps,
+        seed,
+        ..Default::default()
+    };
+    let c =
+        guarded("compact", || py.detach(|| grainlink::genesis::compact(&radii, &region, &settings)).map_err(to_py))?;
     let report = serde_json::json!({
         "scale": c.scale, "mean_stress_Pa": c.mean_stress, "wall_stress_Pa": c.wall_stress,
         "stress_Pa": c.stress, "kinetic_ratio": c.kinetic_ratio, "steps": c.steps, "stage_steps": c.stage_steps,
     });
-    Ok((vec2_array(py, c.position.into_iter()), PyArray1::from_vec(py, c.radius), PyArray1::from_vec(py, c.source), report.to_string()))
+    Ok((
+        vec2_array(py, c.position.into_iter()),
+        PyArray1::from_vec(py, c.radius),
+        PyArray1::from_vec(py, c.source),
+        report.to_string(),
+    ))
 }
 
 /// The JSON schema of the engine config (every parameter, its doc and default).

@@ -4,7 +4,7 @@
 //!     cargo bench -p grainlink --bench kernels
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use grainlink::bond::{bond_kinematics, bond_pair_load, BondEnd, BondLaw, BondMemory};
+use grainlink::bond::{bond_kinematics, bond_pair_load, BondEnd, BondLaw};
 use grainlink::contact::{grain_contact_kinematics, ContactLaw};
 use grainlink::detect::CellList;
 use grainlink::math::{Rotation, Vec2};
@@ -26,7 +26,7 @@ fn kernels(c: &mut Criterion) {
     c.bench_function("bond: kinematics + linear law + pair load", |b| {
         b.iter(|| {
             let k = bond_kinematics(black_box(&i), black_box(&j), 2.0 * r);
-            let (l, _) = law.loads(&k, &mut BondMemory::default(), &criterion);
+            let (l, _) = law.loads(&k, &mut (), &criterion);
             black_box(bond_pair_load(&k, &l, i.centre, j.centre))
         })
     });

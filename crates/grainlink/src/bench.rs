@@ -80,7 +80,7 @@ pub fn lattice_benchmark(
     let grains = Grains::from_specs(&specs, &config.densities(), config.length)?;
     drop(specs);
     let (i, j) = hexagonal_lattice_pairs(side, side);
-    let bonds = Bonds::from_sorted_pairs(i, j, &grains, config.bond_law.damages())?;
+    let bonds = Bonds::from_sorted_pairs(i, j, &grains)?;
     let top = r + r * 3f64.sqrt() * (side - 1) as f64 + r;
     let platens = [
         PlatenSpec {

@@ -20,6 +20,7 @@ pub mod generate;
 pub mod genesis;
 pub mod huge_pages;
 pub mod integrate;
+pub mod loads;
 pub mod math;
 pub mod par;
 pub mod restart;

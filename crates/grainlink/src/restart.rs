@@ -106,6 +106,12 @@ impl Simulation {
         }
         s.config.validate().map_err(|e| in_state("config", e))?;
         check(&s)?;
+        // Each bond's memory, read as the law's own type and checked by it.
+        let mut s = s;
+        s.config.bond_law.bind_memory(&mut s.bonds).map_err(|e| match e {
+            Error::InvalidInput { field, value, expected } => bad(&field, value, expected),
+            other => other,
+        })?;
         // The limit recomputed from the state (its bonds and the contacts it
         // holds), not read from the file.
         let critical_dt = crate::sim::critical_time_step(
@@ -273,7 +279,6 @@ fn check(s: &SavedState) -> Result<()> {
     if m > u32::MAX as usize {
         return Err(bad("bonds.id", format!("{m} bonds"), format!("at most {}", u32::MAX)));
     }
-    let memory = if s.config.bond_law.damages() { m } else { 0 };
     lengths(
         "bonds",
         "bond",
@@ -286,13 +291,6 @@ fn check(s: &SavedState) -> Result<()> {
             ("fails", b.fails.len()),
         ],
     )?;
-    if b.memory.len() != memory {
-        return Err(bad(
-            "bonds.memory",
-            format!("{} values", b.memory.len()),
-            format!("{memory}: one per bond for a law with damage, none otherwise"),
-        ));
-    }
     for k in 0..m {
         if !((b.i[k] as usize) < n && (b.j[k] as usize) < n && b.i[k] < b.j[k]) {
             return Err(bad(
@@ -326,13 +324,6 @@ fn check(s: &SavedState) -> Result<()> {
     if !b.stiffness_factor.is_empty() && s.config.bond_law.damages() {
         return Err(bad("bonds.stiffness_factor", format!("{} values", m), format!("none with bond_law {}: stiffness factors need a law linear in its stiffnesses (linear_elastic_brittle)", s.config.bond_law.name())));
     }
-    each(
-        "bonds.memory",
-        &b.memory,
-        "damage in [0, 1] and finite load factors",
-        |x| (0.0..=1.0).contains(&x.damage) && x.max_load_factor.is_finite() && x.final_load_factor.is_finite(),
-        |x| format!("{x:?}"),
-    )?;
     // Contacts: grain pairs and (platen, grain) pairs in range, sorted, one value each.
     let np = s.platens.len();
     for (key, list, first_below, what) in

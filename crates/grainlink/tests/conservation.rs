@@ -60,7 +60,7 @@ fn a_damaging_law_keeps_momentum_across_the_chunks_the_step_cuts_the_grains_into
     let mut sim = Simulation::new(config, &g, &b, &[], 1).unwrap();
     let (p0, l0) = (sim.grains.momentum(), sim.grains.angular_momentum());
     sim.run(1_500).unwrap();
-    let damaged = sim.bonds.memory.iter().zip(&sim.bonds.intact).filter(|(m, &ok)| ok && m.damage > 0.0).count();
+    let damaged = sim.bond_damage().iter().zip(&sim.bonds.intact).filter(|(&d, &ok)| ok && d > 0.0).count();
     assert!(
         damaged > 1_000 && !sim.events.is_empty(),
         "{damaged} bonds damaged and intact, {} broken",

@@ -58,9 +58,8 @@ fn bits(s: &Simulation) -> Vec<u64> {
                 .map(f64::to_bits),
         );
     }
-    for m in &s.bonds.memory {
-        v.extend([m.damage, m.max_load_factor, m.final_load_factor].map(f64::to_bits));
-    }
+    // The laws' memories, as the restart file writes them (floats exact).
+    v.extend(serde_json::to_string(&s.bonds.memory).unwrap().bytes().map(u64::from));
     let e = s.energy();
     v.extend([e.kinetic, e.elastic_bonds, e.friction, e.damping, e.bond_damage].map(f64::to_bits));
     v
@@ -85,7 +84,7 @@ fn every_instruction_set_gives_the_same_bits() {
         let reference = crushed(law, InstructionSet::Baseline);
         assert!(reference.events.len() >= 5, "bonds broke under the platen ({:?})", law);
         if law.damages() {
-            assert!(reference.bonds.memory.iter().any(|m| m.damage > 0.0 && m.damage < 1.0), "bonds are softening");
+            assert!(reference.bond_damage().iter().any(|&d| d > 0.0 && d < 1.0), "bonds are softening");
         }
         for &isa in &sets[1..] {
             let other = crushed(law, isa);

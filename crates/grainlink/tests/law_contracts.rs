@@ -25,7 +25,8 @@
 mod common;
 use common::*;
 use grainlink::bond::{
-    bond_kinematics, bond_pair_load, reference_axis, BondEnd, BondKinematics, BondLaw, BondLoads, BondMemory, PairLoad,
+    bond_kinematics, bond_pair_load, reference_axis, BondEnd, BondKinematics, BondLawSpeedPaths, BondLoads, LawMemory,
+    PairLoad,
 };
 use grainlink::contact::{
     contact_pair_load, grain_contact_kinematics, tangential_mobility, ContactKinematics, ContactLaw,
@@ -61,23 +62,41 @@ fn contact_laws() -> Vec<ContactLawKind> {
     laws
 }
 
+/// A bond law's memory, whatever the law (`BondLaw::Memory`, its own
+/// type), as its serde value: `Null` is the law's default (an unloaded bond).
+type Memory = serde_json::Value;
+
+fn typed<M: LawMemory>(m: &Memory) -> M {
+    if m.is_null() {
+        M::default()
+    } else {
+        serde_json::from_value(m.clone()).unwrap()
+    }
+}
+
+fn erased<M: LawMemory>(m: &M) -> Memory {
+    serde_json::to_value(m).unwrap()
+}
+
 /// One evaluation of a bond law from a memory: the full law's loads,
-/// dissipation and new memory, and the speed path's, with whether it held.
-#[derive(Clone, Copy, Debug)]
+/// dissipation, new memory and its damage, and the speed path's, with
+/// whether it held.
+#[derive(Clone, Debug)]
 struct Evaluation {
     loads: BondLoads,
     dissipated: f64,
-    memory: BondMemory,
+    memory: Memory,
+    damage: f64,
     fast_loads: BondLoads,
     fast_dissipated: f64,
-    fast_memory: BondMemory,
+    fast_memory: Memory,
     fast_holds: bool,
 }
 
 /// A computation with a concrete bond law (its own trait methods).
 trait WithBondLaw {
     type Out;
-    fn with<B: BondLaw + Copy>(self, law: &B) -> Self::Out;
+    fn with<B: BondLawSpeedPaths + Copy>(self, law: &B) -> Self::Out;
 }
 
 /// The law inside `kind`, given to `w`. Exhaustive, no `_` arm: a variant
@@ -91,30 +110,62 @@ fn with_bond_law<W: WithBondLaw>(kind: &BondLawKind, w: W) -> W::Out {
 
 struct Evaluate<'a> {
     k: &'a BondKinematics,
-    memory: BondMemory,
+    memory: &'a Memory,
     criterion: &'a dyn RuptureCriterion,
 }
 
 impl WithBondLaw for Evaluate<'_> {
     type Out = Evaluation;
-    fn with<B: BondLaw + Copy>(self, law: &B) -> Evaluation {
-        let (mut memory, mut fast_memory) = (self.memory, self.memory);
+    fn with<B: BondLawSpeedPaths + Copy>(self, law: &B) -> Evaluation {
+        let (mut memory, mut fast_memory) = (typed::<B::Memory>(self.memory), typed::<B::Memory>(self.memory));
         let (loads, dissipated) = law.loads(self.k, &mut memory, self.criterion);
         let (fast_loads, fast_dissipated, fast_holds) = law.loads_below_onset(self.k, &mut fast_memory, self.criterion);
-        Evaluation { loads, dissipated, memory, fast_loads, fast_dissipated, fast_memory, fast_holds }
+        Evaluation {
+            loads,
+            dissipated,
+            memory: erased(&memory),
+            damage: law.damage(&memory),
+            fast_loads,
+            fast_dissipated,
+            fast_memory: erased(&fast_memory),
+            fast_holds,
+        }
     }
 }
 
-fn evaluate(law: &BondLawKind, k: &BondKinematics, memory: BondMemory, criterion: &CriterionKind) -> Evaluation {
+fn evaluate(law: &BondLawKind, k: &BondKinematics, memory: &Memory, criterion: &CriterionKind) -> Evaluation {
     with_bond_law(law, Evaluate { k, memory, criterion: criterion.as_dyn() })
+}
+
+struct ElasticEnergy<'a> {
+    k: &'a BondKinematics,
+    memory: &'a Memory,
+}
+
+impl WithBondLaw for ElasticEnergy<'_> {
+    type Out = f64;
+    fn with<B: BondLawSpeedPaths + Copy>(self, law: &B) -> f64 {
+        law.elastic_energy(self.k, &typed::<B::Memory>(self.memory))
+    }
+}
+
+/// The elastic energy of a bond of this law, kinematics and memory (J).
+fn elastic_energy(law: &BondLawKind, k: &BondKinematics, memory: &Memory) -> f64 {
+    with_bond_law(law, ElasticEnergy { k, memory })
 }
 
 fn load_bits(l: &BondLoads) -> [u64; 3] {
     [l.normal_force, l.tangential_force, l.moment].map(f64::to_bits)
 }
 
-fn memory_bits(m: &BondMemory) -> [u64; 3] {
-    [m.damage, m.max_load_factor, m.final_load_factor].map(f64::to_bits)
+/// A memory's every bit: its serde text, floats written to round-trip exactly.
+fn memory_bits(m: &Memory) -> String {
+    m.to_string()
+}
+
+/// Bond `n`'s memory in the simulation (`Null` for a law without memory).
+fn bond_memory(sim: &Simulation, n: usize) -> Memory {
+    sim.bonds.memory.to_json().get(n).cloned().unwrap_or(Memory::Null)
 }
 
 // ------------------------------------------------------- random bonded pairs
@@ -201,8 +252,8 @@ impl Pair {
 /// reference state) deformed along a short random path of levels up to
 /// 1.5 `level`, so that a law with damage has damage of its own making
 /// (and none below its onset).
-fn history(law: &BondLawKind, criterion: &CriterionKind, pair: &Pair, seed: &mut u64, level: f64) -> BondMemory {
-    let mut m = BondMemory::default();
+fn history(law: &BondLawKind, criterion: &CriterionKind, pair: &Pair, seed: &mut u64, level: f64) -> Memory {
+    let mut m = Memory::Null;
     for _ in 0..3 {
         let step = level * (1.0 + next_uniform(seed));
         let q = random_pair(seed, step);
@@ -213,7 +264,7 @@ fn history(law: &BondLawKind, criterion: &CriterionKind, pair: &Pair, seed: &mut
             thj: q.thj,
             ..*pair
         };
-        m = evaluate(law, &p.kinematics(), m, criterion).memory;
+        m = evaluate(law, &p.kinematics(), &m, criterion).memory;
     }
     m
 }
@@ -413,12 +464,12 @@ fn bond_loads_are_objective() {
             let level = random_level(&mut seed);
             let p = random_pair(&mut seed, level);
             let m = history(&law, &criterion, &p, &mut seed, level);
-            let e = evaluate(&law, &p.kinematics(), m, &criterion);
+            let e = evaluate(&law, &p.kinematics(), &m, &criterion);
             let phi = 2.0 * std::f64::consts::PI * next_uniform(&mut seed);
             let pivot = Vec2::new(next_uniform(&mut seed), next_uniform(&mut seed));
             let shift = Vec2::new(next_uniform(&mut seed), next_uniform(&mut seed));
             let q = p.moved(phi, pivot, shift);
-            let eq = evaluate(&law, &q.kinematics(), m, &criterion);
+            let eq = evaluate(&law, &q.kinematics(), &m, &criterion);
             let (l, lq) = (e.loads, eq.loads);
             let d = [
                 (l.normal_force - lq.normal_force) / 1500.0,
@@ -428,7 +479,7 @@ fn bond_loads_are_objective() {
             let err = d.iter().fold(0.0f64, |a, x| a.max(x.abs()));
             worst = worst.max(err);
             assert!(err <= 1e-9, "{} / {}: loads {l:?} become {lq:?} under a rigid motion", tag(&law), tag(&criterion));
-            assert!((e.memory.damage - eq.memory.damage).abs() <= 1e-9, "damage {:?} vs {:?}", e.memory, eq.memory);
+            assert!((e.damage - eq.damage).abs() <= 1e-9, "damage {:?} vs {:?}", e.memory, eq.memory);
             let pl = bond_pair_load(&p.kinematics(), &l, p.ci, p.cj);
             let plq = bond_pair_load(&q.kinematics(), &lq, q.ci, q.cj);
             let scale = pl.force_i.norm() + 1500.0;
@@ -566,7 +617,7 @@ fn exchanging_i_and_j_of_a_bond_swaps_its_loads_to_the_bit() {
             let m = history(&law, &criterion, &p, &mut seed, level);
             let x = p.exchanged();
             let (k, kx) = (p.kinematics(), x.kinematics());
-            let (e, ex) = (evaluate(&law, &k, m, &criterion), evaluate(&law, &kx, m, &criterion));
+            let (e, ex) = (evaluate(&law, &k, &m, &criterion), evaluate(&law, &kx, &m, &criterion));
             let who = format!("{} / {} at {p:?}", tag(&law), tag(&criterion));
             assert_eq!(load_bits(&ex.loads), load_bits(&BondLoads { moment: -e.loads.moment, ..e.loads }), "{who}");
             assert_eq!(memory_bits(&e.memory), memory_bits(&ex.memory), "{who}");
@@ -653,7 +704,7 @@ fn exchanging_i_and_j_in_a_run_changes_nothing_physical() {
                 g.torque[s2],
                 g.position[s2],
                 sim.events.len(),
-                sim.bonds.memory_of(0).damage,
+                sim.bond_damage()[0],
             )
         };
         let (a, b) = (run(false), run(true));
@@ -705,16 +756,17 @@ fn bond_loads_are_the_gradient_of_the_elastic_energy() {
             let p = random_pair(&mut seed, level);
             let m0 = history(&law, &criterion, &p, &mut seed, level);
             let k = p.kinematics();
-            let e = evaluate(&law, &k, m0, &criterion);
-            damaged += (e.memory.damage > 0.0) as usize;
+            let e = evaluate(&law, &k, &m0, &criterion);
+            damaged += (e.damage > 0.0) as usize;
             let energy = |dn: f64, dt: f64, g: f64| {
-                law.elastic_energy(
+                elastic_energy(
+                    &law,
                     &BondKinematics { normal_displacement: dn, tangential_displacement: dt, rotation: g, ..k },
                     &e.memory,
                 )
             };
             let (dn, dt, g) = (k.normal_displacement, k.tangential_displacement, k.rotation);
-            let u_max = law.elastic_energy(&k, &BondMemory::default());
+            let u_max = elastic_energy(&law, &k, &Memory::Null);
             let checks = [
                 ("f_n", e.loads.normal_force, central_difference(|x| energy(x, dt, g), dn, 1e-4 * dn.abs(), u_max)),
                 ("f_t", e.loads.tangential_force, central_difference(|x| energy(dn, x, g), dt, 1e-4 * dt.abs(), u_max)),
@@ -808,8 +860,8 @@ fn the_speed_path_is_the_full_law_to_the_bit() {
             let level = random_level(&mut seed);
             let p = random_pair(&mut seed, level);
             let m = history(&law, &criterion, &p, &mut seed, level);
-            let e = evaluate(&law, &p.kinematics(), m, &criterion);
-            damaged += (e.memory.damage > 0.0) as usize;
+            let e = evaluate(&law, &p.kinematics(), &m, &criterion);
+            damaged += (e.damage > 0.0) as usize;
             if !e.fast_holds {
                 not_held += 1;
                 continue;
@@ -864,7 +916,7 @@ fn the_bond_loop_gives_the_full_laws_bits() {
         let who = format!("{} / {}", tag(&law), tag(&criterion));
         let (mut all_below, mut some_past, mut compared) = (0, 0, 0);
         for _ in 0..400 {
-            let before: Vec<BondMemory> = (0..sim.bonds.len()).map(|n| sim.bonds.memory_of(n)).collect();
+            let before: Vec<Memory> = (0..sim.bonds.len()).map(|n| bond_memory(&sim, n)).collect();
             let intact = sim.bonds.intact.clone();
             let events = sim.events.len();
             sim.run(1).unwrap();
@@ -880,11 +932,11 @@ fn the_bond_loop_gives_the_full_laws_bits() {
                     continue;
                 }
                 let k = sim.bonds.kinematics_of(n, gr);
-                let e = evaluate(&law, &k, before[n], &criterion);
+                let e = evaluate(&law, &k, &before[n], &criterion);
                 past |= !e.fast_holds;
                 if law.damages() {
                     assert_eq!(
-                        memory_bits(&sim.bonds.memory_of(n)),
+                        memory_bits(&bond_memory(&sim, n)),
                         memory_bits(&e.memory),
                         "{who}: memory of bond {n} at step {}",
                         sim.step
@@ -964,7 +1016,7 @@ fn state_bits(sim: &Simulation) -> Vec<u64> {
         v.extend([p.point.x, p.point.y, p.force.x, p.force.y].map(f64::to_bits));
     }
     for n in 0..sim.bonds.len() {
-        v.extend(memory_bits(&sim.bonds.memory_of(n)));
+        v.extend(memory_bits(&bond_memory(sim, n)).bytes().map(u64::from));
         v.push(sim.bonds.intact[n] as u64);
     }
     for m in sim.contacts.memory.iter().chain(&sim.platen_contacts.list.memory) {
@@ -1007,13 +1059,8 @@ fn a_restart_in_the_middle_of_a_loading_path_goes_on_bitwise() {
             assert!(memories > 0, "{who}: platen contacts hold memory at the restart");
             let loaded = part.bond_loads().iter().filter(|l| l.normal_force.abs() > 100.0).count();
             assert!(loaded > 0, "{who}: bonds loaded at the restart");
-            let softening = part
-                .bonds
-                .memory
-                .iter()
-                .zip(&part.bonds.intact)
-                .filter(|(m, &ok)| ok && m.damage > 0.0 && m.damage < 1.0)
-                .count();
+            let softening =
+                part.bond_damage().iter().zip(&part.bonds.intact).filter(|(&d, &ok)| ok && d > 0.0 && d < 1.0).count();
             assert!(!law.damages() || softening > 0, "{who}: bonds partly damaged at the restart");
             let saved = part.save_state();
             drop(part);

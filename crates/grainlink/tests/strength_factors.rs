@@ -7,7 +7,7 @@
 
 mod common;
 use common::*;
-use grainlink::rupture::{RuptureCriterion, StrengthScaled};
+use grainlink::rupture::{LoadFactor, RuptureCriterion, StrengthScaled};
 use grainlink::{Config, CriterionKind, LinearSoftening, MohrCoulomb, Simulation, Vec2};
 
 const HELD: (bool, bool) = (true, true);
@@ -228,7 +228,7 @@ fn every_instruction_set_gives_the_same_bits_with_factors() {
             }
             s.set_instruction_set(isa).unwrap();
             s.run(900).unwrap();
-            let damaged = s.bonds.memory.iter().filter(|m| m.damage > 0.0).count();
+            let damaged = s.bond_damage().iter().filter(|&&d| d > 0.0).count();
             (bits(&s), s.events.clone(), s.energy(), damaged)
         };
         let first = run(sets[0]);

@@ -3,7 +3,7 @@
 //! Source: Delenne, El Youssoufi & Bénet (2002), Eq. (4) and the slopes of
 //! Fig. 4; MODEL.md §3. Stiffnesses are per bond of a whole cylinder.
 
-use super::{BondKinematics, BondLaw, BondLoads, BondMemory};
+use super::{BondKinematics, BondLaw, BondLawSpeedPaths, BondLoads, LoadFactor};
 use crate::error::{Error, Result};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -66,24 +66,22 @@ impl LinearElasticBrittle {
 }
 
 impl BondLaw for LinearElasticBrittle {
+    /// Nothing: the law is elastic up to its break.
+    type Memory = ();
+
     #[inline]
-    fn loads<K: crate::rupture::RuptureCriterion + ?Sized>(
-        &self,
-        k: &BondKinematics,
-        _memory: &mut BondMemory,
-        _criterion: &K,
-    ) -> (BondLoads, f64) {
+    fn loads<S: LoadFactor + ?Sized>(&self, k: &BondKinematics, _memory: &mut (), _s: &S) -> (BondLoads, f64) {
         (self.elastic_loads(k), 0.0)
     }
 
     #[inline]
-    fn elastic_energy(&self, k: &BondKinematics, _memory: &BondMemory) -> f64 {
+    fn elastic_energy(&self, k: &BondKinematics, _memory: &()) -> f64 {
         self.potential(k)
     }
 
     /// Brittle: breaks as soon as the criterion is reached, ζ ≥ 0 (Eq. 5).
     #[inline]
-    fn fails(&self, _memory: &BondMemory, zeta: f64) -> bool {
+    fn fails(&self, _memory: &(), zeta: f64) -> bool {
         zeta >= 0.0
     }
 
@@ -122,6 +120,9 @@ impl BondLaw for LinearElasticBrittle {
         Ok(())
     }
 }
+
+/// The defaults: `loads` is short already.
+impl BondLawSpeedPaths for LinearElasticBrittle {}
 
 #[cfg(test)]
 mod tests {

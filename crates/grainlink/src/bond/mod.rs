@@ -5,6 +5,7 @@
 //! and its loads come from a [`BondLaw`].
 
 pub mod linear;
+pub mod memory;
 pub mod softening;
 
 use crate::error::{Error, Result};
@@ -13,8 +14,10 @@ use crate::state::Grains;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+pub use crate::loads::{BondLoads, LoadFactor, PairLoad};
 pub use linear::LinearElasticBrittle;
-pub use softening::LinearSoftening;
+pub use memory::{BondMemories, LawMemory};
+pub use softening::{LinearSoftening, SofteningMemory};
 
 /// The local kinematics of a bond, Eq. (1), and its frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -35,28 +38,6 @@ pub struct BondKinematics {
     pub normal_gap: f64,
     /// 1 / |C_iC_j| (1/m).
     pub inv_distance: f64,
-}
-
-/// The loads a bond carries (MODEL.md §3): f_n > 0 is traction.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct BondLoads {
-    /// f_n (N), > 0 in traction.
-    pub normal_force: f64,
-    /// f_t (N).
-    pub tangential_force: f64,
-    /// M_γ (N·m).
-    pub moment: f64,
-}
-
-/// Loads of one pair interaction on its two grains, ready to be summed.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct PairLoad {
-    /// Force on grain i (N); grain j gets the opposite.
-    pub force_i: Vec2,
-    /// Torque on grain i (N·m).
-    pub torque_i: f64,
-    /// Torque on grain j (N·m).
-    pub torque_j: f64,
 }
 
 /// Location of the material point I_i of a bond on grain i (MODEL.md §1):
@@ -152,51 +133,35 @@ pub fn bond_pair_load(k: &BondKinematics, loads: &BondLoads, ci: Vec2, cj: Vec2)
     }
 }
 
-/// A bond's own memory, carried from step to step (unused by the brittle law).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct BondMemory {
-    /// Damage D in [0, 1]: the damaged loads are (1 − D) × the elastic ones.
-    pub damage: f64,
-    /// Largest load factor reached (the criterion's s; 1 at the onset of damage).
-    pub max_load_factor: f64,
-    /// Load factor at which damage is complete, fixed at the onset.
-    pub final_load_factor: f64,
-}
-
-/// A bond law: the loads (f_n, f_t, M_γ) = ψ(d_n, d_t, γ) of Eq. (2). A law
-/// is a function of the bond's kinematics and its own memory; a softening
-/// law reads the rupture criterion to know where damage starts.
+/// A bond law: the loads (f_n, f_t, M_γ) = ψ(d_n, d_t, γ) of Eq. (2), what
+/// a law's author writes. A law is a function of the bond's kinematics and
+/// its own memory (`Memory`, its own type); a law with damage reads the
+/// load factor of the rupture criterion to know where damage starts. The
+/// bond loop's speed paths are beside it (`BondLawSpeedPaths`), with defaults.
 pub trait BondLaw: Sync + Send {
+    /// What the law remembers of each bond from step to step (`()` when
+    /// nothing: no memory is stored, nor written to restart files).
+    type Memory: LawMemory;
     /// Whether the law has damage (memory and dissipation to keep); the
     /// brittle law has none and its loop skips that bookkeeping.
     const DAMAGES: bool = false;
     /// Loads carried by an intact bond, and the energy dissipated this step
-    /// by damage (J).
-    fn loads<K: crate::rupture::RuptureCriterion + ?Sized>(
-        &self,
-        k: &BondKinematics,
-        memory: &mut BondMemory,
-        criterion: &K,
-    ) -> (BondLoads, f64);
-    /// `loads` by a shorter way that holds while a bond stays below the
-    /// onset of damage, and whether it held: if so, the same values and
-    /// memory as `loads` to the bit; if not, they are not to be used (the
-    /// bond loop then runs `loads`). The default is `loads`, which always holds.
-    #[inline]
-    fn loads_below_onset<K: crate::rupture::RuptureCriterion + ?Sized>(
-        &self,
-        k: &BondKinematics,
-        memory: &mut BondMemory,
-        criterion: &K,
-    ) -> (BondLoads, f64, bool) {
-        let (loads, dissipated) = self.loads(k, memory, criterion);
-        (loads, dissipated, true)
-    }
+    /// by damage (J); `s` the criterion's load factor (`LoadFactor`).
+    fn loads<S: LoadFactor + ?Sized>(&self, k: &BondKinematics, memory: &mut Self::Memory, s: &S) -> (BondLoads, f64);
     /// Elastic energy the bond holds (J).
-    fn elastic_energy(&self, k: &BondKinematics, memory: &BondMemory) -> f64;
+    fn elastic_energy(&self, k: &BondKinematics, memory: &Self::Memory) -> f64;
     /// Whether the bond breaks now, given its memory and the criterion's ζ
     /// of its loads: the brittle law at ζ ≥ 0, a softening law once fully damaged.
-    fn fails(&self, memory: &BondMemory, zeta: f64) -> bool;
+    fn fails(&self, memory: &Self::Memory, zeta: f64) -> bool;
+    /// The damage D in [0, 1] of a bond of this memory (the fraction of its
+    /// stiffness lost, for outputs); 0 for a law without damage.
+    fn damage(&self, _memory: &Self::Memory) -> f64 {
+        0.0
+    }
+    /// Checks a memory read from a restart file: `Err(what was expected)`.
+    fn check_memory(&self, _memory: &Self::Memory) -> std::result::Result<(), &'static str> {
+        Ok(())
+    }
     /// Largest translational stiffness (N/m), for the stability limit.
     fn max_stiffness(&self) -> f64;
     /// Rotational stiffness (N·m/rad), for the stability limit.
@@ -208,6 +173,27 @@ pub trait BondLaw: Sync + Send {
     fn elastic_stiffness(&self) -> ElasticStiffness;
     /// Checks the parameters.
     fn validate(&self) -> Result<()>;
+}
+
+/// The speed paths of a bond law, which the bond loop (sim/bond_block.rs)
+/// runs: each has a default from `BondLaw`'s methods, so a law's author
+/// writes `impl BondLawSpeedPaths for MyLaw {}` and overrides only what
+/// profiling asks for (the contract tests check the bits are the same).
+pub trait BondLawSpeedPaths: BondLaw {
+    /// `loads` by a shorter way that holds while a bond stays below the
+    /// onset of damage, and whether it held: if so, the same values and
+    /// memory as `loads` to the bit; if not, they are not to be used (the
+    /// bond loop then runs `loads`). The default is `loads`, which always holds.
+    #[inline]
+    fn loads_below_onset<S: LoadFactor + ?Sized>(
+        &self,
+        k: &BondKinematics,
+        memory: &mut Self::Memory,
+        s: &S,
+    ) -> (BondLoads, f64, bool) {
+        let (loads, dissipated) = self.loads(k, memory, s);
+        (loads, dissipated, true)
+    }
 }
 
 /// A bond's stiffness at the reference state along each pure path (SI).
@@ -252,6 +238,23 @@ fn damages<B: BondLaw>(_: &B) -> bool {
     B::DAMAGES
 }
 
+/// Bond `b`'s memory under law `B` (the column bound to its type).
+#[inline]
+fn memory_of<B: BondLaw>(_: &B, memories: &BondMemories, b: usize) -> B::Memory {
+    memories.of::<B::Memory>()[b]
+}
+
+/// Binds the column to `B`'s memory and checks each memory (a restart file's).
+fn bind_memory<B: BondLaw>(law: &B, memories: &mut BondMemories, n: usize) -> Result<()> {
+    memories.bind::<B::Memory>(n)?;
+    for (k, m) in memories.of::<B::Memory>().iter().enumerate() {
+        if let Err(expected) = law.check_memory(m) {
+            return Err(Error::invalid(format!("bonds.memory[{k}]"), format!("{m:?}"), expected));
+        }
+    }
+    Ok(())
+}
+
 impl BondLawKind {
     /// The law's `type` tag, as in scenario files.
     pub fn name(&self) -> String {
@@ -293,19 +296,24 @@ impl BondLawKind {
     pub fn elastic_stiffness(&self) -> ElasticStiffness {
         each_bond_law!(self, l => l.elastic_stiffness())
     }
-    pub fn elastic_energy(&self, k: &BondKinematics, memory: &BondMemory) -> f64 {
-        each_bond_law!(self, l => l.elastic_energy(k, memory))
+    /// Makes the bonds' memory column the law's (`BondMemories::bind`: fresh
+    /// memories, or those a restart file gave, each checked).
+    pub fn bind_memory(&self, bonds: &mut Bonds) -> Result<()> {
+        let n = bonds.len();
+        each_bond_law!(self, l => bind_memory(l, &mut bonds.memory, n))
     }
-    /// The loads of a bond of these kinematics and memory (the memory is not
+    /// The elastic energy of bond `b` of these kinematics (J, before any stiffness factor).
+    pub fn elastic_energy(&self, k: &BondKinematics, bonds: &Bonds, b: usize) -> f64 {
+        each_bond_law!(self, l => l.elastic_energy(k, &memory_of(l, &bonds.memory, b)))
+    }
+    /// The damage D of bond `b` (0 for a law without damage).
+    pub fn damage(&self, bonds: &Bonds, b: usize) -> f64 {
+        each_bond_law!(self, l => l.damage(&memory_of(l, &bonds.memory, b)))
+    }
+    /// The loads of bond `b` of these kinematics and its memory (the memory is not
     /// changed: laws give the same loads again on the memory they updated).
-    pub fn loads_now(
-        &self,
-        k: &BondKinematics,
-        memory: &BondMemory,
-        criterion: &dyn crate::rupture::RuptureCriterion,
-    ) -> BondLoads {
-        let mut m = *memory;
-        each_bond_law!(self, l => l.loads(k, &mut m, criterion).0)
+    pub fn loads_now(&self, k: &BondKinematics, bonds: &Bonds, b: usize, s: &dyn LoadFactor) -> BondLoads {
+        each_bond_law!(self, l => l.loads(k, &mut memory_of(l, &bonds.memory, b), s).0)
     }
 }
 
@@ -360,8 +368,11 @@ pub struct Bonds {
     pub intact: Vec<bool>,
     /// Whether the law failed under the last loads (the rupture pass breaks it).
     pub fails: Vec<bool>,
-    /// Each bond's memory (damage); empty for a law without damage.
-    pub memory: Vec<BondMemory>,
+    /// Each bond's memory, of its law's own type (`BondLaw::Memory`),
+    /// bound to it by the simulation (`BondLawKind::bind_memory`); written
+    /// as the law's serde writes a list of them, `[]` for a law without.
+    #[serde(default)]
+    pub memory: BondMemories,
     /// Each bond's strength factor k (dimensionless, finite, > 0): the bond
     /// breaks where the criterion with every strength × k does
     /// (`rupture::StrengthScaled`). Empty when the bonds are uniform (the
@@ -463,9 +474,9 @@ fn checked_reference_distance(grains: &Grains, i: usize, j: usize, id: u64) -> R
 
 impl Bonds {
     /// Makes bonds from the grains' current (reference) state, where every
-    /// grain's angle is 0. `with_memory` keeps a memory per bond (laws with
-    /// damage). Lean on memory: O(M log M) with 16 bytes per bond of scratch.
-    pub fn from_specs(specs: &[BondSpec], grains: &Grains, with_memory: bool) -> Result<Self> {
+    /// grain's angle is 0 (their memory is given by the simulation, which
+    /// knows the law). Lean on memory: O(M log M) with 16 bytes per bond of scratch.
+    pub fn from_specs(specs: &[BondSpec], grains: &Grains) -> Result<Self> {
         let identity = grains.id.iter().enumerate().all(|(k, &id)| id == k as u64);
         let mut by_id: Vec<(u64, u32)> = Vec::new();
         if !identity {
@@ -519,7 +530,7 @@ impl Bonds {
             reference_distance,
             intact: vec![true; n],
             fails: vec![false; n],
-            memory: if with_memory { vec![BondMemory::default(); n] } else { Vec::new() },
+            memory: BondMemories::default(),
             strength_factor: Vec::new(),
             stiffness_factor: Vec::new(),
         })
@@ -528,7 +539,7 @@ impl Bonds {
     /// Bonds of ids 0, 1, … joining the grain slots `i[k] < j[k]`, the pairs
     /// sorted and unique, as a generator makes them (no spec list, no
     /// scratch: 26 bytes a bond). Checked like `from_specs`.
-    pub fn from_sorted_pairs(i: Vec<u32>, j: Vec<u32>, grains: &Grains, with_memory: bool) -> Result<Self> {
+    pub fn from_sorted_pairs(i: Vec<u32>, j: Vec<u32>, grains: &Grains) -> Result<Self> {
         let (n, m) = (grains.len(), i.len());
         if j.len() != m {
             return Err(Error::invalid("bond pairs", format!("{m} i and {} j", j.len()), "as many i as j"));
@@ -559,7 +570,7 @@ impl Bonds {
             reference_distance,
             intact: vec![true; m],
             fails: vec![false; m],
-            memory: if with_memory { vec![BondMemory::default(); m] } else { Vec::new() },
+            memory: BondMemories::default(),
             strength_factor: Vec::new(),
             stiffness_factor: Vec::new(),
         })
@@ -601,12 +612,6 @@ impl Bonds {
             return Err(Error::invalid(format!("{key}[{k}]"), v, "a finite factor > 0 (dimensionless)"));
         }
         Ok(())
-    }
-
-    /// The memory of bond `b` (the default, undamaged one when the law keeps none).
-    #[inline]
-    pub fn memory_of(&self, b: usize) -> BondMemory {
-        self.memory.get(b).copied().unwrap_or_default()
     }
 
     /// The two ends of bond `b`, with the grains' cached rotations.
@@ -652,8 +657,8 @@ mod tests {
                 axis: Vec2::new(-1.0, 0.0),
             };
             let k = bond_kinematics(&a, &b, 2.0 * r);
-            let (loads, _) = law.loads(&k, &mut BondMemory::default(), &criterion);
-            (k, loads, ci, cj, law.elastic_energy(&k, &BondMemory::default()))
+            let (loads, _) = law.loads(&k, &mut (), &criterion);
+            (k, loads, ci, cj, law.elastic_energy(&k, &()))
         };
         let (k, loads, ci, cj, _) = at(0.0);
         assert!(loads.normal_force < -1e3 && loads.tangential_force.abs() > 1.0, "{loads:?}");
@@ -672,10 +677,10 @@ mod tests {
         let (specs, bond_specs) = crate::generate::hexagonal_lattice(4, 5, 0.004);
         let g = Grains::from_specs(&specs, &[2700.0], 0.06).unwrap();
         let (i, j) = crate::generate::hexagonal_lattice_pairs(4, 5);
-        let a = Bonds::from_sorted_pairs(i.clone(), j.clone(), &g, false).unwrap();
-        let b = Bonds::from_specs(&bond_specs, &g, false).unwrap();
+        let a = Bonds::from_sorted_pairs(i.clone(), j.clone(), &g).unwrap();
+        let b = Bonds::from_specs(&bond_specs, &g).unwrap();
         assert_eq!((&a.id, &a.i, &a.j, &a.reference_distance), (&b.id, &b.i, &b.j, &b.reference_distance));
-        let err = |i: Vec<u32>, j: Vec<u32>| Bonds::from_sorted_pairs(i, j, &g, false).err().unwrap().to_string();
+        let err = |i: Vec<u32>, j: Vec<u32>| Bonds::from_sorted_pairs(i, j, &g).err().unwrap().to_string();
         assert!(err(vec![1, 0], vec![2, 1]).contains("sorted"));
         assert!(err(vec![2], vec![1]).contains("i < j"));
         assert!(err(vec![0], vec![99]).contains("below 20"));

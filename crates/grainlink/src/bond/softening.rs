@@ -13,9 +13,8 @@
 //! makes it the fracture energy G_f for every mode. Damage never heals;
 //! unloading is elastic with the damaged stiffness.
 
-use super::{BondKinematics, BondLaw, BondLoads, BondMemory, LinearElasticBrittle};
+use super::{BondKinematics, BondLaw, BondLawSpeedPaths, BondLoads, LinearElasticBrittle, LoadFactor};
 use crate::error::{Error, Result};
-use crate::rupture::RuptureCriterion;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -49,6 +48,17 @@ impl Default for LinearSoftening {
             fracture_energy: 0.5,
         }
     }
+}
+
+/// What the softening law remembers of each bond (MODEL.md §3).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SofteningMemory {
+    /// Damage D in [0, 1]: the damaged loads are (1 − D) × the elastic ones.
+    pub damage: f64,
+    /// Largest load factor κ reached (the criterion's s; 1 at the onset of damage).
+    pub max_load_factor: f64,
+    /// Load factor κ_f at which damage is complete, fixed at the onset.
+    pub final_load_factor: f64,
 }
 
 impl LinearSoftening {
@@ -86,20 +96,21 @@ impl LinearSoftening {
 }
 
 impl BondLaw for LinearSoftening {
+    type Memory = SofteningMemory;
     const DAMAGES: bool = true;
 
     /// Written with selects, no branch and one store of the memory, so that
     /// the bond loop runs in vector lanes (the values are those of the
     /// branches: the onset's κ_f is computed for every bond, kept at the onset).
     #[inline]
-    fn loads<K: RuptureCriterion + ?Sized>(
+    fn loads<S: LoadFactor + ?Sized>(
         &self,
         k: &BondKinematics,
-        m: &mut BondMemory,
-        criterion: &K,
+        m: &mut SofteningMemory,
+        load_factor: &S,
     ) -> (BondLoads, f64) {
         let elastic = self.elastic().elastic_loads(k);
-        let s = criterion.load_factor(&elastic);
+        let s = load_factor.load_factor(&elastic);
         let old = *m;
         let grows = s > old.max_load_factor;
         // Onset: fix κ_f so the work to failure is G_f along this direction.
@@ -110,7 +121,7 @@ impl BondLaw for LinearSoftening {
         let max_load_factor = if grows { s } else { old.max_load_factor };
         let d = if max_load_factor > 1.0 { Self::damage(max_load_factor, final_load_factor) } else { 0.0 };
         let dissipated = (d - old.damage) * self.damageable_energy(k);
-        *m = BondMemory { damage: d, max_load_factor, final_load_factor };
+        *m = SofteningMemory { damage: d, max_load_factor, final_load_factor };
         let keep = 1.0 - d;
         let loads = BondLoads {
             normal_force: if elastic.normal_force > 0.0 { keep * elastic.normal_force } else { elastic.normal_force },
@@ -120,31 +131,26 @@ impl BondLaw for LinearSoftening {
         (loads, dissipated)
     }
 
-    /// Below the onset (the largest load factor κ ≤ 1, before and after
-    /// this step) there is no damage: the loads are Eq. (4)'s, nothing is
-    /// dissipated, and the memory only follows κ; no division, no onset.
-    #[inline]
-    fn loads_below_onset<K: RuptureCriterion + ?Sized>(
-        &self,
-        k: &BondKinematics,
-        m: &mut BondMemory,
-        criterion: &K,
-    ) -> (BondLoads, f64, bool) {
-        let elastic = self.elastic().elastic_loads(k);
-        let s = criterion.load_factor(&elastic);
-        let max_load_factor = if s > m.max_load_factor { s } else { m.max_load_factor };
-        *m = BondMemory { damage: 0.0, max_load_factor, final_load_factor: m.final_load_factor };
-        (elastic, 0.0, max_load_factor <= 1.0)
-    }
-
-    fn elastic_energy(&self, k: &BondKinematics, m: &BondMemory) -> f64 {
+    fn elastic_energy(&self, k: &BondKinematics, m: &SofteningMemory) -> f64 {
         self.elastic().potential(k) - m.damage * self.damageable_energy(k)
     }
 
     /// Ductile: breaks once fully damaged.
     #[inline]
-    fn fails(&self, m: &BondMemory, _zeta: f64) -> bool {
+    fn fails(&self, m: &SofteningMemory, _zeta: f64) -> bool {
         m.damage >= 1.0
+    }
+
+    fn damage(&self, m: &SofteningMemory) -> f64 {
+        m.damage
+    }
+
+    fn check_memory(&self, m: &SofteningMemory) -> std::result::Result<(), &'static str> {
+        if (0.0..=1.0).contains(&m.damage) && m.max_load_factor.is_finite() && m.final_load_factor.is_finite() {
+            Ok(())
+        } else {
+            Err("damage in [0, 1] and finite load factors")
+        }
     }
 
     fn max_stiffness(&self) -> f64 {
@@ -168,6 +174,26 @@ impl BondLaw for LinearSoftening {
     }
 }
 
+/// Its speed path: the loads below the onset of damage.
+impl BondLawSpeedPaths for LinearSoftening {
+    /// Below the onset (the largest load factor κ ≤ 1, before and after
+    /// this step) there is no damage: the loads are Eq. (4)'s, nothing is
+    /// dissipated, and the memory only follows κ; no division, no onset.
+    #[inline]
+    fn loads_below_onset<S: LoadFactor + ?Sized>(
+        &self,
+        k: &BondKinematics,
+        m: &mut SofteningMemory,
+        load_factor: &S,
+    ) -> (BondLoads, f64, bool) {
+        let elastic = self.elastic().elastic_loads(k);
+        let s = load_factor.load_factor(&elastic);
+        let max_load_factor = if s > m.max_load_factor { s } else { m.max_load_factor };
+        *m = SofteningMemory { damage: 0.0, max_load_factor, final_load_factor: m.final_load_factor };
+        (elastic, 0.0, max_load_factor <= 1.0)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -183,7 +209,7 @@ mod tests {
         // d_f = 2 G_f / f_n^r, and the work done is G_f (triangle area).
         let law = LinearSoftening { fracture_energy: 0.5, ..Default::default() };
         let c = Paraboloid::default();
-        let mut m = BondMemory::default();
+        let mut m = SofteningMemory::default();
         let (d_peak, d_final) = (1500.0 / 10.8e6, 2.0 * 0.5 / 1500.0);
         let n = 200_000;
         let (mut work, mut dissipated, mut last_f, mut peak) = (0.0, 0.0, 0.0, 0.0f64);
@@ -237,9 +263,9 @@ mod tests {
                 let below = uniform(0.0, 1.0) < 0.7;
                 let max = if below { uniform(0.0, 1.0) } else { uniform(1.0, 3.0) };
                 let m0 = if below {
-                    BondMemory { damage: 0.0, max_load_factor: max, final_load_factor: 0.0 }
+                    SofteningMemory { damage: 0.0, max_load_factor: max, final_load_factor: 0.0 }
                 } else {
-                    BondMemory {
+                    SofteningMemory {
                         damage: LinearSoftening::damage(max, 4.0),
                         max_load_factor: max,
                         final_load_factor: 4.0,
@@ -272,7 +298,7 @@ mod tests {
     fn unloading_is_elastic_with_the_damaged_stiffness_and_damage_never_heals() {
         let law = LinearSoftening::default();
         let c = Paraboloid::default();
-        let mut m = BondMemory::default();
+        let mut m = SofteningMemory::default();
         let d1 = 2.0 * 1500.0 / 10.8e6;
         let (l1, _) = law.loads(&traction(d1), &mut m, &c);
         let damage = m.damage;

@@ -3,8 +3,8 @@
 //! paper's variables.
 
 use super::{check_strengths, RuptureCriterion};
-use crate::bond::BondLoads;
 use crate::error::Result;
+use crate::loads::{BondLoads, LoadFactor};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -42,17 +42,20 @@ impl RuptureCriterion for LinearSum {
     fn zeta(&self, t: &[f64; 3]) -> f64 {
         t[0] + t[1] + t[2] - 1.0
     }
-    /// s = Σ terms (already homogeneous of degree 1), at least 0.
-    #[inline]
-    fn load_factor(&self, l: &BondLoads) -> f64 {
-        let t = self.terms(l);
-        (t[0] + t[1] + t[2]).max(0.0)
-    }
     fn validate(&self) -> Result<()> {
         check_strengths(&[
             ("tensile_strength", self.tensile_strength),
             ("shear_strength", self.shear_strength),
             ("moment_strength", self.moment_strength),
         ])
+    }
+}
+
+impl LoadFactor for LinearSum {
+    /// s = Σ terms (already homogeneous of degree 1), at least 0.
+    #[inline]
+    fn load_factor(&self, l: &BondLoads) -> f64 {
+        let t = self.terms(l);
+        (t[0] + t[1] + t[2]).max(0.0)
     }
 }

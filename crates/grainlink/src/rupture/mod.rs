@@ -18,8 +18,8 @@ pub mod mohr_coulomb;
 pub mod paraboloid;
 pub mod separate;
 
-use crate::bond::BondLoads;
 use crate::error::{Error, Result};
+pub use crate::loads::{BondLoads, LoadFactor};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -29,17 +29,14 @@ pub use paraboloid::Paraboloid;
 pub use separate::SeparateThresholds;
 
 /// A rupture criterion κ(f_n, f_t, M_γ) = 0, Eq. (3), written as a value
-/// ζ: the bond holds while ζ < 0 and breaks when ζ ≥ 0.
-pub trait RuptureCriterion: Sync + Send {
+/// ζ: the bond holds while ζ < 0 and breaks when ζ ≥ 0; and its load
+/// factor s (`LoadFactor`), all a bond law with damage reads of it.
+pub trait RuptureCriterion: LoadFactor + Sync + Send {
     /// The criterion's three terms, from the normal force, the tangential
     /// force and the moment (dimensionless).
     fn terms(&self, loads: &BondLoads) -> [f64; 3];
     /// ζ from the terms (< 0 holds, ≥ 0 breaks).
     fn zeta(&self, terms: &[f64; 3]) -> f64;
-    /// The load factor s ≥ 0: the loads divided by s lie on the rupture
-    /// surface (s = 1 on it, s > 1 beyond). Homogeneous of degree 1 in the
-    /// loads; the softening bond law measures its damage with it.
-    fn load_factor(&self, loads: &BondLoads) -> f64;
     fn validate(&self) -> Result<()>;
 }
 
@@ -54,12 +51,15 @@ impl<C: RuptureCriterion + ?Sized> RuptureCriterion for &C {
     fn zeta(&self, terms: &[f64; 3]) -> f64 {
         (**self).zeta(terms)
     }
+    fn validate(&self) -> Result<()> {
+        (**self).validate()
+    }
+}
+
+impl<C: LoadFactor + ?Sized> LoadFactor for &C {
     #[inline(always)]
     fn load_factor(&self, loads: &BondLoads) -> f64 {
         (**self).load_factor(loads)
-    }
-    fn validate(&self) -> Result<()> {
-        (**self).validate()
     }
 }
 
@@ -102,12 +102,15 @@ impl<C: RuptureCriterion> RuptureCriterion for StrengthScaled<C> {
     fn zeta(&self, terms: &[f64; 3]) -> f64 {
         self.criterion.zeta(terms)
     }
+    fn validate(&self) -> Result<()> {
+        self.criterion.validate()
+    }
+}
+
+impl<C: LoadFactor> LoadFactor for StrengthScaled<C> {
     #[inline(always)]
     fn load_factor(&self, loads: &BondLoads) -> f64 {
         self.criterion.load_factor(&scaled_loads(loads, self.inv_factor))
-    }
-    fn validate(&self) -> Result<()> {
-        self.criterion.validate()
     }
 }
 

@@ -2,8 +2,8 @@
 //! cemented-soil and rock joints), and a separate moment threshold.
 
 use super::{check_strengths, RuptureCriterion};
-use crate::bond::BondLoads;
 use crate::error::{Error, Result};
+use crate::loads::{BondLoads, LoadFactor};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -51,16 +51,6 @@ impl RuptureCriterion for MohrCoulomb {
     fn zeta(&self, t: &[f64; 3]) -> f64 {
         t[0].max(t[1]).max(t[2]) - 1.0
     }
-    /// s = max(f_n/f_n^r, (|f_t| + tan φ f_n)/c, |M|/M^r): the shear part
-    /// solves |f_t|/s = c − tan φ f_n/s.
-    #[inline]
-    fn load_factor(&self, l: &BondLoads) -> f64 {
-        let shear = (l.tangential_force.abs() + self.friction * l.normal_force) / self.cohesion;
-        (l.normal_force * (1.0 / self.tensile_strength))
-            .max(shear)
-            .max(l.moment.abs() * (1.0 / self.moment_strength))
-            .max(0.0)
-    }
     fn validate(&self) -> Result<()> {
         check_strengths(&[
             ("tensile_strength", self.tensile_strength),
@@ -71,5 +61,18 @@ impl RuptureCriterion for MohrCoulomb {
             return Err(Error::invalid("criterion.friction", self.friction, "a finite tan φ ≥ 0"));
         }
         Ok(())
+    }
+}
+
+impl LoadFactor for MohrCoulomb {
+    /// s = max(f_n/f_n^r, (|f_t| + tan φ f_n)/c, |M|/M^r): the shear part
+    /// solves |f_t|/s = c − tan φ f_n/s.
+    #[inline]
+    fn load_factor(&self, l: &BondLoads) -> f64 {
+        let shear = (l.tangential_force.abs() + self.friction * l.normal_force) / self.cohesion;
+        (l.normal_force * (1.0 / self.tensile_strength))
+            .max(shear)
+            .max(l.moment.abs() * (1.0 / self.moment_strength))
+            .max(0.0)
     }
 }

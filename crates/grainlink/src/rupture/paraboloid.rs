@@ -4,8 +4,8 @@
 //! on doublets, ten trials each (MODEL.md §4). Compression threshold infinite.
 
 use super::{check_strengths, RuptureCriterion};
-use crate::bond::BondLoads;
 use crate::error::Result;
+use crate::loads::{BondLoads, LoadFactor};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -43,6 +43,16 @@ impl RuptureCriterion for Paraboloid {
         terms[0] + terms[1] + terms[2] - 1.0
     }
 
+    fn validate(&self) -> Result<()> {
+        check_strengths(&[
+            ("tensile_strength", self.tensile_strength),
+            ("shear_strength", self.shear_strength),
+            ("moment_strength", self.moment_strength),
+        ])
+    }
+}
+
+impl LoadFactor for Paraboloid {
     /// s with ζ(loads/s) = 0: s² − a s − b = 0, a = f_n/f_n^r,
     /// b = (f_t/f_t^r)² + (M/M^r)², so s = (a + sqrt(a² + 4b)) / 2.
     #[inline]
@@ -50,14 +60,6 @@ impl RuptureCriterion for Paraboloid {
         let t = self.terms(l);
         let (a, b) = (t[0], t[1] + t[2]);
         0.5 * (a + (a * a + 4.0 * b).sqrt())
-    }
-
-    fn validate(&self) -> Result<()> {
-        check_strengths(&[
-            ("tensile_strength", self.tensile_strength),
-            ("shear_strength", self.shear_strength),
-            ("moment_strength", self.moment_strength),
-        ])
     }
 }
 

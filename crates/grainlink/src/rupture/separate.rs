@@ -2,8 +2,8 @@
 //! no interaction (a box in load space, open towards compression).
 
 use super::{check_strengths, RuptureCriterion};
-use crate::bond::BondLoads;
 use crate::error::Result;
+use crate::loads::{BondLoads, LoadFactor};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -40,17 +40,20 @@ impl RuptureCriterion for SeparateThresholds {
     fn zeta(&self, t: &[f64; 3]) -> f64 {
         t[0].max(t[1]).max(t[2]) - 1.0
     }
-    /// s = max(terms), at least 0.
-    #[inline]
-    fn load_factor(&self, l: &BondLoads) -> f64 {
-        let t = self.terms(l);
-        t[0].max(t[1]).max(t[2]).max(0.0)
-    }
     fn validate(&self) -> Result<()> {
         check_strengths(&[
             ("tensile_strength", self.tensile_strength),
             ("shear_strength", self.shear_strength),
             ("moment_strength", self.moment_strength),
         ])
+    }
+}
+
+impl LoadFactor for SeparateThresholds {
+    /// s = max(terms), at least 0.
+    #[inline]
+    fn load_factor(&self, l: &BondLoads) -> f64 {
+        let t = self.terms(l);
+        t[0].max(t[1]).max(t[2]).max(0.0)
     }
 }

@@ -15,7 +15,7 @@
 
 use crate::bond::{
     bond_ends_unchecked, bond_kinematics, bond_pair_load, nonpotential_load, stiffness_scaled_loads, BondKinematics,
-    BondLaw, BondLoads, BondMemory, PairLoad, Poses,
+    BondLawSpeedPaths, BondLoads, LawMemory, PairLoad, Poses,
 };
 use crate::math::Vec2;
 use crate::par::Disjoint;
@@ -26,11 +26,11 @@ use crate::simd::{self, InstructionSet};
 /// Bonds per block: the block's arrays (≈ 4.5 KB) stay in the L1 cache.
 pub(super) const LANES: usize = 64;
 
-/// The outputs of up to `LANES` bonds and their laws' memory.
-pub(super) struct Block {
-    /// The laws' memory (in and out; only for laws with damage), a field
-    /// an array (lanes read and write them with whole vectors).
-    memory: LaneMemory,
+/// The outputs of up to `LANES` bonds and their law's memory (of type `M`,
+/// the law's own: zero-sized for a law without memory).
+pub(super) struct Block<M> {
+    /// The law's memory of each lane (in and out; only for laws with damage).
+    memory: [M; LANES],
     out: Outputs,
     /// The non-potential part of each lane's pair load (`nonpotential_load`).
     nonpotential: NonPotential,
@@ -47,30 +47,6 @@ struct NonPotential {
     tj: [f64; LANES],
 }
 
-/// `BondMemory` of each lane, by field.
-#[derive(Clone, Copy)]
-struct LaneMemory {
-    damage: [f64; LANES],
-    max_load_factor: [f64; LANES],
-    final_load_factor: [f64; LANES],
-}
-
-impl LaneMemory {
-    #[inline(always)]
-    fn get(&self, l: usize) -> BondMemory {
-        BondMemory {
-            damage: self.damage[l],
-            max_load_factor: self.max_load_factor[l],
-            final_load_factor: self.final_load_factor[l],
-        }
-    }
-    #[inline(always)]
-    fn set(&mut self, l: usize, m: BondMemory) {
-        (self.damage[l], self.max_load_factor[l], self.final_load_factor[l]) =
-            (m.damage, m.max_load_factor, m.final_load_factor);
-    }
-}
-
 /// What the lanes compute: the pair loads, their non-potential part
 /// (`nonpotential_load`), the energy dissipated, whether the law fails.
 struct Outputs {
@@ -81,11 +57,11 @@ struct Outputs {
     fails: [bool; LANES],
 }
 
-impl Default for Block {
+impl<M: LawMemory> Default for Block<M> {
     fn default() -> Self {
         let z = [0.0; LANES];
         Block {
-            memory: LaneMemory { damage: z, max_load_factor: z, final_load_factor: z },
+            memory: [M::default(); LANES],
             out: Outputs { force: [Vec2::ZERO; LANES], ti: z, tj: z, dissipated: z, fails: [false; LANES] },
             nonpotential: NonPotential { force: [Vec2::ZERO; LANES], ti: z, tj: z },
             strength_factor: [1.0; LANES],
@@ -95,10 +71,10 @@ impl Default for Block {
 }
 
 /// What blocks read and write of the bonds and grains.
-pub(super) struct BondSource<'a> {
+pub(super) struct BondSource<'a, M> {
     pub poses: Poses<'a>,
     pub fails: &'a Disjoint<bool>,
-    pub memory: &'a Disjoint<BondMemory>,
+    pub memory: &'a Disjoint<M>,
     /// Each bond's strength factor; empty when the bonds are uniform.
     pub strength_factor: &'a [f64],
     /// Each bond's stiffness factor; empty when the bonds are uniform.
@@ -119,7 +95,7 @@ pub(super) struct Lanes<'a, F: Fn(usize) -> usize> {
     pub bond: F,
 }
 
-impl Block {
+impl<M: LawMemory> Block<M> {
     /// The pair load of lane `l`, once evaluated.
     #[inline(always)]
     pub fn load(&self, l: usize) -> PairLoad {
@@ -143,9 +119,13 @@ impl Block {
     /// The lanes' bonds exist, and no other task touches the counted ones during the pass.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub unsafe fn evaluate<B: BondLaw + Copy, K: RuptureCriterion + Copy, F: Fn(usize) -> usize>(
+    pub unsafe fn evaluate<
+        B: BondLawSpeedPaths<Memory = M> + Copy,
+        K: RuptureCriterion + Copy,
+        F: Fn(usize) -> usize,
+    >(
         &mut self,
-        s: &BondSource<'_>,
+        s: &BondSource<'_, M>,
         r: Lanes<'_, F>,
         counts: impl Fn(usize) -> bool,
         law: &B,
@@ -155,7 +135,7 @@ impl Block {
     ) {
         let n = r.bi.len();
         assert!(n <= LANES && r.bj.len() == n && r.d0.len() == n);
-        let read_memory = |memory: &mut LaneMemory| (0..n).for_each(|l| memory.set(l, *s.memory.get((r.bond)(l))));
+        let read_memory = |memory: &mut [M; LANES]| (0..n).for_each(|l| memory[l] = *s.memory.get((r.bond)(l)));
         let (out, g) = (&mut self.out, s.poses);
         let (law, criterion) = (*law, *criterion);
         // Bonds with strength or stiffness factors run the lanes' other form,
@@ -273,7 +253,7 @@ impl Block {
                     continue;
                 }
                 if B::DAMAGES {
-                    *s.memory.get(b) = self.memory.get(l);
+                    *s.memory.get(b) = self.memory[l];
                     p.damage += self.out.dissipated[l];
                 }
                 if self.out.fails[l] {
@@ -294,14 +274,14 @@ impl Block {
 /// every lane's values held (always, without `BELOW_ONSET`).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy, const BELOW_ONSET: bool, const SCALED: bool>(
+fn lanes<B: BondLawSpeedPaths + Copy, K: RuptureCriterion + Copy, const BELOW_ONSET: bool, const SCALED: bool>(
     out: &mut Outputs,
     np: &mut NonPotential,
     bi: &[u32],
     bj: &[u32],
     d0: &[f64],
     base: u32,
-    memory: &mut LaneMemory,
+    memory: &mut [B::Memory; LANES],
     (strength_factor, stiffness_factor): (&[f64; LANES], &[f64; LANES]),
     g: Poses<'_>,
     law: &B,
@@ -329,7 +309,7 @@ fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy, const BELOW_ONSET: bool,
         // its bonds), and j is, or is replaced by i.
         let (a, c) = unsafe { bond_ends_unchecked(g, i, j, d0[l]) };
         let kin = bond_kinematics(&a, &c, d0[l]);
-        let mut m = memory.get(l);
+        let mut m = memory[l];
         let (bond_loads, dissipated, holds, fails) = if SCALED {
             lane_law::<B, _, BELOW_ONSET, true>(
                 &law,
@@ -341,7 +321,7 @@ fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy, const BELOW_ONSET: bool,
         } else {
             lane_law::<B, K, BELOW_ONSET, false>(&law, &kin, &mut m, &criterion, 1.0)
         };
-        memory.set(l, m);
+        memory[l] = m;
         let q = bond_pair_load(&kin, &bond_loads, a.centre, c.centre);
         (out.force[l], out.ti[l], out.tj[l], out.dissipated[l], out.fails[l]) =
             (q.force_i, q.torque_i, q.torque_j, dissipated, fails);
@@ -358,10 +338,10 @@ fn lanes<B: BondLaw + Copy, K: RuptureCriterion + Copy, const BELOW_ONSET: bool,
 /// whether its values held (with `BELOW_ONSET`, the law's shorter form
 /// below the onset of damage) and whether it fails under `criterion`.
 #[inline(always)]
-fn lane_law<B: BondLaw, K: RuptureCriterion, const BELOW_ONSET: bool, const STIFFNESS: bool>(
+fn lane_law<B: BondLawSpeedPaths, K: RuptureCriterion, const BELOW_ONSET: bool, const STIFFNESS: bool>(
     law: &B,
     kin: &BondKinematics,
-    m: &mut BondMemory,
+    m: &mut B::Memory,
     criterion: &K,
     c: f64,
 ) -> (BondLoads, f64, bool, bool) {

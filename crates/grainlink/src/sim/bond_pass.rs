@@ -19,7 +19,7 @@
 use super::bond_block::{Block, BondSource, Lanes, LANES};
 use super::hints::{grain_streams, Stream, AHEAD, HINTS_FROM};
 use super::Simulation;
-use crate::bond::{BondLaw, BondMemory, PairLoad, Poses};
+use crate::bond::{BondLawSpeedPaths, LawMemory, PairLoad, Poses};
 use crate::integrate::{damp_and_kick, kick_drift_chunk};
 use crate::math::{Rotation, Vec2};
 use crate::par::{reduce, Disjoint, Partial, CHUNK};
@@ -48,7 +48,7 @@ struct NonPotentialSums {
 /// What every chunk task reads, shared (the bond arrays, the tables of
 /// chunk-crossing bonds and their loads, the grains' masses and reference
 /// state) and the flags and memories it writes through `Disjoint`.
-struct ChunkContext<'a> {
+struct ChunkContext<'a, M> {
     bi: &'a [u32],
     bj: &'a [u32],
     d0: &'a [f64],
@@ -62,7 +62,7 @@ struct ChunkContext<'a> {
     load: &'a [PairLoad],
     nonpotential: &'a [PairLoad],
     fails: &'a Disjoint<bool>,
-    memory: &'a Disjoint<BondMemory>,
+    memory: &'a Disjoint<M>,
     strength_factor: &'a [f64],
     stiffness_factor: &'a [f64],
     radius: &'a [f64],
@@ -93,7 +93,7 @@ impl Simulation {
     /// bits), unless a bond of the step was flagged to break in that chunk or
     /// by the outgoing pass (the rupture pass reads the grains of those bonds
     /// as they are now); the next `kick_drift` does the chunks left.
-    pub(super) fn bond_pass<B: BondLaw + Copy, K: RuptureCriterion + Copy>(
+    pub(super) fn bond_pass<B: BondLawSpeedPaths + Copy, K: RuptureCriterion + Copy>(
         &mut self,
         law: &B,
         criterion: &K,
@@ -107,7 +107,7 @@ impl Simulation {
         }
         let g = &mut self.grains;
         let bonds = &mut self.bonds;
-        let (fails, memory) = (Disjoint::new(&mut bonds.fails), Disjoint::new(&mut bonds.memory));
+        let (fails, memory) = (Disjoint::new(&mut bonds.fails), Disjoint::new(bonds.memory.of_mut::<B::Memory>()));
         let (strength_factor, stiffness_factor) = (&bonds.strength_factor[..], &bonds.stiffness_factor[..]);
         // SAFETY (both passes below): a bond's memory and failure flag are
         // touched, in each pass, only by the task its lanes belong to (the
@@ -198,11 +198,11 @@ impl Simulation {
 /// their own before the chunk tasks; the loads of broken bonds are not used.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn outgoing_bond_loads<B: BondLaw + Copy, K: RuptureCriterion + Copy>(
+fn outgoing_bond_loads<B: BondLawSpeedPaths + Copy, K: RuptureCriterion + Copy>(
     par: bool,
     isa: InstructionSet,
     partial: &mut Vec<Partial>,
-    source: &BondSource<'_>,
+    source: &BondSource<'_, B::Memory>,
     ch: &mut super::bond_chunks::BondChunks,
     intact: &[bool],
     law: &B,
@@ -235,7 +235,7 @@ fn outgoing_bond_loads<B: BondLaw + Copy, K: RuptureCriterion + Copy>(
     });
 }
 
-impl ChunkContext<'_> {
+impl<M: LawMemory> ChunkContext<'_, M> {
     /// The loads of the crossing bonds whose grain j is in the chunk at
     /// slot o: added first, they come before every bond of the chunk in
     /// bond order (their i is smaller).
@@ -262,7 +262,7 @@ impl ChunkContext<'_> {
     /// at its place): all evaluated together in vector lanes (the results of
     /// the broken ones not used either), then added in bond order.
     #[inline(always)]
-    fn chunk_bond_loads<B: BondLaw + Copy, K: RuptureCriterion + Copy>(
+    fn chunk_bond_loads<B: BondLawSpeedPaths<Memory = M> + Copy, K: RuptureCriterion + Copy>(
         &self,
         o: usize,
         g: &mut ChunkGrains<'_>,
@@ -364,7 +364,6 @@ impl ChunkContext<'_> {
     /// make them: the same bits); the largest squared step into `p`.
     #[inline(always)]
     fn drift_ahead(&self, o: usize, g: &mut ChunkGrains<'_>, p: &mut Partial) {
-        let g = g;
         p.max_step2 = kick_drift_chunk(
             &self.masses,
             o,

@@ -300,7 +300,7 @@ impl Simulation {
         for b in 0..self.bonds.len() {
             if self.bonds.intact[b] {
                 let k = self.bonds.kinematics_of(b, &self.grains);
-                elastic_bonds += bl.elastic_energy(&k, &self.bonds.memory_of(b)) * self.bonds.stiffness_factor_of(b);
+                elastic_bonds += bl.elastic_energy(&k, &self.bonds, b) * self.bonds.stiffness_factor_of(b);
             }
         }
         let mut elastic_contacts = 0.0;

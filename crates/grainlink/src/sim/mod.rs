@@ -15,7 +15,9 @@ mod rupture_pass;
 mod sort;
 mod workspace;
 
-use crate::bond::{BondLaw, BondLawKind, BondSpec, Bonds};
+pub(crate) use sort::permute;
+
+use crate::bond::{BondLawKind, BondLawSpeedPaths, BondSpec, Bonds};
 use crate::boundary::{Platen, PlatenContacts, PlatenSpec};
 use crate::config::Config;
 use crate::contact::{ContactLaw, ContactLawKind, Contacts};
@@ -90,7 +92,7 @@ impl Simulation {
             return Err(Error::invalid("grains", "none", "at least one grain"));
         }
         let g = Grains::from_specs(grains, &config.densities(), config.length)?;
-        let b = Bonds::from_specs(bonds, &g, config.bond_law.damages())?;
+        let b = Bonds::from_specs(bonds, &g)?;
         Simulation::from_parts(config, g, b, platens, threads)
     }
 
@@ -109,9 +111,7 @@ impl Simulation {
                 "the config's materials and length",
             ));
         }
-        if config.bond_law.damages() && b.memory.len() != b.len() {
-            b.memory = vec![Default::default(); b.len()];
-        }
+        config.bond_law.bind_memory(&mut b)?; // each bond's memory, of the law's own type
         let n_materials = config.materials.len();
         let p = platens
             .iter()
@@ -148,13 +148,13 @@ impl Simulation {
             BondLawKind::LinearSoftening(b) => self.dispatch_contact(&b, n),
         }
     }
-    fn dispatch_contact<B: BondLaw + Copy>(&mut self, b: &B, n: u64) -> Result<()> {
+    fn dispatch_contact<B: BondLawSpeedPaths + Copy>(&mut self, b: &B, n: u64) -> Result<()> {
         match self.config.contact_law {
             ContactLawKind::ViscousCoulomb(c) => self.dispatch_criterion(b, &c, n),
             ContactLawKind::CundallStrack(c) => self.dispatch_criterion(b, &c, n),
         }
     }
-    fn dispatch_criterion<B: BondLaw + Copy, C: ContactLaw>(&mut self, b: &B, c: &C, n: u64) -> Result<()> {
+    fn dispatch_criterion<B: BondLawSpeedPaths + Copy, C: ContactLaw>(&mut self, b: &B, c: &C, n: u64) -> Result<()> {
         match self.config.criterion {
             CriterionKind::Paraboloid(k) => self.run_with(b, c, &k, n),
             CriterionKind::LinearSum(k) => self.run_with(b, c, &k, n),
@@ -190,7 +190,7 @@ impl Simulation {
         self.config.sort_interval > 0 && self.grains.len() >= crate::par::CHUNK
     }
 
-    fn run_with<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(
+    fn run_with<B: BondLawSpeedPaths + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(
         &mut self,
         b: &B,
         c: &C,
@@ -231,7 +231,7 @@ impl Simulation {
     /// `drift_ahead`: the bond pass may begin the next step (`bond_pass`).
     /// Stops (an error naming step, grain and quantity) when a platen or a
     /// grain moves a radius or more in the step, or goes non-finite.
-    fn step_with<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(
+    fn step_with<B: BondLawSpeedPaths + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(
         &mut self,
         b: &B,
         c: &C,
@@ -269,7 +269,12 @@ impl Simulation {
     /// step (grains may have been moved by other means since the last
     /// loads): the weight, contacts (detected), platens, bonds and the
     /// damping, without a kick.
-    fn initial_loads<B: BondLaw + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(&mut self, b: &B, c: &C, k: &K) {
+    fn initial_loads<B: BondLawSpeedPaths + Copy, C: ContactLaw, K: RuptureCriterion + Copy>(
+        &mut self,
+        b: &B,
+        c: &C,
+        k: &K,
+    ) {
         self.reset_loads();
         self.detect_contacts(c, f64::INFINITY);
         self.contact_loads(c);

@@ -157,7 +157,7 @@ mod tests {
         let specs: Vec<GrainSpec> =
             (0..10).map(|k| GrainSpec::new(k, Vec2::new(100.0 + 0.0025 * k as f64, 50.0), 0.001)).collect();
         let g = Grains::from_specs(&specs, &[1500.0], 0.01).unwrap();
-        let bonds = Bonds::from_specs(&[], &g, false).unwrap();
+        let bonds = Bonds::from_specs(&[], &g).unwrap();
         let mut first = Vec::new();
         first_bond_of(&bonds, g.len(), &mut first);
         let mut nb = Neighbours::default();
@@ -225,7 +225,7 @@ mod tests {
             control: Default::default(),
         };
         let mut platen = Platen::from_spec(&spec, 0, 1).unwrap();
-        let bonds = Bonds::from_specs(&[], &g, false).unwrap();
+        let bonds = Bonds::from_specs(&[], &g).unwrap();
         let mut first = Vec::new();
         first_bond_of(&bonds, g.len(), &mut first);
         nb.rebuild(&g, &bonds, &first, std::slice::from_ref(&platen), 0.3);

@@ -40,7 +40,7 @@ impl Simulation {
             }
             let g = &self.grains;
             let kin = self.bonds.kinematics_of(n, g);
-            let memory = self.bonds.memory_of(n);
+            let memory = self.bonds.memory.of::<B::Memory>()[n];
             let k = &StrengthScaled::new(k, self.bonds.strength_factor_of(n));
             let stiffness = self.bonds.stiffness_factor_of(n);
             let loads = stiffness_scaled_loads(&b.loads(&kin, &mut memory.clone(), k).0, stiffness);
@@ -95,6 +95,12 @@ impl Simulation {
         self.events[first..].sort_by_key(|e| e.bond_id);
     }
 
+    /// The damage D of every bond now (in [0, 1]; 0 for a law without
+    /// damage), in storage order, from its memory.
+    pub fn bond_damage(&self) -> Vec<f64> {
+        (0..self.bonds.len()).map(|b| self.config.bond_law.damage(&self.bonds, b)).collect()
+    }
+
     /// The loads every bond carries now (N, N, N·m; zero once broken),
     /// computed from the state (they are not stored by the step).
     pub fn bond_loads(&self) -> Vec<BondLoads> {
@@ -107,7 +113,8 @@ impl Simulation {
                 }
                 let loads = law.loads_now(
                     &self.bonds.kinematics_of(b, &self.grains),
-                    &self.bonds.memory_of(b),
+                    &self.bonds,
+                    b,
                     &StrengthScaled::new(c, self.bonds.strength_factor_of(b)),
                 );
                 stiffness_scaled_loads(&loads, self.bonds.stiffness_factor_of(b))

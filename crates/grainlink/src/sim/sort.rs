@@ -141,7 +141,7 @@ impl Simulation {
         permute(&mut b.reference_distance, &new_to_old, &mut done);
         permute(&mut b.intact, &new_to_old, &mut done);
         permute(&mut b.fails, &new_to_old, &mut done);
-        permute(&mut b.memory, &new_to_old, &mut done);
+        b.memory.permute(&new_to_old, &mut done);
         permute(&mut b.strength_factor, &new_to_old, &mut done);
         permute(&mut b.stiffness_factor, &new_to_old, &mut done);
     }
