@@ -11,7 +11,7 @@
 //! - the exchange of i and j gives the same loads, swapped;
 //! - forces as the gradient of the elastic energy in the generalised
 //!   displacements, where the law has an energy;
-//! - the bond loop's speed path (`BondLaw::loads_below_onset`, and the
+//! - the bond loop's speed path (`BondLawSpeedPaths::loads_below_onset`, and the
 //!   block of lanes that runs it, sim/bond_block.rs) equal to the full law
 //!   to the bit;
 //! - a restart in the middle of a loading path going on bitwise.

@@ -3,7 +3,7 @@
 //! (`sim/bond_block.rs`): each bond's law decides from ζ (the brittle law:
 //! ζ ≥ 0) or from its memory (the softening law: damage complete) whether
 //! it fails, and the bond is flagged. Only when a bond was flagged does the
-//! rupture pass run after the loads (`sim/passes.rs`): it walks the bonds in
+//! rupture pass run after the loads (`sim/rupture_pass.rs`): it walks the bonds in
 //! storage order, breaks each flagged one for good, recomputes its loads,
 //! terms and ζ from the state for its `BondBroken` event, and then sorts the
 //! step's events by bond id.

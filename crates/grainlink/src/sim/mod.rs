@@ -1,8 +1,11 @@
 //! The simulation: state, laws and the time step (MODEL.md §6).
 //!
-//! `step_with` is the whole step; the passes it calls are in `passes.rs`,
-//! the Verlet lists in `neighbours.rs`, the spatial sort in `sort.rs`, the
-//! energy and the checks in `inspect.rs`.
+//! `step_with` is the whole step; the passes it calls are in `passes.rs`
+//! (the half kick and drift, contacts, platens), `bond_pass.rs` (bond loads,
+//! damping, the second half kick, the next drift ahead) and
+//! `rupture_pass.rs`; the Verlet lists in `neighbours.rs`, the spatial sort
+//! in `sort.rs`, the energy and the checks in `inspect.rs`; the scratch and
+//! derived tables in `workspace.rs`.
 
 mod bond_block;
 mod bond_chunks;
