@@ -3,7 +3,7 @@
 //! another): a bond's loads in its own frame, a pair's loads on its two
 //! grains, and the load factor a law with damage measures itself by.
 
-use crate::math::Vec2;
+use crate::math::Vector;
 use serde::{Deserialize, Serialize};
 
 /// The loads a bond carries (MODEL.md §3): f_n > 0 is traction.
@@ -21,7 +21,7 @@ pub struct BondLoads {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PairLoad {
     /// Force on grain i (N); grain j gets the opposite.
-    pub force_i: Vec2,
+    pub force_i: Vector,
     /// Torque on grain i (N·m).
     pub torque_i: f64,
     /// Torque on grain j (N·m).

@@ -17,7 +17,7 @@ use crate::bond::{
     bond_ends_unchecked, bond_kinematics, bond_pair_load, nonpotential_load, stiffness_scaled_loads, BondKinematics,
     BondLawSpeedPaths, BondLoads, LawMemory, PairLoad, Poses,
 };
-use crate::math::Vec2;
+use crate::math::Vector;
 use crate::par::Disjoint;
 use crate::par::Partial;
 use crate::rupture::{RuptureCriterion, StrengthScaled};
@@ -42,7 +42,7 @@ pub(super) struct Block<M> {
 
 /// The non-potential loads of the lanes, by field.
 struct NonPotential {
-    force: [Vec2; LANES],
+    force: [Vector; LANES],
     ti: [f64; LANES],
     tj: [f64; LANES],
 }
@@ -50,7 +50,7 @@ struct NonPotential {
 /// What the lanes compute: the pair loads, their non-potential part
 /// (`nonpotential_load`), the energy dissipated, whether the law fails.
 struct Outputs {
-    force: [Vec2; LANES],
+    force: [Vector; LANES],
     ti: [f64; LANES],
     tj: [f64; LANES],
     dissipated: [f64; LANES],
@@ -62,8 +62,8 @@ impl<M: LawMemory> Default for Block<M> {
         let z = [0.0; LANES];
         Block {
             memory: [M::default(); LANES],
-            out: Outputs { force: [Vec2::ZERO; LANES], ti: z, tj: z, dissipated: z, fails: [false; LANES] },
-            nonpotential: NonPotential { force: [Vec2::ZERO; LANES], ti: z, tj: z },
+            out: Outputs { force: [Vector::ZERO; LANES], ti: z, tj: z, dissipated: z, fails: [false; LANES] },
+            nonpotential: NonPotential { force: [Vector::ZERO; LANES], ti: z, tj: z },
             strength_factor: [1.0; LANES],
             stiffness_factor: [1.0; LANES],
         }

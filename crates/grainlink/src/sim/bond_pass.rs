@@ -21,7 +21,7 @@ use super::hints::{grain_streams, Stream, AHEAD, HINTS_FROM};
 use super::Simulation;
 use crate::bond::{BondLawSpeedPaths, LawMemory, PairLoad, Poses};
 use crate::integrate::{damp_and_kick, kick_drift_chunk};
-use crate::math::{Rotation, Vec2};
+use crate::math::{Rotation, Vector};
 use crate::par::{reduce, Disjoint, Partial, CHUNK};
 use crate::rupture::RuptureCriterion;
 use crate::simd::InstructionSet;
@@ -29,11 +29,11 @@ use crate::state::Masses;
 
 /// The grains of one chunk a task reads and writes (slices of slots o..o+n).
 struct ChunkGrains<'a> {
-    force: &'a mut [Vec2],
+    force: &'a mut [Vector],
     torque: &'a mut [f64],
-    velocity: &'a mut [Vec2],
+    velocity: &'a mut [Vector],
     angular_velocity: &'a mut [f64],
-    position: &'a mut [Vec2],
+    position: &'a mut [Vector],
     angle: &'a mut [f64],
     rotation: &'a mut [Rotation],
 }
@@ -41,7 +41,7 @@ struct ChunkGrains<'a> {
 /// The non-potential part of each grain's bond loads in a chunk
 /// (`nonpotential_load`): its work is booked, not applied.
 struct NonPotentialSums {
-    force: [Vec2; CHUNK],
+    force: [Vector; CHUNK],
     torque: [f64; CHUNK],
 }
 
@@ -66,12 +66,12 @@ struct ChunkContext<'a, M> {
     strength_factor: &'a [f64],
     stiffness_factor: &'a [f64],
     radius: &'a [f64],
-    reference: &'a [Vec2],
+    reference: &'a [Vector],
     masses: Masses<'a>,
     /// Local damping α, time step (s), gravity (m/s²).
     alpha: f64,
     dt: f64,
-    gravity: Vec2,
+    gravity: Vector,
     isa: InstructionSet,
     /// Cache hints (`Stream`) on samples too large for the caches.
     hints: bool,
@@ -159,7 +159,7 @@ impl Simulation {
             [g.force, g.torque, g.velocity, g.angular_velocity, g.position, g.angle, g.rotation],
             |o: usize,
              ((((((force, torque), velocity), angular_velocity), position), angle), rotation): (
-                (((((&mut [Vec2], &mut [f64]), &mut [Vec2]), &mut [f64]), &mut [Vec2]), &mut [f64]),
+                (((((&mut [Vector], &mut [f64]), &mut [Vector]), &mut [f64]), &mut [Vector]), &mut [f64]),
                 &mut [Rotation]
             )| {
                 let mut grains = ChunkGrains { force, torque, velocity, angular_velocity, position, angle, rotation };
@@ -169,7 +169,7 @@ impl Simulation {
                 // alias a shared copy, and would reload them and redo
                 // 1/strength for every bond).
                 let (law, criterion, mut p) = (*law, *criterion, Partial::default());
-                let mut np = NonPotentialSums { force: [Vec2::ZERO; CHUNK], torque: [0.0; CHUNK] };
+                let mut np = NonPotentialSums { force: [Vector::ZERO; CHUNK], torque: [0.0; CHUNK] };
                 cx.incoming_loads(o, &mut grains, &mut np);
                 cx.chunk_bond_loads(o, &mut grains, &mut np, &law, &criterion, &mut p);
                 cx.damp_and_kick(o, &mut grains, &np, kick, &mut p); // second half kick of this step

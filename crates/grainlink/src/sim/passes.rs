@@ -8,7 +8,7 @@ use crate::bond::PairLoad;
 use crate::boundary::{platen_contact_kinematics, platen_grain_load};
 use crate::contact::{contact_pair_load, grain_contact_kinematics, tangential_mobility, ContactLaw, ContactMemory};
 use crate::integrate::kick_drift;
-use crate::math::Vec2;
+use crate::math::Vector;
 use crate::par::CHUNK;
 use crate::state::{inverse_inertia, Grains};
 
@@ -125,7 +125,7 @@ impl Simulation {
     /// forces, the reactions, summed afresh).
     pub(super) fn platen_loads<C: ContactLaw>(&mut self, law: &C) {
         for p in &mut self.platens {
-            p.force = Vec2::ZERO;
+            p.force = Vector::ZERO;
         }
         let (fr, nm, dt) = (&self.work.friction, self.work.n_materials, self.dt);
         let pc = &mut self.platen_contacts.list;

@@ -8,7 +8,7 @@ use crate::contact::{
     contact_pair_load, grain_contact_kinematics, penalty_normal_force, ContactLaw, ContactLoads, ContactMemory,
 };
 use crate::events::BondBroken;
-use crate::math::Vec2;
+use crate::math::Vector;
 use crate::rupture::{RuptureCriterion, StrengthScaled};
 use crate::state::Grains;
 
@@ -129,13 +129,13 @@ impl Simulation {
 /// moves by (dt/2) Δf/m, so the work (dt/4) d·(v + v') by (dt²/8) d·Δf/m.
 /// d is recovered from the damped load f = F − α|F| sign(v) (F and f have
 /// the same sign: F = f / (1 − α sign(v) sign(f))).
-fn damping_work_change(g: &Grains, k: usize, df: Vec2, dtorque: f64, alpha: f64, dt: f64) -> f64 {
+fn damping_work_change(g: &Grains, k: usize, df: Vector, dtorque: f64, alpha: f64, dt: f64) -> f64 {
     let damping =
         |f: f64, v: f64| if v == 0.0 || f == 0.0 { 0.0 } else { f / (1.0 - alpha * v.signum() * f.signum()) - f };
     let m = g.masses();
     let (im, ii) = (g.inv_mass[k], m.inverse_inertia(k));
     let (f, v) = (g.force[k], g.velocity[k]);
-    let d = if im > 0.0 { Vec2::new(damping(f.x, v.x), damping(f.y, v.y)) } else { Vec2::ZERO };
+    let d = if im > 0.0 { Vector::new(damping(f.x, v.x), damping(f.y, v.y)) } else { Vector::ZERO };
     let dw = if ii > 0.0 { damping(g.torque[k], g.angular_velocity[k]) } else { 0.0 };
     0.125 * dt * dt * (d.dot(df) * im + dw * dtorque * ii)
 }
