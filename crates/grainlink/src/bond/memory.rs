@@ -10,9 +10,26 @@ use std::any::Any;
 use std::fmt::Debug;
 
 /// What a law's per-bond memory must be: a plain value, carried from step
-/// to step, written to and read from restart files (exact float round trip).
-pub trait LawMemory: Copy + Default + PartialEq + Debug + Send + Sync + Serialize + DeserializeOwned + 'static {}
-impl<T: Copy + Default + PartialEq + Debug + Send + Sync + Serialize + DeserializeOwned + 'static> LawMemory for T {}
+/// to step, written to and read from restart files (exact float round
+/// trip), and held in the bond loop's lanes as `WORDS` f64 words (at most 4),
+/// one array per word, which the vector unit reads whole.
+pub trait LawMemory: Copy + Default + PartialEq + Debug + Send + Sync + Serialize + DeserializeOwned + 'static {
+    /// How many f64 words it takes in the lanes.
+    const WORDS: usize;
+    /// Its words, `words[..WORDS]`.
+    fn to_words(&self, words: &mut [f64]);
+    /// The memory of these words (`words[..WORDS]`).
+    fn from_words(words: &[f64]) -> Self;
+}
+
+/// No memory: no words.
+impl LawMemory for () {
+    const WORDS: usize = 0;
+    #[inline(always)]
+    fn to_words(&self, _: &mut [f64]) {}
+    #[inline(always)]
+    fn from_words(_: &[f64]) -> Self {}
+}
 
 /// A column of memories of one type, type-erased.
 trait Column: Send + Sync {

@@ -61,6 +61,18 @@ pub struct SofteningMemory {
     pub final_load_factor: f64,
 }
 
+impl super::LawMemory for SofteningMemory {
+    const WORDS: usize = 3;
+    #[inline(always)]
+    fn to_words(&self, w: &mut [f64]) {
+        (w[0], w[1], w[2]) = (self.damage, self.max_load_factor, self.final_load_factor);
+    }
+    #[inline(always)]
+    fn from_words(w: &[f64]) -> Self {
+        SofteningMemory { damage: w[0], max_load_factor: w[1], final_load_factor: w[2] }
+    }
+}
+
 impl LinearSoftening {
     #[inline]
     fn elastic(&self) -> LinearElasticBrittle {

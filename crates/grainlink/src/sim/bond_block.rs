@@ -27,10 +27,12 @@ use crate::simd::{self, InstructionSet};
 pub(super) const LANES: usize = 64;
 
 /// The outputs of up to `LANES` bonds and their law's memory (of type `M`,
-/// the law's own: zero-sized for a law without memory).
+/// the law's own: none for a law without memory).
 pub(super) struct Block<M> {
-    /// The law's memory of each lane (in and out; only for laws with damage).
-    memory: [M; LANES],
+    /// The law's memory of each lane (in and out; only for laws with
+    /// damage), by word (`LawMemory::WORDS`): lanes read and write them with
+    /// whole vectors.
+    memory: LaneMemory<M>,
     out: Outputs,
     /// The non-potential part of each lane's pair load (`nonpotential_load`).
     nonpotential: NonPotential,
@@ -38,6 +40,34 @@ pub(super) struct Block<M> {
     /// only when the bonds have factors; and its stiffness factor.
     strength_factor: [f64; LANES],
     stiffness_factor: [f64; LANES],
+}
+
+/// The most f64 words a law's memory may take in the lanes.
+const MAX_WORDS: usize = 4;
+
+/// The memories of the lanes, word k of lane l at `words[k][l]`.
+struct LaneMemory<M> {
+    words: [[f64; LANES]; MAX_WORDS],
+    law: std::marker::PhantomData<M>,
+}
+
+impl<M: LawMemory> LaneMemory<M> {
+    #[inline(always)]
+    fn get(&self, l: usize) -> M {
+        let mut w = [0.0; MAX_WORDS];
+        for k in 0..M::WORDS {
+            w[k] = self.words[k][l];
+        }
+        M::from_words(&w)
+    }
+    #[inline(always)]
+    fn set(&mut self, l: usize, m: M) {
+        let mut w = [0.0; MAX_WORDS];
+        m.to_words(&mut w);
+        for k in 0..M::WORDS {
+            self.words[k][l] = w[k];
+        }
+    }
 }
 
 /// The non-potential loads of the lanes, by field.
@@ -61,7 +91,7 @@ impl<M: LawMemory> Default for Block<M> {
     fn default() -> Self {
         let z = [0.0; LANES];
         Block {
-            memory: [M::default(); LANES],
+            memory: LaneMemory { words: [z; MAX_WORDS], law: std::marker::PhantomData },
             out: Outputs { force: [Vector::ZERO; LANES], ti: z, tj: z, dissipated: z, fails: [false; LANES] },
             nonpotential: NonPotential { force: [Vector::ZERO; LANES], ti: z, tj: z },
             strength_factor: [1.0; LANES],
@@ -135,7 +165,8 @@ impl<M: LawMemory> Block<M> {
     ) {
         let n = r.bi.len();
         assert!(n <= LANES && r.bj.len() == n && r.d0.len() == n);
-        let read_memory = |memory: &mut [M; LANES]| (0..n).for_each(|l| memory[l] = *s.memory.get((r.bond)(l)));
+        const { assert!(M::WORDS <= MAX_WORDS, "a law's memory of more words than the lanes hold") };
+        let read_memory = |memory: &mut LaneMemory<M>| (0..n).for_each(|l| memory.set(l, *s.memory.get((r.bond)(l))));
         let (out, g) = (&mut self.out, s.poses);
         let (law, criterion) = (*law, *criterion);
         // Bonds with strength or stiffness factors run the lanes' other form,
@@ -253,7 +284,7 @@ impl<M: LawMemory> Block<M> {
                     continue;
                 }
                 if B::DAMAGES {
-                    *s.memory.get(b) = self.memory[l];
+                    *s.memory.get(b) = self.memory.get(l);
                     p.damage += self.out.dissipated[l];
                 }
                 if self.out.fails[l] {
@@ -281,7 +312,7 @@ fn lanes<B: BondLawSpeedPaths + Copy, K: RuptureCriterion + Copy, const BELOW_ON
     bj: &[u32],
     d0: &[f64],
     base: u32,
-    memory: &mut [B::Memory; LANES],
+    memory: &mut LaneMemory<B::Memory>,
     (strength_factor, stiffness_factor): (&[f64; LANES], &[f64; LANES]),
     g: Poses<'_>,
     law: &B,
@@ -309,7 +340,7 @@ fn lanes<B: BondLawSpeedPaths + Copy, K: RuptureCriterion + Copy, const BELOW_ON
         // its bonds), and j is, or is replaced by i.
         let (a, c) = unsafe { bond_ends_unchecked(g, i, j, d0[l]) };
         let kin = bond_kinematics(&a, &c, d0[l]);
-        let mut m = memory[l];
+        let mut m = memory.get(l);
         let (bond_loads, dissipated, holds, fails) = if SCALED {
             lane_law::<B, _, BELOW_ONSET, true>(
                 &law,
@@ -321,7 +352,7 @@ fn lanes<B: BondLawSpeedPaths + Copy, K: RuptureCriterion + Copy, const BELOW_ON
         } else {
             lane_law::<B, K, BELOW_ONSET, false>(&law, &kin, &mut m, &criterion, 1.0)
         };
-        memory[l] = m;
+        memory.set(l, m);
         let q = bond_pair_load(&kin, &bond_loads, a.centre, c.centre);
         (out.force[l], out.ti[l], out.tj[l], out.dissipated[l], out.fails[l]) =
             (q.force_i, q.torque_i, q.torque_j, dissipated, fails);
