@@ -51,6 +51,8 @@ struct LaneMemory<M> {
     law: std::marker::PhantomData<M>,
 }
 
+// Index loops over the words: word k of the memory is array k of the lanes.
+#[allow(clippy::needless_range_loop)]
 impl<M: LawMemory> LaneMemory<M> {
     #[inline(always)]
     fn get(&self, l: usize) -> M {
