@@ -401,9 +401,7 @@ impl Engine {
     }
     /// (M,) damage D of each bond (0 for the brittle law).
     fn bond_damage<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let b = &self.sim.bonds;
-        let v: Vec<f64> = (0..b.len()).map(|k| b.memory_of(k).damage).collect();
-        PyArray1::from_vec(py, self.bond_values(&v))
+        PyArray1::from_vec(py, self.bond_values(&self.sim.bond_damage()))
     }
     /// (P, 2) velocity of each platen (m/s).
     fn platen_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {

@@ -68,7 +68,7 @@ impl Simulation {
             initial_energy: self.initial_energy,
             energy_scale: self.energy_scale,
             loads_ready: self.loads_ready,
-            pending_damping: self.pending_damping,
+            pending_damping: self.work.pending_damping,
             input_slot: self.input_slot.clone(),
         };
         serde_json::to_string(&s).expect("state serialises")
@@ -106,6 +106,12 @@ impl Simulation {
         }
         s.config.validate().map_err(|e| in_state("config", e))?;
         check(&s)?;
+        // Each bond's memory, read as the law's own type and checked by it.
+        let mut s = s;
+        s.config.bond_law.bind_memory(&mut s.bonds).map_err(|e| match e {
+            Error::InvalidInput { field, value, expected } => bad(&field, value, expected),
+            other => other,
+        })?;
         // The limit recomputed from the state (its bonds and the contacts it
         // holds), not read from the file.
         let critical_dt = crate::sim::critical_time_step(
@@ -134,7 +140,7 @@ impl Simulation {
         sim.initial_energy = s.initial_energy;
         sim.energy_scale = s.energy_scale;
         sim.loads_ready = s.loads_ready;
-        sim.pending_damping = s.pending_damping;
+        sim.work.pending_damping = s.pending_damping;
         sim.input_slot = s.input_slot;
         Ok(sim)
     }
@@ -273,7 +279,6 @@ fn check(s: &SavedState) -> Result<()> {
     if m > u32::MAX as usize {
         return Err(bad("bonds.id", format!("{m} bonds"), format!("at most {}", u32::MAX)));
     }
-    let memory = if s.config.bond_law.damages() { m } else { 0 };
     lengths(
         "bonds",
         "bond",
@@ -286,13 +291,6 @@ fn check(s: &SavedState) -> Result<()> {
             ("fails", b.fails.len()),
         ],
     )?;
-    if b.memory.len() != memory {
-        return Err(bad(
-            "bonds.memory",
-            format!("{} values", b.memory.len()),
-            format!("{memory}: one per bond for a law with damage, none otherwise"),
-        ));
-    }
     for k in 0..m {
         if !((b.i[k] as usize) < n && (b.j[k] as usize) < n && b.i[k] < b.j[k]) {
             return Err(bad(
@@ -326,13 +324,6 @@ fn check(s: &SavedState) -> Result<()> {
     if !b.stiffness_factor.is_empty() && s.config.bond_law.damages() {
         return Err(bad("bonds.stiffness_factor", format!("{} values", m), format!("none with bond_law {}: stiffness factors need a law linear in its stiffnesses (linear_elastic_brittle)", s.config.bond_law.name())));
     }
-    each(
-        "bonds.memory",
-        &b.memory,
-        "damage in [0, 1] and finite load factors",
-        |x| (0.0..=1.0).contains(&x.damage) && x.max_load_factor.is_finite() && x.final_load_factor.is_finite(),
-        |x| format!("{x:?}"),
-    )?;
     // Contacts: grain pairs and (platen, grain) pairs in range, sorted, one value each.
     let np = s.platens.len();
     for (key, list, first_below, what) in
