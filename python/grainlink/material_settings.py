@@ -48,7 +48,7 @@ BOUNDS: dict[str, tuple[dict[str, Any], str]] = {
                                                "fraction of its peak."),
     "max_strain": ({"gt": 0, "lt": 1}, "The test stops at this axial strain anyway."),
     "band": ({"gt": 0}, "tension: thickness of the driven end bands (m); unset: 2 largest radii."),
-    "servo_gain_fraction": ({"gt": 0, "le": 1}, "biaxial: the side walls' servo gain as a fraction of the stable one."),
+    "servo_gain_fraction": ({"gt": 0, "le": 1}, "biaxial: the part of the side walls' force gap to the target closed each step."),
 }
 #: The unit of a setting that has one (the others are dimensionless).
 UNITS = {"strain_rate": "1/s", "band": "m"}
@@ -80,9 +80,9 @@ class TestSettings:
     post_peak_fraction: the test stops once the stress has fallen below this
     fraction of its peak after a rupture; max_strain: it stops at this axial
     strain anyway; band: thickness (m) of the tension test's driven end bands
-    (default 2 largest radii); servo_gain_fraction: the side walls' servo
-    gain of the biaxial test as a fraction of the stable one (see
-    ``material_biaxial.side_wall_control``); movie: keep snapshots for a movie; threads: the
+    (default 2 largest radii); servo_gain_fraction: the part of
+    their force's gap to the target the biaxial test's side walls close
+    each step, in (0, 1] (``material_biaxial.side_wall_control``); movie: keep snapshots for a movie; threads: the
     engine's threads (the same bits for any number).
     """
 
