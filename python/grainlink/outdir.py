@@ -45,7 +45,8 @@ def _inside(child: Path, folder: Path) -> bool:
         return False
 
 
-def _alive(pid: int) -> bool:
+def process_alive(pid: int) -> bool:
+    """Whether a process of this id runs on this machine (this one's own: yes)."""
     if pid == os.getpid():
         return True
     try:
@@ -173,7 +174,7 @@ class OutputFolder:
         parent = self.path.parent
         for e in os.listdir(parent):
             m = _SIBLING.match(e)
-            if not m or m["name"] != self.path.name or _alive(int(m["pid"])):
+            if not m or m["name"] != self.path.name or process_alive(int(m["pid"])):
                 continue
             p = parent / e
             if m["kind"] == "old" and not self.path.exists():

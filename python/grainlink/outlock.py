@@ -20,6 +20,7 @@ from types import ModuleType
 from typing import Any
 
 from grainlink._core import InputError
+from grainlink.outdir import process_alive
 
 fcntl: ModuleType | None
 try:
@@ -28,16 +29,6 @@ except ImportError:  # not POSIX: the pid alone decides
     fcntl = None
 
 NAME = ".campaign.lock"
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def _read(fd: int) -> dict[str, Any]:
@@ -84,7 +75,7 @@ class FolderLock:
                 old = _read(fd)
                 pid = old.get("pid")
                 if isinstance(pid, int) and pid != me["pid"]:
-                    if fcntl is None and old.get("host") == me["host"] and _alive(pid):
+                    if fcntl is None and old.get("host") == me["host"] and process_alive(pid):
                         self._refuse(old)
                     self.stale = old  # its process is dead (its flock is free)
                 os.ftruncate(fd, 0)
